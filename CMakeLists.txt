@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.18)
+project(halfjoint VERSION 0.1.0 LANGUAGES CXX)
+
+# halfjoint: joint-level fatigue model (Rodriguez, Boulic & Meziat) as a C++ core,
+# a thin pybind11 module and a Blender add-on. See README.md and ../shared/MODEL.md.
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(HALFJOINT_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(HALFJOINT_BUILD_BENCHMARKS "Build the Google Benchmark suite" ON)
+option(HALFJOINT_BUILD_PYTHON "Build the pybind11 module 'halfjoint'" ON)
+option(HALFJOINT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(HALFJOINT_SANITIZE)
+  # Sanitizer builds exist to run the native tests; -fno-sanitize-recover turns every
+  # UBSan report into a failing test instead of a line in a log nobody reads.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -O1 -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+add_subdirectory(native)
+
+if(HALFJOINT_BUILD_PYTHON)
+  add_subdirectory(bindings/python)
+endif()
+
+if(HALFJOINT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/native)
+endif()
+
+if(HALFJOINT_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
