@@ -1,0 +1,242 @@
+// Skeleton, kinematics and static torques (MODEL.md sections 1, 2 and 8).
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include "convert.hpp"
+#include "expose.hpp"
+#include "halfjoint/kinematics.hpp"
+#include "halfjoint/static_torques.hpp"
+#include "skeleton_handle.hpp"
+
+namespace halfjoint::python {
+namespace {
+
+using RowMatrix3X = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+
+RowMatrix3X stack(const std::vector<Vec3>& vectors) {
+  RowMatrix3X out(vectors.size(), 3);
+  for (size_t i = 0; i < vectors.size(); ++i) out.row(i) = vectors[i].transpose();
+  return out;
+}
+
+LoadCase to_load_case(const Skeleton& model, const py::iterable& loads, const py::handle& gravity,
+                      const py::iterable& supports) {
+  LoadCase lc;
+  lc.gravity = to_vec3(gravity, "gravity");
+  size_t k = 0;
+  for (const py::handle& item : loads) {
+    const std::string who = "loads[" + std::to_string(k++) + "]";
+    auto t = py::reinterpret_borrow<py::sequence>(item);
+    if (t.size() != 3) throw Error(who + ": expected (bone, point, force)");
+    lc.loads.push_back({to_bone_index(model, t[0], who), to_vec3(t[1], who + " point"),
+                        to_vec3(t[2], who + " force")});
+  }
+  k = 0;
+  for (const py::handle& item : supports) {
+    const std::string who = "supports[" + std::to_string(k++) + "]";
+    auto t = py::reinterpret_borrow<py::sequence>(item);
+    if (t.size() != 2) throw Error(who + ": expected (bone, point)");
+    lc.supports.push_back({to_bone_index(model, t[0], who), to_vec3(t[1], who + " point")});
+  }
+  validate(model, lc);
+  return lc;
+}
+
+int add_bone(SkeletonHandle& sk, const std::string& name, int parent, const py::handle& head,
+             const py::handle& tail, const py::iterable& axes, const py::object& limits,
+             double mass, double com) {
+  BoneSpec spec;
+  spec.name = name;
+  spec.parent = parent;
+  const std::string who = "bone '" + name + "'";
+  spec.head = to_vec3(head, who + ": head");
+  spec.tail = to_vec3(tail, who + ": tail");
+  size_t j = 0;
+  for (const py::handle& a : axes) {
+    spec.axes.push_back(to_vec3(a, who + ": axis " + std::to_string(j++)));
+  }
+  if (!limits.is_none()) {
+    j = 0;
+    for (const py::handle& item : limits) {
+      auto pair = py::reinterpret_borrow<py::sequence>(item);
+      if (pair.size() != 2) {
+        throw Error(who + ": limits[" + std::to_string(j) + "] must be (min, max)");
+      }
+      spec.limits.emplace_back(pair[0].cast<double>(), pair[1].cast<double>());
+      ++j;
+    }
+  }
+  spec.mass = mass;
+  spec.com = com;
+  const int index = sk.model.add_bone(spec);
+  sk.angles.conservativeResize(sk.model.dof_count());
+  sk.angles.tail(sk.model.dof_count() - sk.model.bone(index).first_dof).setZero();
+  sk.evaluated = false;
+  return index;
+}
+
+}  // namespace
+
+void expose_skeleton(py::module_& m) {
+  py::class_<SkeletonHandle>(m, "Skeleton",
+                             "Armature-like skeleton: bones with 0-3 rotational dofs, masses, "
+                             "evaluated at the angles last set (MODEL.md 8).")
+      .def(py::init<>())
+      .def("add_bone", &add_bone, py::arg("name"), py::arg("parent"), py::arg("head"),
+           py::arg("tail"), py::arg("axes"), py::arg("limits") = py::none(),
+           py::arg("mass") = 0.0, py::arg("com") = 0.5,
+           "Adds a bone; returns its index. Axes in armature space at rest, outermost first.")
+      .def(
+          "set_angles",
+          [](SkeletonHandle& sk, const py::handle& q) {
+            sk.angles = to_vector(q, sk.model.dof_count(), "angles");
+            sk.evaluated = false;
+          },
+          py::arg("q"), "Joint angles (n_dofs,), radians, bones in order, axes in order.")
+      .def_property_readonly("angles", [](const SkeletonHandle& sk) { return sk.angles; })
+      .def(
+          "set_mass",
+          [](SkeletonHandle& sk, const py::handle& bone, double mass, double com) {
+            sk.model.set_mass(to_bone_index(sk.model, bone, "set_mass"), mass, com);
+            sk.evaluated = false;
+          },
+          py::arg("bone"), py::arg("mass"), py::arg("com") = 0.5)
+      .def_property_readonly("n_bones", [](const SkeletonHandle& sk) { return sk.model.bone_count(); })
+      .def_property_readonly("n_dofs", [](const SkeletonHandle& sk) { return sk.model.dof_count(); })
+      .def_property_readonly("n_half_joints",
+                             [](const SkeletonHandle& sk) { return sk.model.half_joint_count(); })
+      .def_property_readonly("total_mass", [](const SkeletonHandle& sk) { return sk.model.total_mass(); })
+      .def_property_readonly("bone_names",
+                             [](const SkeletonHandle& sk) {
+                               std::vector<std::string> names;
+                               for (const Bone& b : sk.model.bones()) names.push_back(b.name);
+                               return names;
+                             })
+      .def_property_readonly("parents",
+                             [](const SkeletonHandle& sk) {
+                               Eigen::VectorXi p(sk.model.bone_count());
+                               for (int b = 0; b < sk.model.bone_count(); ++b) p[b] = sk.model.bone(b).parent;
+                               return p;
+                             })
+      .def_property_readonly("masses",
+                             [](const SkeletonHandle& sk) {
+                               Eigen::VectorXd m(sk.model.bone_count());
+                               for (int b = 0; b < sk.model.bone_count(); ++b) m[b] = sk.model.bone(b).mass;
+                               return m;
+                             })
+      .def_property_readonly("dof_bones",
+                             [](const SkeletonHandle& sk) {
+                               Eigen::VectorXi b(sk.model.dof_count());
+                               for (int d = 0; d < sk.model.dof_count(); ++d) b[d] = sk.model.dof(d).bone;
+                               return b;
+                             })
+      .def_property_readonly("dof_axis_index",
+                             [](const SkeletonHandle& sk) {
+                               Eigen::VectorXi j(sk.model.dof_count());
+                               for (int d = 0; d < sk.model.dof_count(); ++d) j[d] = sk.model.dof(d).index;
+                               return j;
+                             })
+      .def_property_readonly("limits",
+                             [](const SkeletonHandle& sk) {
+                               Eigen::MatrixX2d l(sk.model.dof_count(), 2);
+                               for (int d = 0; d < sk.model.dof_count(); ++d) {
+                                 l(d, 0) = sk.model.dof(d).q_min;
+                                 l(d, 1) = sk.model.dof(d).q_max;
+                               }
+                               return l;
+                             })
+      .def(
+          "bone_index",
+          [](const SkeletonHandle& sk, const std::string& name) { return sk.model.bone_index(name); },
+          py::arg("name"))
+      // Forward kinematics results at the current angles (armature space, metres).
+      .def("heads", [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().head); })
+      .def("tails", [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().tail); })
+      .def("centers_of_mass", [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().com); })
+      .def("dof_axes", [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().axis); })
+      .def("dof_origins", [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().origin); })
+      .def("bone_rotations",
+           [](SkeletonHandle& sk) {
+             const Workspace& ws = sk.evaluated_workspace();
+             py::array_t<double> out({static_cast<py::ssize_t>(ws.rotation.size()), py::ssize_t{3},
+                                      py::ssize_t{3}});
+             auto r = out.mutable_unchecked<3>();
+             for (size_t b = 0; b < ws.rotation.size(); ++b)
+               for (int i = 0; i < 3; ++i)
+                 for (int j = 0; j < 3; ++j) r(b, i, j) = ws.rotation[b](i, j);
+             return out;
+           })
+      .def("center_of_mass",
+           [](SkeletonHandle& sk) { return Vec3(sk.evaluated_workspace().center_of_mass); })
+      .def(
+          "point_jacobian",
+          [](SkeletonHandle& sk, const py::handle& bone, const py::handle& point) {
+            const int b = to_bone_index(sk.model, bone, "point_jacobian");
+            Eigen::MatrixXd J(3, sk.model.dof_count());
+            point_jacobian(sk.model, sk.evaluated_workspace(), b, to_vec3(point, "point"), J);
+            return J;
+          },
+          py::arg("bone"), py::arg("point"),
+          "Linear Jacobian (3, n_dofs) of a point fixed to the bone, at its current position.")
+      .def(
+          "orientation_jacobian",
+          [](SkeletonHandle& sk, const py::handle& bone) {
+            const int b = to_bone_index(sk.model, bone, "orientation_jacobian");
+            Eigen::MatrixXd J(3, sk.model.dof_count());
+            orientation_jacobian(sk.model, sk.evaluated_workspace(), b, J);
+            return J;
+          },
+          py::arg("bone"))
+      .def("center_of_mass_jacobian",
+           [](SkeletonHandle& sk) {
+             Eigen::MatrixXd J(3, sk.model.dof_count());
+             center_of_mass_jacobian(sk.model, sk.evaluated_workspace(), J);
+             return J;
+           })
+      .def(
+          "load_torques",
+          [](SkeletonHandle& sk, const py::iterable& loads, const py::handle& gravity,
+             const py::iterable& supports) {
+            const LoadCase lc = to_load_case(sk.model, loads, gravity, supports);
+            Eigen::VectorXd tau(sk.model.dof_count());
+            load_torques(sk.model, sk.evaluated_workspace(), lc, tau);
+            return tau;
+          },
+          py::arg("loads") = py::list(), py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81),
+          py::arg("supports") = py::list(), "Load torque per dof (MODEL.md 2), N m.")
+      .def(
+          "muscle_torques",
+          [](SkeletonHandle& sk, const py::iterable& loads, const py::handle& gravity,
+             const py::iterable& supports) {
+            const LoadCase lc = to_load_case(sk.model, loads, gravity, supports);
+            Eigen::VectorXd tau(sk.model.dof_count());
+            muscle_torques(sk.model, sk.evaluated_workspace(), lc, tau);
+            return tau;
+          },
+          py::arg("loads") = py::list(), py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81),
+          py::arg("supports") = py::list(),
+          "Muscle torque per dof, tau_m = -tau_load (MODEL.md 2), N m. loads: [(bone, point, "
+          "force)], supports: [(bone, point)], current pose, armature space.")
+      .def(
+          "support_shares",
+          [](SkeletonHandle& sk, const py::iterable& supports) {
+            const LoadCase lc = to_load_case(sk.model, py::list(), py::make_tuple(0.0, 0.0, -9.81),
+                                             supports);
+            return support_shares(sk.evaluated_workspace(), lc);
+          },
+          py::arg("supports"));
+
+  m.def(
+      "half_joint_torques",
+      [](const py::handle& tau_muscle) {
+        const Eigen::VectorXd tau = to_vector(tau_muscle, -1, "tau_muscle");
+        Eigen::VectorXd out(2 * tau.size());
+        split_half_joints(tau, out);
+        return out;
+      },
+      py::arg("tau_muscle"),
+      "Half-joint torques (2 n,): d+ at 2d carries max(tau, 0), d- at 2d+1 max(-tau, 0).");
+}
+
+}  // namespace halfjoint::python

@@ -1,0 +1,5 @@
+#include "expose.hpp"
+
+namespace halfjoint::python {
+void expose_strength(pybind11::module_&) {}
+}  // namespace halfjoint::python

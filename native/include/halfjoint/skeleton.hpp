@@ -1,0 +1,98 @@
+#pragma once
+// The constant skeleton model (MODEL.md sections 1 and 8): bones in parent-before-child
+// order, each with 0-3 rotational degrees of freedom about its head, segment mass and
+// centre of mass. It is built once and evaluated many times into a Workspace
+// (workspace.hpp), Pinocchio-style: algorithms are free functions of (model, workspace).
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+namespace halfjoint {
+
+using Vec3 = Eigen::Vector3d;
+using Mat3 = Eigen::Matrix3d;
+
+// What add_bone needs; validated there.
+struct BoneSpec {
+  std::string name;
+  int parent = -1;  // index of an earlier bone, or -1 for a root held by the world
+  Vec3 head = Vec3::Zero();  // rest position, armature space, metres
+  Vec3 tail = Vec3::UnitY();
+  // Rotation axes in armature space at rest, outermost first: the bone's rotation is
+  // Rot(a1, q1) * Rot(a2, q2) * ... about its head, after the parent's motion.
+  std::vector<Vec3> axes;
+  // (min, max) radians per axis; empty means unlimited.
+  std::vector<std::pair<double, double>> limits;
+  double mass = 0.0;  // kg
+  double com = 0.5;   // centre of mass as a fraction of head -> tail
+};
+
+struct Bone {
+  std::string name;
+  int parent;
+  Vec3 head, tail;
+  double mass, com;
+  int first_dof;  // index of this bone's first dof in the skeleton's dof vector
+  int dof_count;  // 0..3
+  // Euler-tour interval: bone j is in the subtree of bone i iff
+  // tin[i] <= tin[j] && tin[j] < tout[i]. Filled by Skeleton::finalize().
+  int tin = 0, tout = 0;
+};
+
+struct Dof {
+  int bone;      // owning bone
+  int index;     // position of this axis in the bone's axis list (0 = outermost)
+  Vec3 axis;     // unit, armature space at rest
+  double q_min;  // radians; -inf when unlimited
+  double q_max;
+};
+
+class Skeleton {
+ public:
+  // Adds a bone and returns its index. Throws Error naming the bone for: empty or
+  // duplicate name, parent not earlier, non-finite head/tail, zero-length bone, more
+  // than 3 axes, zero or non-finite axis, limits size mismatch or min > max, negative
+  // or non-finite mass, non-finite com.
+  int add_bone(const BoneSpec& spec);
+
+  int bone_count() const { return static_cast<int>(bones_.size()); }
+  int dof_count() const { return static_cast<int>(dofs_.size()); }
+  int half_joint_count() const { return 2 * dof_count(); }
+  const Bone& bone(int i) const { return bones_[i]; }
+  const Dof& dof(int d) const { return dofs_[d]; }
+  const std::vector<Bone>& bones() const { return bones_; }
+  const std::vector<Dof>& dofs() const { return dofs_; }
+  double total_mass() const { return total_mass_; }
+
+  // Bone index by name; throws Error("unknown bone 'x'") when absent.
+  int bone_index(const std::string& name) const;
+  // Bone index by name, or -1.
+  int find_bone(const std::string& name) const;
+  // Throws Error naming `what` when i is not a valid bone index.
+  void check_bone_index(int i, const std::string& what) const;
+
+  // True when bone `descendant` is `ancestor` or lies below it.
+  bool in_subtree(int ancestor, int descendant) const {
+    const Bone& a = bones_[ancestor];
+    const int t = bones_[descendant].tin;
+    return a.tin <= t && t < a.tout;
+  }
+
+  // Changes a bone's mass or centre of mass after construction (the add-on edits them).
+  void set_mass(int bone, double mass, double com);
+
+ private:
+  void finalize();  // recompute Euler-tour intervals after each add
+
+  std::vector<Bone> bones_;
+  std::vector<Dof> dofs_;
+  std::unordered_map<std::string, int> by_name_;
+  double total_mass_ = 0.0;
+};
+
+// Half-joint h = 2*d is `d+` (drives q_d upwards), h = 2*d + 1 is `d-` (MODEL.md 1).
+inline int half_joint_of(int dof, bool positive) { return 2 * dof + (positive ? 0 : 1); }
+
+}  // namespace halfjoint

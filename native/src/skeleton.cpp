@@ -1,0 +1,127 @@
+#include "halfjoint/skeleton.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "halfjoint/errors.hpp"
+
+namespace halfjoint {
+namespace {
+
+void require_finite_vec(const Vec3& v, const std::string& what) {
+  if (!v.allFinite()) throw Error(what + " must be finite");
+}
+
+}  // namespace
+
+int Skeleton::add_bone(const BoneSpec& spec) {
+  const std::string who = "bone '" + spec.name + "'";
+  if (spec.name.empty()) throw Error("bone name must not be empty");
+  if (by_name_.count(spec.name)) throw Error(who + ": duplicate bone name");
+  const int index = bone_count();
+  if (spec.parent < -1 || spec.parent >= index) {
+    throw Error(who + ": parent index " + std::to_string(spec.parent) +
+                " must be -1 or an earlier bone (0.." + std::to_string(index - 1) + ")");
+  }
+  require_finite_vec(spec.head, who + ": head");
+  require_finite_vec(spec.tail, who + ": tail");
+  if ((spec.tail - spec.head).norm() < 1e-9) throw Error(who + ": zero-length bone");
+  if (spec.axes.size() > 3) {
+    throw Error(who + ": at most 3 rotation axes, got " + std::to_string(spec.axes.size()));
+  }
+  if (!spec.limits.empty() && spec.limits.size() != spec.axes.size()) {
+    throw Error(who + ": " + std::to_string(spec.limits.size()) + " limits for " +
+                std::to_string(spec.axes.size()) + " axes");
+  }
+  if (!std::isfinite(spec.mass) || spec.mass < 0.0) {
+    throw Error(who + ": mass must be finite and >= 0, got " + std::to_string(spec.mass));
+  }
+  require_finite(spec.com, who + ": com");
+
+  Bone bone{spec.name, spec.parent, spec.head, spec.tail, spec.mass, spec.com,
+            dof_count(), static_cast<int>(spec.axes.size())};
+  std::vector<Dof> new_dofs;
+  for (size_t j = 0; j < spec.axes.size(); ++j) {
+    const Vec3& a = spec.axes[j];
+    const std::string axis_who = who + ": axis " + std::to_string(j);
+    require_finite_vec(a, axis_who);
+    if (a.norm() < 1e-12) throw Error(axis_who + " must not be zero");
+    double lo = -std::numeric_limits<double>::infinity();
+    double hi = std::numeric_limits<double>::infinity();
+    if (!spec.limits.empty()) {
+      lo = spec.limits[j].first;
+      hi = spec.limits[j].second;
+      if (std::isnan(lo) || std::isnan(hi) || lo > hi) {
+        throw Error(axis_who + ": limits (" + std::to_string(lo) + ", " + std::to_string(hi) +
+                    ") must satisfy min <= max");
+      }
+    }
+    new_dofs.push_back(Dof{index, static_cast<int>(j), a.normalized(), lo, hi});
+  }
+  bones_.push_back(bone);
+  dofs_.insert(dofs_.end(), new_dofs.begin(), new_dofs.end());
+  by_name_[spec.name] = index;
+  total_mass_ += spec.mass;
+  finalize();
+  return index;
+}
+
+void Skeleton::set_mass(int bone, double mass, double com) {
+  check_bone_index(bone, "bone");
+  const std::string who = "bone '" + bones_[bone].name + "'";
+  if (!std::isfinite(mass) || mass < 0.0) {
+    throw Error(who + ": mass must be finite and >= 0, got " + std::to_string(mass));
+  }
+  require_finite(com, who + ": com");
+  total_mass_ += mass - bones_[bone].mass;
+  bones_[bone].mass = mass;
+  bones_[bone].com = com;
+}
+
+int Skeleton::find_bone(const std::string& name) const {
+  auto it = by_name_.find(name);
+  return it == by_name_.end() ? -1 : it->second;
+}
+
+int Skeleton::bone_index(const std::string& name) const {
+  const int i = find_bone(name);
+  if (i < 0) throw Error("unknown bone '" + name + "'");
+  return i;
+}
+
+void Skeleton::check_bone_index(int i, const std::string& what) const {
+  if (i < 0 || i >= bone_count()) {
+    throw Error(what + ": bone index " + std::to_string(i) + " out of range (skeleton has " +
+                std::to_string(bone_count()) + " bones)");
+  }
+}
+
+void Skeleton::finalize() {
+  // Iterative DFS over children lists; parents precede children, so roots are found in
+  // order and every bone gets a contiguous interval.
+  const int n = bone_count();
+  std::vector<std::vector<int>> children(n);
+  for (int i = 0; i < n; ++i) {
+    if (bones_[i].parent >= 0) children[bones_[i].parent].push_back(i);
+  }
+  int clock = 0;
+  std::vector<std::pair<int, size_t>> stack;
+  for (int root = 0; root < n; ++root) {
+    if (bones_[root].parent >= 0) continue;
+    stack.push_back({root, 0});
+    bones_[root].tin = clock++;
+    while (!stack.empty()) {
+      auto& [b, next] = stack.back();
+      if (next < children[b].size()) {
+        const int c = children[b][next++];
+        bones_[c].tin = clock++;
+        stack.push_back({c, 0});
+      } else {
+        bones_[b].tout = clock;
+        stack.pop_back();
+      }
+    }
+  }
+}
+
+}  // namespace halfjoint

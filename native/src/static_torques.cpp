@@ -1,0 +1,106 @@
+#include "halfjoint/static_torques.hpp"
+
+#include <algorithm>
+#include <string>
+
+#include "halfjoint/errors.hpp"
+
+namespace halfjoint {
+
+void validate(const Skeleton& model, const LoadCase& load_case) {
+  if (!load_case.gravity.allFinite()) throw Error("gravity must be finite");
+  for (size_t k = 0; k < load_case.loads.size(); ++k) {
+    const PointLoad& load = load_case.loads[k];
+    const std::string who = "load " + std::to_string(k);
+    model.check_bone_index(load.bone, who);
+    const std::string named = who + " on bone '" + model.bone(load.bone).name + "'";
+    if (!load.point.allFinite()) throw Error(named + ": point must be finite");
+    if (!load.force.allFinite()) throw Error(named + ": force must be finite");
+  }
+  if (load_case.supports.size() > 2) {
+    throw Error("at most two supports, got " + std::to_string(load_case.supports.size()));
+  }
+  for (size_t k = 0; k < load_case.supports.size(); ++k) {
+    const Support& support = load_case.supports[k];
+    const std::string who = "support " + std::to_string(k);
+    model.check_bone_index(support.bone, who);
+    if (!support.point.allFinite()) {
+      throw Error(who + " on bone '" + model.bone(support.bone).name +
+                  "': point must be finite");
+    }
+  }
+}
+
+std::vector<double> support_shares(const Workspace& ws, const LoadCase& load_case) {
+  const auto& s = load_case.supports;
+  if (s.size() < 2) return std::vector<double>(s.size(), 1.0);
+  // Floor plane is (x, y): Blender is Z up.
+  const Eigen::Vector2d a = s[0].point.head<2>();
+  const Eigen::Vector2d ab = s[1].point.head<2>() - a;
+  const Eigen::Vector2d ac = ws.center_of_mass.head<2>() - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 1e-18 ? std::clamp(ab.dot(ac) / len2, 0.0, 1.0) : 0.5;
+  return {1.0 - t, t};
+}
+
+void load_torques(const Skeleton& model, Workspace& ws, const LoadCase& load_case,
+                  Eigen::Ref<Eigen::VectorXd> tau_load) {
+  const int n = model.bone_count();
+  // Net force and moment about the armature origin applied to each bone.
+  Vec3 total_force = Vec3::Zero(), total_moment = Vec3::Zero();
+  for (int b = 0; b < n; ++b) {
+    const Vec3 weight = model.bone(b).mass * load_case.gravity;
+    ws.subtree_force[b] = weight;
+    ws.subtree_moment[b] = ws.com[b].cross(weight);
+  }
+  for (const PointLoad& load : load_case.loads) {
+    ws.subtree_force[load.bone] += load.force;
+    ws.subtree_moment[load.bone] += load.point.cross(load.force);
+  }
+  if (!load_case.supports.empty()) {
+    for (int b = 0; b < n; ++b) {
+      total_force += ws.subtree_force[b];
+      total_moment += ws.subtree_moment[b];
+    }
+    // Ground reaction (MODEL.md 2): R = -sum f_k, M_R = -sum (p_k - p_S) x f_k about the
+    // support point, shared between two supports. Applied to the support bone as a force
+    // at p_S plus a couple, it enters exactly the dofs whose subtree holds the support.
+    const std::vector<double> shares = support_shares(ws, load_case);
+    for (size_t i = 0; i < load_case.supports.size(); ++i) {
+      const Support& support = load_case.supports[i];
+      const Vec3 reaction = -shares[i] * total_force;
+      const Vec3 couple = -shares[i] * (total_moment - support.point.cross(total_force));
+      ws.subtree_force[support.bone] += reaction;
+      ws.subtree_moment[support.bone] += support.point.cross(reaction) + couple;
+    }
+  }
+  for (int b = n - 1; b >= 0; --b) {
+    const int p = model.bone(b).parent;
+    if (p >= 0) {
+      ws.subtree_force[p] += ws.subtree_force[b];
+      ws.subtree_moment[p] += ws.subtree_moment[b];
+    }
+  }
+  for (int d = 0; d < model.dof_count(); ++d) {
+    const int b = model.dof(d).bone;
+    // sum (p_k - o) x f_k = sum p_k x f_k - o x sum f_k
+    const Vec3 moment = ws.subtree_moment[b] - ws.origin[d].cross(ws.subtree_force[b]);
+    tau_load[d] = ws.axis[d].dot(moment);
+  }
+}
+
+void muscle_torques(const Skeleton& model, Workspace& ws, const LoadCase& load_case,
+                    Eigen::Ref<Eigen::VectorXd> tau_muscle) {
+  load_torques(model, ws, load_case, tau_muscle);
+  tau_muscle = -tau_muscle;
+}
+
+void split_half_joints(const Eigen::Ref<const Eigen::VectorXd>& tau_muscle,
+                       Eigen::Ref<Eigen::VectorXd> half_joint_torque) {
+  for (Eigen::Index d = 0; d < tau_muscle.size(); ++d) {
+    half_joint_torque[2 * d] = std::max(tau_muscle[d], 0.0);
+    half_joint_torque[2 * d + 1] = std::max(-tau_muscle[d], 0.0);
+  }
+}
+
+}  // namespace halfjoint
