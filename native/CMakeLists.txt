@@ -13,4 +13,6 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${HALFJOINT_STREN
 add_library(halfjoint_core STATIC ${HALFJOINT_CORE_SOURCES}
                                   ${HALFJOINT_GENERATED}/strength_table_data.cpp)
 target_include_directories(halfjoint_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(halfjoint_core PUBLIC Eigen3::Eigen)
+# GLM: the geometry that feeds drawing (overlay arcs, Blender-convention transforms).
+find_package(glm REQUIRED)
+target_link_libraries(halfjoint_core PUBLIC Eigen3::Eigen glm::glm)
