@@ -8,5 +8,6 @@ void expose_skeleton(pybind11::module_& m);    // Skeleton, kinematics, static t
 void expose_fatigue(pybind11::module_& m);     // eq. (1)-(4), alternatives, simulate_half_joint
 void expose_strength(pybind11::module_& m);    // strength table, profiles, percent capable
 void expose_simulation(pybind11::module_& m);  // prioritized IK and the per-frame loop
+void expose_overlay(pybind11::module_& m);     // fatigue arc geometry for drawing
 
 }  // namespace halfjoint::python

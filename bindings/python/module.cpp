@@ -8,4 +8,5 @@ PYBIND11_MODULE(halfjoint, m) {
   halfjoint::python::expose_fatigue(m);
   halfjoint::python::expose_strength(m);
   halfjoint::python::expose_simulation(m);
+  halfjoint::python::expose_overlay(m);
 }
