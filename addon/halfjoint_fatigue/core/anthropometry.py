@@ -1,0 +1,266 @@
+"""Segment masses and centres of mass from de Leva (1996) by bone-name mapping.
+
+Source: shared/data/anthropometry.md (de Leva, J Biomech 29:1223, 1996). Masses are a share
+of body mass; centres of mass a fraction of segment length from the first-named end, turned
+here into a fraction head -> tail of the bone that carries the segment.
+
+Roles: a *primary* bone carries (a length-weighted share of) a segment's mass; an *auxiliary*
+bone is part of a segment whose mass is counted in its primary bones (fingers in the hand,
+clavicles in the trunk, neck in the head: de Leva's head runs vertex -> C7); an *unmapped*
+bone has no segment and is listed so that the user can give it a mass.
+"""
+
+from dataclasses import dataclass, field
+
+from .naming import ParsedName, parse
+
+# segment: (mass % M, mass % F, CoM % M, CoM % F, measured from the top/distal end?)
+# "from_top": de Leva measures head and trunk parts from the upper end, while rig bones of
+# the spine and head run upwards (head of the bone at the bottom).
+DE_LEVA = {
+    "head": (6.94, 6.68, 50.02, 48.41, True),
+    "trunk": (43.46, 42.57, 51.38, 49.64, True),
+    "upper_trunk": (15.96, 15.45, 29.99, 20.77, True),
+    "mid_trunk": (16.33, 14.65, 45.02, 45.12, True),
+    "lower_trunk": (11.17, 12.47, 61.15, 49.20, True),
+    "upper_arm": (2.71, 2.55, 57.72, 57.54, False),
+    "forearm": (1.62, 1.38, 45.74, 45.59, False),
+    "hand": (0.61, 0.56, 79.00, 74.74, False),
+    "thigh": (14.16, 14.78, 40.95, 36.12, False),
+    "shank": (4.33, 4.81, 44.59, 44.16, False),
+    "foot": (1.37, 1.29, 44.15, 40.14, False),
+}
+
+# The joint a bone's rotation moves is at its head; strength actions are named after it.
+SEGMENT_JOINT = {
+    "head": "neck",
+    "trunk": "trunk",
+    "upper_arm": "shoulder",
+    "forearm": "elbow",
+    "hand": "wrist",
+    "thigh": "hip",
+    "shank": "knee",
+    "foot": "ankle",
+}
+
+# key -> (segment, role). Keys come from naming.parse (lowercase, no separators).
+_PRIMARY = {
+    "head": "head",
+    "hips": "trunk",
+    "spine": "trunk",
+    "chest": "trunk",
+    "upperchest": "trunk",
+    "torso": "trunk",
+    "abdomen": "trunk",
+    "waist": "trunk",
+    "pelvis": "trunk",
+    "upperarm": "upper_arm",
+    "arm": "upper_arm",
+    "humerus": "upper_arm",
+    "forearm": "forearm",
+    "lowerarm": "forearm",
+    "hand": "hand",
+    "wrist": "hand",
+    "thigh": "thigh",
+    "upleg": "thigh",
+    "upperleg": "thigh",
+    "femur": "thigh",
+    "shin": "shank",
+    "leg": "shank",
+    "lowerleg": "shank",
+    "calf": "shank",
+    "foot": "foot",
+    "ankle": "foot",
+}
+_AUX_PREFIXES = {
+    "neck": "head",
+    "headtop": "head",
+    "jaw": "head",
+    "eye": "head",
+    "shoulder": "trunk",
+    "clavicle": "trunk",
+    "collar": "trunk",
+    "breast": "trunk",
+    "thumb": "hand",
+    "index": "hand",
+    "middle": "hand",
+    "ring": "hand",
+    "pinky": "hand",
+    "finger": "hand",
+    "palm": "hand",
+    "findex": "hand",
+    "fmiddle": "hand",
+    "fring": "hand",
+    "fpinky": "hand",
+    "toe": "foot",
+    "heel": "foot",
+    "ball": "foot",
+}
+
+
+@dataclass
+class BoneIn:
+    name: str
+    parent: int  # index of an earlier bone, -1 for a root
+    head: tuple  # rest, armature space, metres
+    tail: tuple
+
+
+@dataclass
+class BoneMass:
+    name: str
+    segment: str | None
+    role: str  # "primary", "auxiliary", "unmapped"
+    side: str | None
+    mass: float = 0.0
+    com: float = 0.5
+    joint: str | None = None
+    note: str = ""
+
+
+@dataclass
+class MassMapping:
+    bones: list
+    unmapped: list = field(default_factory=list)  # bone names with no segment
+    missing_segments: list = field(default_factory=list)  # "thigh.L": no bone carries it
+    body_mass: float = 0.0
+
+    @property
+    def total_mass(self) -> float:
+        return sum(b.mass for b in self.bones)
+
+
+def _length(b: BoneIn) -> float:
+    return sum((t - h) ** 2 for h, t in zip(b.head, b.tail, strict=True)) ** 0.5
+
+
+def classify(parsed: ParsedName, rigify_spine: bool) -> tuple:
+    """(segment, role) of one bone from its parsed name, before hierarchy fallbacks."""
+    key = parsed.key
+    if rigify_spine and key == "spine":
+        # Rigify metarig: spine .. spine.003 trunk, .004/.005 neck, .006 head.
+        i = parsed.index or 0
+        if i >= 6:
+            return "head", "primary"
+        if i >= 4:
+            return "head", "auxiliary"
+        return "trunk", "primary"
+    if key == "pelvis" and parsed.side:
+        return "trunk", "auxiliary"  # Rigify's pelvis.L/.R are hip-bone helpers
+    if key.endswith("end") and key != "end":
+        base = key[: -len("end")]
+        seg = _PRIMARY.get(base) or _lookup_aux(base)
+        if seg:
+            return seg, "auxiliary"  # Mixamo/BVH leaf "..._End" bones
+    if key in _PRIMARY:
+        return _PRIMARY[key], "primary"
+    seg = _lookup_aux(key)
+    if seg:
+        return seg, "auxiliary"
+    return None, "unmapped"
+
+
+def _lookup_aux(key: str):
+    for prefix, seg in _AUX_PREFIXES.items():
+        if key.startswith(prefix):
+            return seg
+    return None
+
+
+def _up(b: BoneIn) -> bool:
+    return b.tail[2] >= b.head[2]
+
+
+def map_masses(bones: list, body_mass: float, sex: str = "male") -> MassMapping:
+    """Distributes ``body_mass`` (kg) over ``bones`` by de Leva's table (sex "male"/"female")."""
+    col = 0 if sex == "male" else 1
+    parsed = [parse(b.name) for b in bones]
+    keys = {p.key for p in parsed}
+    rigify_spine = "head" not in keys and any(p.key == "spine" and p.index == 6 for p in parsed)
+    # Generated Rigify rigs hold the same bone in several layers; the deforming one wins.
+    layers = {p.layer for p in parsed}
+    mass_layer = "DEF" if "DEF" in layers else ("ORG" if "ORG" in layers else "")
+    out = []
+    for b, p in zip(bones, parsed, strict=True):
+        seg, role = classify(p, rigify_spine)
+        if role == "primary" and p.layer != mass_layer:
+            role = "auxiliary"
+        out.append(BoneMass(b.name, seg, role, p.side))
+    # Unrecognized bones under a hand, foot or head (face, props' helper bones) belong there.
+    for i, bm in enumerate(out):
+        if bm.role != "unmapped":
+            continue
+        j = bones[i].parent
+        while j >= 0:
+            if out[j].segment in ("hand", "foot", "head") and out[j].role != "unmapped":
+                bm.segment, bm.role, bm.side = out[j].segment, "auxiliary", out[j].side
+                bm.note = f"under {bones[j].name}"
+                break
+            j = bones[j].parent
+
+    mapping = MassMapping(bones=out, body_mass=body_mass)
+    groups: dict = {}
+    for i, bm in enumerate(out):
+        if bm.role == "primary":
+            side = bm.side if bm.segment not in ("head", "trunk") else None
+            groups.setdefault((bm.segment, side), []).append(i)
+    for (seg, side), idx in groups.items():
+        if seg == "trunk":
+            _share_trunk(bones, out, idx, body_mass, col)
+            continue
+        m_pct, _, c_m, c_f, from_top = (*DE_LEVA[seg][:2], *DE_LEVA[seg][2:4], DE_LEVA[seg][4])
+        seg_mass = body_mass * DE_LEVA[seg][col] / 100.0
+        com = (c_m, c_f)[col] / 100.0
+        lengths = [_length(bones[i]) for i in idx]
+        total = sum(lengths) or 1.0
+        for i, ln in zip(idx, lengths, strict=True):
+            out[i].mass = seg_mass * (ln / total if len(idx) > 1 else 1.0)
+            c = com if len(idx) == 1 else 0.5  # a split segment: each piece at its middle
+            if from_top and _up(bones[i]):
+                c = 1.0 - c
+            out[i].com = c
+    for bm in out:
+        if bm.role == "auxiliary" and not bm.note:
+            bm.note = f"mass counted in {bm.segment}"
+        if bm.segment:
+            bm.joint = SEGMENT_JOINT.get(bm.segment)
+    mapping.unmapped = [bm.name for bm in out if bm.role == "unmapped"]
+    present = set(groups)
+    needed = [("head", None), ("trunk", None)] + [
+        (s, side)
+        for s in ("upper_arm", "forearm", "hand", "thigh", "shank", "foot")
+        for side in ("L", "R")
+    ]
+    mapping.missing_segments = [
+        s if side is None else f"{s}.{side}" for s, side in needed if (s, side) not in present
+    ]
+    return mapping
+
+
+def _share_trunk(bones, out, idx, body_mass, col):
+    """Shares de Leva's trunk over the spine chain: lower, mid and upper trunk parts."""
+    parts = ["upper_trunk", "mid_trunk", "lower_trunk"]
+    # Spine bones in a chain, root first (bone order is parents first).
+    idx = sorted(idx, key=lambda i: bones[i].head[2])
+    n = len(idx)
+    if n == 1:
+        assign = {idx[0]: ["trunk"]}
+    elif n == 2:
+        assign = {idx[0]: ["lower_trunk", "mid_trunk"], idx[1]: ["upper_trunk"]}
+    else:
+        assign = {idx[0]: ["lower_trunk"], idx[-1]: ["upper_trunk"]}
+        for i in idx[1:-1]:
+            assign[i] = ["mid_trunk"]
+    # Several bones sharing the mid part split it evenly.
+    share = {p: sum(1 for v in assign.values() if p in v) for p in parts + ["trunk"]}
+    for i, names in assign.items():
+        mass = 0.0
+        moment = 0.0
+        for p in names:
+            m = body_mass * DE_LEVA[p][col] / 100.0 / share[p]
+            c = DE_LEVA[p][2 + col] / 100.0
+            c = 1.0 - c if _up(bones[i]) else c
+            mass += m
+            moment += m * c
+        out[i].mass = mass
+        out[i].com = moment / mass if mass else 0.5

@@ -1,0 +1,82 @@
+"""What the add-on knows about a rig, in model units (bpy-free).
+
+``rig_mapping`` fills it from an armature; ``simulation_builder`` turns it into native
+objects; the bake and the reports read its labels. Positions are in the armature's rest
+space scaled to metres (Blender units x object scale x scene unit scale).
+"""
+
+from dataclasses import dataclass, field
+
+
+@dataclass
+class ModelBone:
+    name: str
+    parent: int
+    head: tuple
+    tail: tuple
+    rotation_mode: str  # Blender's: "XYZ".."ZYX", "QUATERNION", "AXIS_ANGLE"
+    axis_labels: list  # local axis letters of the dofs, outermost first: ["Z", "X"]
+    axes: list  # the same axes as unit vectors, armature rest space
+    limits: list  # [(min, max)] radians per dof
+    mass: float = 0.0
+    com: float = 0.5
+    segment: str | None = None
+    role: str = "unmapped"
+    joint: str | None = None
+    actions: list = field(default_factory=list)  # per dof: (action d+, action d-)
+    mass_note: str = ""
+
+
+@dataclass
+class LoadSpec:
+    name: str  # the load object's name
+    bone: int
+    rest_point: tuple
+    mass_kg: float
+
+
+@dataclass
+class TaskSpec:
+    name: str
+    bone: int
+    rest_point: tuple
+    priority: int
+    weight: float
+    target_object: str
+    target_bone: str = ""  # subtarget (a bone of target_object) or ""
+    source: str = "goal"  # "ik" (the rig's IK constraint) or "goal" (add-on goal empty)
+    constraint: str = ""  # the IK constraint's name when source == "ik"
+
+
+@dataclass
+class RigModel:
+    armature: str
+    scale: float  # metres per armature-space unit
+    bones: list
+    loads: list = field(default_factory=list)
+    supports: list = field(default_factory=list)  # [(bone, rest_point)]
+    tasks: list = field(default_factory=list)
+    unmapped: list = field(default_factory=list)
+    missing_segments: list = field(default_factory=list)
+    body_mass: float = 0.0
+
+    @property
+    def dof_bone(self) -> list:
+        return [i for i, b in enumerate(self.bones) for _ in b.axis_labels]
+
+    @property
+    def dof_labels(self) -> list:
+        """(bone name, axis letter) per dof, model order."""
+        return [(b.name, a) for b in self.bones for a in b.axis_labels]
+
+    @property
+    def n_dofs(self) -> int:
+        return sum(len(b.axis_labels) for b in self.bones)
+
+    def half_joint_labels(self) -> list:
+        """(bone, axis, side) per half-joint: h = 2d is d+, 2d+1 is d-."""
+        return [(b, a, s) for b, a in self.dof_labels for s in ("+", "-")]
+
+    @property
+    def total_mass(self) -> float:
+        return sum(b.mass for b in self.bones)

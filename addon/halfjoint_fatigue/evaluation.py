@@ -1,0 +1,276 @@
+"""Per-frame evaluation: cached simulation states, forward computation, the overlay cache.
+
+Data flows one way per frame: Blender pose (rig_mapping) -> model arrays -> native step ->
+results -> pose (pose_writer), the bake, and ``last_result`` for the overlay. Fatigue
+depends on history, so every frame's simulation state is cached; a frame is computed
+forward from the last cached frame before it, and an input change drops cached frames from
+the frame it affects.
+"""
+
+import time
+from dataclasses import dataclass
+
+import bpy
+import numpy as np
+from bpy.app.handlers import persistent
+
+from . import pose_writer, rig_mapping, simulation_builder
+
+# Per-half-joint output arrays the overlay, the bake and the reports use.
+HALF_JOINT_KEYS = (
+    "torque",
+    "st0",
+    "strength",
+    "normalized_torque",
+    "mht",
+    "fatigue_factor",
+    "recovery_factor",
+    "mean_normalized_torque",
+    "mdr",
+    "fatigue",
+    "overloaded",
+    "exhausted",
+)
+
+
+@dataclass
+class FrameResult:
+    """One evaluated frame of one armature (what the overlay draws).
+
+    Half-joint arrays have 2 n_dofs entries, h = 2d is d+, 2d+1 is d-. Positions and axes
+    are in world space (Blender units), ready for drawing.
+    """
+
+    armature: str
+    frame: int
+    time_s: float
+    outputs: dict  # the native step's dict (numpy arrays), HALF_JOINT_KEYS among them
+    bone_names: list  # model bones
+    dof_bone: np.ndarray  # (n_dofs,) model bone index of each dof
+    dof_bone_names: list  # (n_dofs,) pose bone name of each dof
+    dof_axis_labels: list  # (n_dofs,) local axis letter "X"/"Y"/"Z"
+    dof_axes_world: np.ndarray  # (n_dofs, 3) unit axes at the current pose
+    dof_origins_world: np.ndarray  # (n_dofs, 3) joint centres (bone heads)
+
+    def __getattr__(self, name):
+        # fatigue, torque, strength, normalized_torque, mht, overloaded, exhausted, ...
+        outputs = self.__dict__.get("outputs", {})
+        if name in outputs:
+            return outputs[name]
+        raise AttributeError(name)
+
+
+_results: dict = {}  # armature name -> FrameResult
+_evaluators: dict = {}  # armature name -> RigEvaluator
+_busy = False  # true while the add-on itself changes frames (bake, forward computation)
+
+
+def last_result(obj_or_name) -> FrameResult | None:
+    """The last evaluated frame of an armature, or None. Read-only for the overlay."""
+    name = obj_or_name if isinstance(obj_or_name, str) else obj_or_name.name
+    return _results.get(name)
+
+
+def invalidate_all() -> None:
+    _evaluators.clear()
+    _results.clear()
+
+
+def invalidate_from(obj, frame: int) -> None:
+    ev = _evaluators.get(obj.name)
+    if ev is not None:
+        ev.drop_from(frame)
+
+
+class RigEvaluator:
+    """A rig's simulation with its per-frame state cache, starting at ``start`` (f = 0)."""
+
+    def __init__(self, obj, scene, settings, start: int):
+        self.obj_name = obj.name
+        self.settings = settings
+        self.rig = rig_mapping.read_rig(obj, scene, settings.body_mass, settings.sex)
+        self.skeleton, self.sim, self.task_ids = simulation_builder.build(self.rig, settings)
+        self.start = int(start)
+        fps = scene.render.fps / scene.render.fps_base
+        self.dt_anim = 1.0 / fps
+        self.dt_sim = float(settings.time_scale) * self.dt_anim
+        self.drives_pose = bool(self.rig.tasks)
+        self.initial_state = self.sim.save_state()
+        self.cache: dict = {}  # frame -> (state, outputs)
+        self.native_time = 0.0
+        self.converter = pose_writer.PoseConverter(self.rig, pose_writer.base_values(obj, self.rig))
+        self._gravity = None
+
+    # -- one frame -------------------------------------------------------------------
+    def step(self, frame: int, obj, scene) -> dict:
+        """Steps the simulation over ``frame`` with the scene's inputs at that frame."""
+        prev = self.cache.get(frame - 1)
+        g = rig_mapping.gravity(obj)
+        if g != self._gravity:
+            loads = [(ld.bone, ld.rest_point, tuple(ld.mass_kg * c for c in g)) for ld in self.rig.loads]
+            self.sim.set_loads(loads=loads, gravity=g, supports=self.rig.supports)
+            self._gravity = g
+        if not self.drives_pose or prev is None:
+            prev_q = prev[1]["angles"] if prev is not None else None
+            self.sim.set_angles(rig_mapping.read_pose(obj, self.rig, prev_q))
+        for tid, target in zip(self.task_ids, rig_mapping.read_targets(obj, scene, self.rig), strict=True):
+            if target is None:
+                self.sim.set_task_enabled(tid, False)
+            else:
+                self.sim.set_task_enabled(tid, True)
+                self.sim.set_target(tid, target)
+        t0 = time.perf_counter()
+        out = self.sim.step(self.dt_anim, self.dt_sim)
+        state = self.sim.save_state()
+        self.native_time += time.perf_counter() - t0
+        out = {k: (np.array(v, copy=True) if isinstance(v, np.ndarray) else v) for k, v in out.items()}
+        out["time_s"] = (frame - self.start + 1) * self.dt_sim
+        self.cache[frame] = (state, out)
+        return out
+
+    def drop_from(self, frame: int) -> None:
+        for f in [f for f in self.cache if f >= frame]:
+            del self.cache[f]
+
+    def resume_point(self, frame: int) -> int:
+        """The first frame to compute for ``frame``; restores the state before it."""
+        done = [f for f in self.cache if self.start <= f < frame]
+        # Only a contiguous run from start is valid history.
+        k = self.start - 1
+        while k + 1 in self.cache and k + 1 < frame:
+            k += 1
+        if k >= self.start and done:
+            self.sim.restore_state(self.cache[k][0])
+        else:
+            self.sim.restore_state(self.initial_state)
+            self._gravity = None
+        return k + 1
+
+    def compute(self, frame: int, obj, scene) -> dict | None:
+        """Outputs of ``frame``, computing forward from the last cached frame before it."""
+        global _busy
+        if frame < self.start:
+            return None
+        if frame in self.cache:
+            return self.cache[frame][1]
+        first = self.resume_point(frame)
+        out = None
+        was_busy = _busy
+        _busy = True
+        try:
+            for f in range(first, frame + 1):
+                if scene.frame_current != f:
+                    scene.frame_set(f)
+                out = self.step(f, obj, scene)
+        finally:
+            if scene.frame_current != frame:
+                scene.frame_set(frame)
+            _busy = was_busy
+        return out
+
+    # -- overlay cache -------------------------------------------------------------------
+    def publish(self, frame: int, obj, out: dict) -> FrameResult:
+        self.skeleton.set_angles(out["angles"])
+        mw = np.array(obj.matrix_world)
+        inv_s = 1.0 / self.rig.scale
+        origins = self.skeleton.dof_origins() * inv_s
+        axes = self.skeleton.dof_axes()
+        origins_w = origins @ mw[:3, :3].T + mw[:3, 3]
+        axes_w = axes @ mw[:3, :3].T
+        norms = np.linalg.norm(axes_w, axis=1, keepdims=True)
+        axes_w = axes_w / np.where(norms > 0, norms, 1.0)
+        dof_bone = np.array(self.rig.dof_bone, dtype=int)
+        res = FrameResult(
+            armature=obj.name,
+            frame=frame,
+            time_s=float(out["time_s"]),
+            outputs=out,
+            bone_names=[b.name for b in self.rig.bones],
+            dof_bone=dof_bone,
+            dof_bone_names=[self.rig.bones[i].name for i in dof_bone],
+            dof_axis_labels=[a for _, a in self.rig.dof_labels],
+            dof_axes_world=axes_w,
+            dof_origins_world=origins_w,
+        )
+        _results[obj.name] = res
+        return res
+
+
+def settings_of(scene):
+    return scene.halfjoint
+
+
+def armature_of(scene):
+    obj = scene.halfjoint.armature
+    if obj is not None:
+        return obj
+    active = bpy.context.view_layer.objects.active if bpy.context.view_layer else None
+    if active is not None and active.type == "ARMATURE":
+        return active
+    arms = [o for o in scene.objects if o.type == "ARMATURE"]
+    return arms[0] if len(arms) == 1 else None
+
+
+def evaluator(obj, scene) -> RigEvaluator:
+    ev = _evaluators.get(obj.name)
+    if ev is None:
+        ev = RigEvaluator(obj, scene, settings_of(scene), scene.frame_start)
+        _evaluators[obj.name] = ev
+    return ev
+
+
+status = {"message": "", "error": ""}
+
+
+def evaluate_current(scene) -> FrameResult | None:
+    """Evaluates the scene's armature at the current frame and shows the result."""
+    obj = armature_of(scene)
+    if obj is None:
+        status["error"] = "no armature: set one in the Halfjoint panel"
+        return None
+    ev = evaluator(obj, scene)
+    frame = scene.frame_current
+    out = ev.compute(frame, obj, scene)
+    if out is None:
+        return None
+    global _busy
+    if ev.drives_pose:
+        _busy = True
+        try:
+            pose_writer.write_pose(obj, ev.rig, out["angles"], ev.converter)
+        finally:
+            _busy = False
+    status["error"] = ""
+    status["message"] = f"frame {frame}: max fatigue {float(np.max(out['fatigue'], initial=0)):.3f}"
+    return ev.publish(frame, obj, out)
+
+
+@persistent
+def on_frame_change(scene, depsgraph=None):
+    if _busy or not scene.halfjoint.live:
+        return
+    try:
+        evaluate_current(scene)
+    except Exception as exc:  # a handler must not raise: Blender prints and carries on
+        status["error"] = f"evaluation failed: {exc}"
+        print(f"halfjoint: {status['error']}")
+
+
+@persistent
+def on_load(*_args):
+    invalidate_all()
+
+
+def register_handlers():
+    if on_frame_change not in bpy.app.handlers.frame_change_post:
+        bpy.app.handlers.frame_change_post.append(on_frame_change)
+    if on_load not in bpy.app.handlers.load_post:
+        bpy.app.handlers.load_post.append(on_load)
+
+
+def unregister_handlers():
+    if on_frame_change in bpy.app.handlers.frame_change_post:
+        bpy.app.handlers.frame_change_post.remove(on_frame_change)
+    if on_load in bpy.app.handlers.load_post:
+        bpy.app.handlers.load_post.remove(on_load)
+    invalidate_all()

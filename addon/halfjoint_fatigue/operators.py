@@ -1,0 +1,153 @@
+"""Operators under ``bpy.ops.halfjoint.*``: evaluate, bake (modal / background), switch action."""
+
+import bpy
+
+from . import bake, evaluation, native
+
+
+def _armature(context):
+    return evaluation.armature_of(context.scene)
+
+
+def _need_native(op) -> bool:
+    if native.load() is None:
+        op.report({"ERROR"}, native.error)
+        return False
+    return True
+
+
+class HALFJOINT_OT_evaluate(bpy.types.Operator):
+    """Evaluate fatigue at the current frame (computing forward from the cache)"""
+
+    bl_idname = "halfjoint.evaluate"
+    bl_label = "Evaluate Fatigue"
+
+    def execute(self, context):
+        if not _need_native(self):
+            return {"CANCELLED"}
+        try:
+            res = evaluation.evaluate_current(context.scene)
+        except (ValueError, RuntimeError) as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        if res is None:
+            self.report({"WARNING"}, evaluation.status["error"] or "frame before the start")
+        return {"FINISHED"}
+
+
+class HALFJOINT_OT_invalidate(bpy.types.Operator):
+    """Drop every cached frame (recompute from the start)"""
+
+    bl_idname = "halfjoint.invalidate"
+    bl_label = "Reset Fatigue Cache"
+
+    def execute(self, context):
+        evaluation.invalidate_all()
+        return {"FINISHED"}
+
+
+class HALFJOINT_OT_bake(bpy.types.Operator):
+    """Bake solved rotations into a new action and fatigue into keyed bone properties"""
+
+    bl_idname = "halfjoint.bake"
+    bl_label = "Bake Fatigue"
+    bl_options = {"REGISTER", "UNDO"}
+
+    frame_start: bpy.props.IntProperty(name="Start", default=-1, description="-1: scene start")
+    frame_end: bpy.props.IntProperty(name="End", default=-1, description="-1: scene end")
+    frames_per_tick: bpy.props.IntProperty(name="Frames per tick", default=10, min=1)
+
+    _job = None
+    _timer = None
+
+    def _make_job(self, context):
+        scene = context.scene
+        a = scene.frame_start if self.frame_start < 0 else self.frame_start
+        b = scene.frame_end if self.frame_end < 0 else self.frame_end
+        return bake.BakeJob(scene, _armature(context), a, b)
+
+    def execute(self, context):
+        # Background / scripted: synchronous, progress lines on stdout.
+        if not _need_native(self):
+            return {"CANCELLED"}
+        try:
+            job = self._make_job(context)
+            job.run(report=print)
+        except (ValueError, RuntimeError) as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"baked {len(job.frames)} frames into {job.action.name}")
+        return {"FINISHED"}
+
+    def invoke(self, context, event):
+        if bpy.app.background:
+            return self.execute(context)
+        if not _need_native(self):
+            return {"CANCELLED"}
+        try:
+            self._job = self._make_job(context)
+            self._job.start()
+        except (ValueError, RuntimeError) as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        wm = context.window_manager
+        wm.progress_begin(0, 100)
+        self._timer = wm.event_timer_add(0.001, window=context.window)
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def _end(self, context):
+        wm = context.window_manager
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        context.workspace.status_text_set(None)
+
+    def modal(self, context, event):
+        job = self._job
+        if event.type == "ESC":
+            job.cancel()
+            self._end(context)
+            self.report({"INFO"}, "bake cancelled; nothing changed")
+            return {"CANCELLED"}
+        if event.type != "TIMER":
+            return {"RUNNING_MODAL"}
+        try:
+            if job.step(self.frames_per_tick):
+                self._end(context)
+                job.finish()
+                self.report({"INFO"}, f"baked {len(job.frames)} frames into {job.action.name}")
+                return {"FINISHED"}
+        except Exception as exc:
+            job.cancel()
+            self._end(context)
+            self.report({"ERROR"}, f"bake failed, nothing changed: {exc}")
+            return {"CANCELLED"}
+        context.window_manager.progress_update(int(100 * job.progress))
+        context.workspace.status_text_set(
+            f"Halfjoint bake: {job.next_index}/{len(job.frames)} frames (Esc cancels)"
+        )
+        return {"RUNNING_MODAL"}
+
+
+class HALFJOINT_OT_use_original_action(bpy.types.Operator):
+    """Switch the armature back to the action the bake started from"""
+
+    bl_idname = "halfjoint.use_original_action"
+    bl_label = "Use Original Action"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        obj = _armature(context)
+        if obj is None:
+            return {"CANCELLED"}
+        bake.switch_action(obj, use_baked=False)
+        evaluation.invalidate_all()
+        return {"FINISHED"}
+
+
+CLASSES = (
+    HALFJOINT_OT_evaluate,
+    HALFJOINT_OT_invalidate,
+    HALFJOINT_OT_bake,
+    HALFJOINT_OT_use_original_action,
+)

@@ -1,0 +1,137 @@
+"""Settings: ``scene.halfjoint``, ``pose_bone.halfjoint`` and ``object.halfjoint``.
+
+Any change invalidates the evaluation cache (fatigue depends on the whole history).
+"""
+
+import math
+
+import bpy
+from bpy.props import (
+    BoolProperty,
+    EnumProperty,
+    FloatProperty,
+    IntProperty,
+    PointerProperty,
+    StringProperty,
+)
+
+
+def _invalidate(self, context):
+    from . import evaluation
+
+    evaluation.invalidate_all()
+
+
+def _is_armature(self, obj):
+    return obj.type == "ARMATURE"
+
+
+class HALFJOINT_PG_scene(bpy.types.PropertyGroup):
+    armature: PointerProperty(
+        name="Armature", type=bpy.types.Object, poll=_is_armature, update=_invalidate
+    )
+    live: BoolProperty(
+        name="Live evaluation",
+        description="Evaluate fatigue on every frame change",
+        default=False,
+        update=_invalidate,
+    )
+    body_mass: FloatProperty(
+        name="Body mass", default=75.0, min=1.0, soft_max=200.0, unit="MASS", update=_invalidate
+    )
+    sex: EnumProperty(
+        name="Sex",
+        items=[("male", "Male", ""), ("female", "Female", "")],
+        default="male",
+        update=_invalidate,
+    )
+    percentile: FloatProperty(
+        name="Strength percentile", default=50.0, min=1.0, max=99.0, update=_invalidate
+    )
+    strength_multiplier: FloatProperty(
+        name="Strength multiplier", default=1.0, min=0.05, soft_max=3.0, update=_invalidate
+    )
+    time_scale: FloatProperty(
+        name="Time scale",
+        description="Simulated seconds per animation second (MODEL.md 4)",
+        default=1.0,
+        min=1e-3,
+        soft_max=100.0,
+        update=_invalidate,
+    )
+    factors: EnumProperty(
+        name="Factors",
+        items=[
+            ("continuous", "Continuous", "Ramps for the fatigue and recovery factors"),
+            ("paper_literal", "Paper literal", "The printed formulas"),
+        ],
+        default="continuous",
+        update=_invalidate,
+    )
+    integrator: EnumProperty(
+        name="Integrator",
+        items=[("exact", "Exact", ""), ("paper_euler", "Paper Euler", "")],
+        default="exact",
+        update=_invalidate,
+    )
+    w_rest: FloatProperty(name="Window at rest (s)", default=120.0, min=0.1, update=_invalidate)
+    w_load: FloatProperty(name="Window under load (s)", default=10.0, min=0.1, update=_invalidate)
+    guards: BoolProperty(name="Fatigue guards", default=True, update=_invalidate)
+    comfort: BoolProperty(name="Comfort", default=True, update=_invalidate)
+    f_guard: FloatProperty(name="Guard threshold", default=0.6, min=0.0, max=1.0, update=_invalidate)
+    beta: FloatProperty(name="Guard gain", default=0.05, min=0.0, update=_invalidate)
+    comfort_k: FloatProperty(name="Comfort fatigue weight", default=4.0, min=0.0, update=_invalidate)
+    v_max: FloatProperty(
+        name="Max joint speed",
+        default=math.pi,
+        min=0.01,
+        subtype="ANGLE",
+        description="Per dof, per second of animation time",
+        update=_invalidate,
+    )
+    bake_torque: BoolProperty(name="Bake torque", default=False)
+    bake_strength: BoolProperty(name="Bake strength", default=False)
+    bake_normalized_torque: BoolProperty(name="Bake normalized torque", default=False)
+    bake_pose: BoolProperty(
+        name="Bake pose", description="Write solved rotations to a new action", default=True
+    )
+
+
+class HALFJOINT_PG_bone(bpy.types.PropertyGroup):
+    enabled: BoolProperty(
+        name="Dofs", description="Model this bone's rotation", default=True, update=_invalidate
+    )
+    mass_override: BoolProperty(name="Own mass", default=False, update=_invalidate)
+    mass: FloatProperty(name="Mass", default=0.0, min=0.0, unit="MASS", update=_invalidate)
+    com: FloatProperty(name="Centre of mass", default=0.5, min=0.0, max=1.0, update=_invalidate)
+    support: BoolProperty(name="Support", description="Rests on the ground", update=_invalidate)
+    strength_actions: StringProperty(
+        name="Strength actions",
+        description="Overrides, e.g. 'X+=elbow_flexion X-=elbow_extension'",
+        update=_invalidate,
+    )
+
+
+class HALFJOINT_PG_object(bpy.types.PropertyGroup):
+    load_kg: FloatProperty(
+        name="Load mass", default=0.0, min=0.0, unit="MASS", update=_invalidate,
+        description="Mass held by the bone this object is parented to",
+    )
+    goal_bone: StringProperty(name="Goal bone", description="Bone whose tail reaches this object", update=_invalidate)
+    goal_priority: IntProperty(name="Goal priority", default=1, min=0, update=_invalidate)
+    goal_weight: FloatProperty(name="Goal weight", default=1.0, min=0.0, update=_invalidate)
+
+
+CLASSES = (HALFJOINT_PG_scene, HALFJOINT_PG_bone, HALFJOINT_PG_object)
+
+
+def register_props():
+    bpy.types.Scene.halfjoint = PointerProperty(type=HALFJOINT_PG_scene)
+    bpy.types.PoseBone.halfjoint = PointerProperty(type=HALFJOINT_PG_bone)
+    bpy.types.Object.halfjoint = PointerProperty(type=HALFJOINT_PG_object)
+
+
+def unregister_props():
+    del bpy.types.Object.halfjoint
+    del bpy.types.PoseBone.halfjoint
+    del bpy.types.Scene.halfjoint

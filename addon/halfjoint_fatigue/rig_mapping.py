@@ -1,0 +1,297 @@
+"""The one module that reads armatures: rest bones, dofs, limits, masses, loads, goals.
+
+Blender applies a pose bone's rotation in the bone's rest frame (``bone.matrix_local``,
+Y along the bone), so the dof axes in armature rest space are the columns of that frame,
+outermost first (core/euler.py). Quaternion and axis-angle bones become three dofs in
+Euler order XYZ; pose_writer converts back to their own mode.
+"""
+
+import math
+
+import numpy as np
+from mathutils import Euler, Matrix, Vector
+
+from .core import anthropometry, euler, strength_map
+from .core.rig_model import LoadSpec, ModelBone, RigModel, TaskSpec
+
+UNLIMITED = (-2.0 * math.pi, 2.0 * math.pi)
+G = 9.81
+
+
+def armature_scale(obj, scene) -> float:
+    """Metres per armature-space unit: object scale times the scene's unit scale."""
+    s = obj.matrix_world.to_scale()
+    unit = scene.unit_settings.scale_length if scene.unit_settings.system != "NONE" else 1.0
+    return float((abs(s.x) * abs(s.y) * abs(s.z)) ** (1.0 / 3.0)) * float(unit or 1.0)
+
+
+def gravity(obj) -> tuple:
+    """World gravity (0, 0, -9.81) expressed in the armature's (rotated) frame."""
+    rot = obj.matrix_world.to_quaternion()
+    g = rot.inverted() @ Vector((0.0, 0.0, -G))
+    return (g.x, g.y, g.z)
+
+
+def _ordered_bones(arm):
+    """Bones parents first (the core needs every parent before its children)."""
+    out = []
+
+    def visit(b):
+        out.append(b)
+        for c in b.children:
+            visit(c)
+
+    for b in arm.bones:
+        if b.parent is None:
+            visit(b)
+    return out
+
+
+def _limits(pbone, letters):
+    lim_con = None
+    for c in pbone.constraints:
+        if c.type == "LIMIT_ROTATION" and not c.mute and c.owner_space == "LOCAL":
+            lim_con = c
+            break
+    out = []
+    for a in letters:
+        ax = a.lower()
+        if lim_con is not None and getattr(lim_con, f"use_limit_{ax}"):
+            out.append((getattr(lim_con, f"min_{ax}"), getattr(lim_con, f"max_{ax}")))
+        elif getattr(pbone, f"use_ik_limit_{ax}"):
+            out.append((getattr(pbone, f"ik_min_{ax}"), getattr(pbone, f"ik_max_{ax}")))
+        else:
+            out.append(UNLIMITED)
+    return out
+
+
+def _axis_letters(pbone) -> list:
+    order = pbone.rotation_mode
+    if order in ("QUATERNION", "AXIS_ANGLE"):
+        order = euler.QUATERNION_ORDER
+    return euler.unlocked_axes(order, tuple(pbone.lock_rotation))
+
+
+def _bone_props(pbone):
+    return getattr(pbone, "halfjoint", None)
+
+
+def _parse_actions(text: str) -> dict:
+    """Per-bone override "X+=elbow_flexion X-=elbow_extension" -> {("X", "+"): action}."""
+    out = {}
+    for item in text.replace(",", " ").split():
+        if "=" in item:
+            k, v = item.split("=", 1)
+            if len(k) == 2 and k[0].upper() in "XYZ" and k[1] in "+-":
+                out[(k[0].upper(), k[1])] = v.strip()
+    return out
+
+
+def read_rig(obj, scene, body_mass=75.0, sex="male") -> RigModel:
+    """Rest model of armature object ``obj`` (at the current frame for load positions)."""
+    if obj is None or obj.type != "ARMATURE":
+        raise ValueError(f"{getattr(obj, 'name', obj)!r} is not an armature")
+    arm = obj.data
+    s = armature_scale(obj, scene)
+    bones = _ordered_bones(arm)
+    index = {b.name: i for i, b in enumerate(bones)}
+    mass_in = [
+        anthropometry.BoneIn(
+            b.name,
+            index[b.parent.name] if b.parent else -1,
+            tuple(s * v for v in b.head_local),
+            tuple(s * v for v in b.tail_local),
+        )
+        for b in bones
+    ]
+    masses = anthropometry.map_masses(mass_in, body_mass, sex)
+    model_bones = []
+    for b, bi, bm in zip(bones, mass_in, masses.bones, strict=True):
+        pb = obj.pose.bones[b.name]
+        props = _bone_props(pb)
+        letters = _axis_letters(pb) if (props is None or props.enabled) else []
+        frame = b.matrix_local.to_3x3()
+        axes = [tuple(frame.col[euler.AXIS_INDEX[a]].normalized()) for a in letters]
+        mass, com, note = bm.mass, bm.com, bm.note
+        if props is not None and props.mass_override:
+            mass, com, note = props.mass, props.com, "set by user"
+        override = _parse_actions(props.strength_actions) if props is not None else {}
+        actions = []
+        for a in letters:
+            plus, minus = strength_map.half_joint_actions(bm.joint, a)
+            actions.append((override.get((a, "+"), plus), override.get((a, "-"), minus)))
+        model_bones.append(
+            ModelBone(
+                name=b.name,
+                parent=bi.parent,
+                head=bi.head,
+                tail=bi.tail,
+                rotation_mode=pb.rotation_mode,
+                axis_labels=letters,
+                axes=axes,
+                limits=_limits(pb, letters),
+                mass=mass,
+                com=com,
+                segment=bm.segment,
+                role=bm.role,
+                joint=bm.joint,
+                actions=actions,
+                mass_note=note,
+            )
+        )
+    rig = RigModel(
+        armature=obj.name,
+        scale=s,
+        bones=model_bones,
+        unmapped=[n for n in masses.unmapped if not _user_mass(obj, n)],
+        missing_segments=masses.missing_segments,
+        body_mass=body_mass,
+    )
+    rig.loads = _loads(obj, scene, index, s)
+    rig.supports = _supports(obj, bones, s)
+    rig.tasks = _tasks(obj, scene, index, s)
+    return rig
+
+
+def _user_mass(obj, name) -> bool:
+    props = _bone_props(obj.pose.bones[name])
+    return props is not None and props.mass_override
+
+
+def _rest_point(obj, bone_name, p_arm: Vector) -> Vector:
+    """A point given in the current pose (armature space) carried back to the bone's rest."""
+    pb = obj.pose.bones[bone_name]
+    return obj.data.bones[bone_name].matrix_local @ (pb.matrix.inverted() @ p_arm)
+
+
+def load_mass(ob) -> float:
+    props = getattr(ob, "halfjoint", None)
+    if props is not None and props.load_kg > 0.0:
+        return float(props.load_kg)
+    return float(ob.get("halfjoint_load_kg", 0.0) or 0.0)
+
+
+def _loads(obj, scene, index, s):
+    out = []
+    inv = obj.matrix_world.inverted()
+    for ob in scene.objects:
+        if ob.parent is not obj or ob.parent_type != "BONE" or ob.parent_bone not in index:
+            continue
+        m = load_mass(ob)
+        if m <= 0.0:
+            continue
+        p = _rest_point(obj, ob.parent_bone, inv @ ob.matrix_world.translation)
+        out.append(LoadSpec(ob.name, index[ob.parent_bone], tuple(s * v for v in p), m))
+    return out
+
+
+def _supports(obj, bones, s):
+    out = []
+    for i, b in enumerate(bones):
+        pb = obj.pose.bones[b.name]
+        props = _bone_props(pb)
+        if (props is not None and props.support) or pb.get("halfjoint_support"):
+            mid = (b.head_local + b.tail_local) / 2.0
+            out.append((i, tuple(s * v for v in mid)))
+    return out
+
+
+def _tasks(obj, scene, index, s):
+    out = []
+    for pb in obj.pose.bones:
+        for c in pb.constraints:
+            if c.type != "IK" or c.target is None:
+                continue
+            b = obj.data.bones[pb.name]
+            p = b.tail_local if c.use_tail else b.head_local
+            out.append(
+                TaskSpec(
+                    name=f"{pb.name}:{c.name}",
+                    bone=index[pb.name],
+                    rest_point=tuple(s * v for v in p),
+                    priority=1,
+                    weight=float(c.weight),
+                    target_object=c.target.name,
+                    target_bone=c.subtarget if c.target.type == "ARMATURE" else "",
+                    source="ik",
+                    constraint=c.name,
+                )
+            )
+    for ob in scene.objects:
+        props = getattr(ob, "halfjoint", None)
+        bone = (props.goal_bone if props is not None else "") or ob.get("halfjoint_goal_bone", "")
+        if not bone or bone not in index:
+            continue
+        b = obj.data.bones[bone]
+        prio = props.goal_priority if props is not None else int(ob.get("halfjoint_priority", 1))
+        out.append(
+            TaskSpec(
+                name=f"{bone}:{ob.name}",
+                bone=index[bone],
+                rest_point=tuple(s * v for v in b.tail_local),
+                priority=int(prio),
+                weight=float(props.goal_weight if props is not None else 1.0),
+                target_object=ob.name,
+            )
+        )
+    return out
+
+
+def read_targets(obj, scene, rig: RigModel) -> list:
+    """Task targets at the current frame, model frame (armature space, metres)."""
+    inv = obj.matrix_world.inverted()
+    out = []
+    for t in rig.tasks:
+        ob = scene.objects.get(t.target_object)
+        if ob is None:
+            out.append(None)
+            continue
+        if t.target_bone and ob.type == "ARMATURE" and t.target_bone in ob.pose.bones:
+            w = ob.matrix_world @ ob.pose.bones[t.target_bone].head
+        else:
+            w = ob.matrix_world.translation
+        p = inv @ w
+        out.append(tuple(rig.scale * v for v in p))
+    return out
+
+
+def read_pose(obj, rig: RigModel, previous=None) -> np.ndarray:
+    """Current pose bone rotations as model angles (n_dofs,), radians."""
+    q = np.zeros(rig.n_dofs)
+    d = 0
+    for i, b in enumerate(rig.bones):
+        if not b.axis_labels:
+            continue
+        pb = obj.pose.bones[b.name]
+        if b.rotation_mode in ("QUATERNION", "AXIS_ANGLE"):
+            if b.rotation_mode == "QUATERNION":
+                quat = pb.rotation_quaternion.normalized()
+            else:
+                w = pb.rotation_axis_angle
+                axis = Vector(w[1:])
+                axis = axis.normalized() if axis.length > 0.0 else Vector((0.0, 1.0, 0.0))
+                quat = Matrix.Rotation(w[0], 3, axis).to_quaternion()
+            ref = None
+            if previous is not None:
+                ref = Euler(_bone_xyz(previous, rig, i), euler.QUATERNION_ORDER)
+            e = quat.to_euler(euler.QUATERNION_ORDER, ref) if ref else quat.to_euler("XYZ")
+        else:
+            e = pb.rotation_euler
+        for a in b.axis_labels:
+            q[d] = e[euler.AXIS_INDEX[a]]
+            d += 1
+    return q
+
+
+def _bone_xyz(q, rig, bone_index):
+    vals = [0.0, 0.0, 0.0]
+    d = sum(len(b.axis_labels) for b in rig.bones[:bone_index])
+    for a in rig.bones[bone_index].axis_labels:
+        vals[euler.AXIS_INDEX[a]] = q[d]
+        d += 1
+    return vals
+
+
+def ik_constraints(obj, rig: RigModel) -> list:
+    """(pose bone, constraint name) of the IK constraints that became tasks."""
+    return [(rig.bones[t.bone].name, t.constraint) for t in rig.tasks if t.source == "ik"]
