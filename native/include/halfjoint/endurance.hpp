@@ -1,0 +1,62 @@
+#pragma once
+// Maximum holding time (endurance) curves: how long a static hold at normalized torque T
+// (fraction of strength) can last. The paper's eq. (1) (Manenica 1986) is the default;
+// the others are the alternatives of MODEL.md section 7 (shared/data/endurance.md).
+// Every function returns seconds.
+#include <string>
+
+namespace halfjoint {
+
+enum class EnduranceCurveKind {
+  Manenica,                  // paper eq. (1), MODEL.md 4.2
+  Rohmert,                   // Rohmert 1960 polynomial
+  RohmertConsumedEndurance,  // Rohmert, the form used by Consumed Endurance (CHI 2014)
+  FreyLaw,                   // Frey-Law & Avin 2010 power model, per body region
+};
+
+// Body regions of the Frey-Law & Avin 2010 power model (Table 2).
+enum class BodyRegion { General, Ankle, Trunk, Elbow, Hand, Knee, Shoulder };
+
+struct EnduranceCurve {
+  EnduranceCurveKind kind = EnduranceCurveKind::Manenica;
+  BodyRegion region = BodyRegion::General;  // used by FreyLaw only
+};
+
+// Frey-Law & Avin 2010 power model ET = b0 * T^b1 seconds.
+struct PowerModelCoefficients {
+  double b0;
+  double b1;
+};
+
+// MODEL.md 4.2, eq. (1) with T in percent: 60 * exp(2.70 - 0.0448 * 100 T). Defined for
+// every T (never clamped): mht(0) = 892.8 s, mht(1) = 10.12 s.
+double manenica_max_holding_time(double T);
+
+// The raw alternative curves, valid only on their stated ranges (see max_holding_time).
+double rohmert_max_holding_time(double T);     // -1.5 + 2.1/T - 0.6/T^2 + 0.1/T^3 min
+double rohmert_ce_max_holding_time(double T);  // 1236.5 / (100 T - 15)^0.618 - 72.5 s
+double frey_law_max_holding_time(double T, BodyRegion region);  // b0 * T^b1 s
+PowerModelCoefficients frey_law_coefficients(BodyRegion region);
+
+// Range of T on which max_holding_time evaluates a curve; outside it the curve is
+// evaluated at the nearest end. Manenica: the whole line (no clamping).
+struct EnduranceValidity {
+  double lower;
+  double upper;
+};
+EnduranceValidity endurance_validity(EnduranceCurveKind kind);
+
+// The curve evaluated at T clamped to endurance_validity(kind): finite and positive for
+// every finite T >= 0. Throws Error if T is not finite or negative.
+double max_holding_time(const EnduranceCurve& curve, double T);
+
+// Names used by the Python module and the add-on: "manenica", "rohmert", "rohmert_ce",
+// "frey_law"; regions "general", "ankle", "trunk", "elbow", "hand" (alias "grip"), "knee",
+// "shoulder". Unknown names throw Error listing the accepted ones.
+EnduranceCurveKind parse_endurance_curve_kind(const std::string& name);
+BodyRegion parse_body_region(const std::string& name);
+EnduranceCurve parse_endurance_curve(const std::string& curve, const std::string& region);
+std::string to_string(EnduranceCurveKind kind);
+std::string to_string(BodyRegion region);
+
+}  // namespace halfjoint

@@ -1,0 +1,452 @@
+// The half-joint fatigue update, MODEL.md section 4 (paper eq. 1-4), and the vectorized
+// bank for the per-frame loop.
+#include "halfjoint/fatigue.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "halfjoint/errors.hpp"
+#include "halfjoint/strength_decrement.hpp"
+
+namespace halfjoint {
+
+namespace {
+
+std::string indexed(const char* what, std::size_t i) {
+  return std::string(what) + "[" + std::to_string(i) + "]";
+}
+
+void require_positive_finite(double value, const std::string& what) {
+  if (!std::isfinite(value) || value <= 0.0) {
+    throw Error(what + " must be positive and finite, got " + std::to_string(value));
+  }
+}
+
+void require_torque(double tau, const std::string& what) {
+  require_finite(tau, what);
+  if (tau < 0.0) {
+    throw Error(what + " must be >= 0 (muscle torque of a half-joint), got " + std::to_string(tau));
+  }
+}
+
+void require_fatigue_level(double f, const std::string& what) {
+  if (!std::isfinite(f) || f < 0.0 || f > 1.0) {
+    throw Error(what + " must be in [0, 1], got " + std::to_string(f));
+  }
+}
+
+// 4.1 with the strength of section 3: T = tau / (st0 S(f)), checked so that a huge torque
+// over a tiny strength cannot put an infinity into the history.
+double checked_normalized_torque(double tau, double st0, double f, const std::string& what) {
+  const double T = normalized_torque(tau, st0 * strength_decrement(f));
+  if (!std::isfinite(T)) {
+    throw Error("normalized torque of " + what +
+                " overflows (torque / strength = " + std::to_string(T) + ")");
+  }
+  return T;
+}
+
+// Stores one result at index i of every wanted output array.
+inline void write_result(const FatigueOutputs& out, std::size_t i, const FatigueStepResult& r) {
+  if (out.strength) out.strength[i] = r.strength;
+  if (out.normalized_torque) out.normalized_torque[i] = r.normalized_torque;
+  if (out.mht) out.mht[i] = r.mht;
+  if (out.fatigue_factor) out.fatigue_factor[i] = r.fatigue_factor;
+  if (out.recovery_factor) out.recovery_factor[i] = r.recovery_factor;
+  if (out.mean_normalized_torque) out.mean_normalized_torque[i] = r.mean_normalized_torque;
+  if (out.window) out.window[i] = r.window;
+  if (out.mdr) out.mdr[i] = r.mdr;
+  if (out.fatigue) out.fatigue[i] = r.fatigue;
+  if (out.overloaded) out.overloaded[i] = r.overloaded;
+  if (out.exhausted) out.exhausted[i] = r.exhausted;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+// Names
+// ---------------------------------------------------------------------------------------
+
+FactorMode parse_factor_mode(const std::string& name) {
+  if (name == "continuous") return FactorMode::Continuous;
+  if (name == "paper_literal") return FactorMode::PaperLiteral;
+  throw Error("factors: unknown mode '" + name + "' (expected 'continuous' or 'paper_literal')");
+}
+
+Integrator parse_integrator(const std::string& name) {
+  if (name == "exact") return Integrator::Exact;
+  if (name == "paper_euler") return Integrator::PaperEuler;
+  throw Error("integrator: unknown integrator '" + name + "' (expected 'exact' or 'paper_euler')");
+}
+
+FatigueModelKind parse_fatigue_model(const std::string& name) {
+  if (name == "paper") return FatigueModelKind::Paper;
+  if (name == "three_compartment") return FatigueModelKind::ThreeCompartment;
+  throw Error("model: unknown fatigue model '" + name +
+              "' (expected 'paper' or 'three_compartment')");
+}
+
+std::string to_string(FactorMode mode) {
+  return mode == FactorMode::Continuous ? "continuous" : "paper_literal";
+}
+std::string to_string(Integrator integrator) {
+  return integrator == Integrator::Exact ? "exact" : "paper_euler";
+}
+std::string to_string(FatigueModelKind model) {
+  return model == FatigueModelKind::Paper ? "paper" : "three_compartment";
+}
+
+// ---------------------------------------------------------------------------------------
+// Formulas
+// ---------------------------------------------------------------------------------------
+
+// MODEL.md 4.3. The printed 6.6 T on [0.15, 0.30] jumps 0 -> 0.99 -> 1.98 -> 1; the
+// continuous default reads it as the ramp it was meant to be.
+double fatigue_factor(double T, FactorMode mode) {
+  if (mode == FactorMode::Continuous) {
+    return std::clamp((T - kFatigueOnset) / (kFatigueFull - kFatigueOnset), 0.0, 1.0);
+  }
+  if (T < kFatigueOnset) return 0.0;
+  if (T <= kFatigueFull) return kPaperFactorSlope * T;
+  return 1.0;
+}
+
+// MODEL.md 4.4. Recovery only for small loads; the printed 1 - 6.6 T ends at 0.01, not 0.
+double recovery_factor(double T, FactorMode mode) {
+  if (mode == FactorMode::Continuous) return std::clamp(1.0 - T / kRecoveryEnd, 0.0, 1.0);
+  return T <= kRecoveryEnd ? 1.0 - kPaperFactorSlope * T : 0.0;
+}
+
+// MODEL.md 4.5: wide window at rest (long memory for the recovery), narrow under load.
+double averaging_window(double T, double w_rest, double w_load) {
+  return w_rest + (w_load - w_rest) * std::clamp(T / kFatigueOnset, 0.0, 1.0);
+}
+
+// MODEL.md 4.7.
+double update_fatigue_level(double f, double dt, double Ff, double Rf, double mht, double mht_mean,
+                            Integrator integrator) {
+  if (integrator == Integrator::Exact) {
+    // dt/mht is the share of the endurance used, dt/mdr the share of the recovery done:
+    // f - dt RF f / mdr = f - dt RF / mht(Tbar), so a full rest clears f in exactly mdr.
+    if (Ff > 0.0) {
+      f += dt * Ff / mht;
+    } else if (Rf > 0.0) {
+      f -= dt * Rf / mht_mean;
+    }
+  } else {
+    // Printed eq.: f + dt Ff / mht - dt RF / mdr with mdr = mht(Tbar) f; the recovery term
+    // is 0 when f = 0 (nothing to recover), so there is no 0/0.
+    const double mdr = minimum_duration_of_recovery(mht_mean, f);
+    const double recovery = (f > 0.0 && Rf > 0.0) ? dt * Rf / mdr : 0.0;
+    f += dt * Ff / mht - recovery;
+  }
+  return std::clamp(f, 0.0, 1.0);
+}
+
+void FatigueParams::validate() const {
+  require_positive_finite(w_rest, "w_rest");
+  require_positive_finite(w_load, "w_load");
+  if (!std::isfinite(bin_width) || bin_width <= 0.0 || bin_width > kMaxBinWidth) {
+    throw Error("bin_width must be in (0, 0.05] s, got " + std::to_string(bin_width));
+  }
+  if (model == FatigueModelKind::ThreeCompartment) three_compartment.validate();
+}
+
+// ---------------------------------------------------------------------------------------
+// Floating average: ring buffer of the cumulative integral on a uniform grid
+// ---------------------------------------------------------------------------------------
+
+namespace detail {
+
+namespace {
+
+// Ring slot of grid sample k (k_last - k < capacity guaranteed by history_capacity).
+inline std::size_t slot_of(const HistoryCursor& c, std::int64_t k, std::size_t capacity) {
+  std::int64_t s = c.head - (c.k_last - k);
+  if (s < 0) s += static_cast<std::int64_t>(capacity);
+  return static_cast<std::size_t>(s);
+}
+
+}  // namespace
+
+std::size_t history_capacity(double max_window, double bin_width) {
+  // now - W falls at most max_window / h + 1 grid samples back; +2 for round-off.
+  return static_cast<std::size_t>(std::ceil(max_window / bin_width)) + 3;
+}
+
+void history_append(HistoryCursor& c, double* ring, std::size_t capacity, double bin_width,
+                    double T, double dt) {
+  const double t0 = c.t_now;
+  const double I0 = c.I_now;
+  const double t1 = t0 + dt;
+  const auto k_end = static_cast<std::int64_t>(std::floor(t1 / bin_width));
+  std::int64_t k = c.k_last + 1;
+  if (k_end - c.k_last > static_cast<std::int64_t>(capacity)) {
+    // A step longer than the whole ring: only the last `capacity` samples survive.
+    const std::int64_t skip = k_end - static_cast<std::int64_t>(capacity) + 1 - k;
+    c.head = (c.head + skip) % static_cast<std::int64_t>(capacity);
+    k += skip;
+  }
+  const auto cap = static_cast<std::int64_t>(capacity);
+  for (; k <= k_end; ++k) {
+    if (++c.head == cap) c.head = 0;
+    // T is constant over the step, so I is linear in it: exact at every grid point.
+    ring[c.head] = I0 + T * (static_cast<double>(k) * bin_width - t0);
+  }
+  c.k_last = std::max(c.k_last, k_end);
+  c.t_step = t0;
+  c.I_step = I0;
+  c.t_now = t1;
+  c.I_now = I0 + T * dt;
+}
+
+double history_mean(const HistoryCursor& c, const double* ring, std::size_t capacity,
+                    double bin_width, double W) {
+  if (c.t_now <= 0.0) return 0.0;
+  // MODEL.md 4.5: only history that exists counts.
+  if (W >= c.t_now) return c.I_now / c.t_now;
+  const double s = c.t_now - W;
+  // Knots bracketing s: the latest step (exact, T constant on it), else grid samples or
+  // the grid sample before the latest step start.
+  double tl, Il, tr, Ir;
+  if (s >= c.t_step) {
+    return (c.I_now - c.I_step) / (c.t_now - c.t_step);
+  }
+  std::int64_t k = static_cast<std::int64_t>(std::floor(s / bin_width));
+  k = std::min(k, c.k_last);
+  tl = static_cast<double>(k) * bin_width;
+  Il = ring[slot_of(c, k, capacity)];
+  const double t_next = static_cast<double>(k + 1) * bin_width;
+  if (k + 1 <= c.k_last && t_next <= c.t_step) {
+    tr = t_next;
+    Ir = ring[slot_of(c, k + 1, capacity)];
+  } else {
+    tr = c.t_step;
+    Ir = c.I_step;
+  }
+  const double I_s = Il + (Ir - Il) * ((s - tl) / (tr - tl));
+  return (c.I_now - I_s) / W;
+}
+
+}  // namespace detail
+
+FloatingAverage::FloatingAverage(double max_window, double bin_width)
+    : max_window_(max_window), bin_width_(bin_width) {
+  require_positive_finite(max_window, "max_window");
+  if (!std::isfinite(bin_width) || bin_width <= 0.0 || bin_width > kMaxBinWidth) {
+    throw Error("bin_width must be in (0, 0.05] s, got " + std::to_string(bin_width));
+  }
+  ring_.assign(detail::history_capacity(max_window, bin_width), 0.0);
+}
+
+void FloatingAverage::append(double T, double dt) {
+  require_finite(T, "T");
+  require_positive_finite(dt, "dt");
+  detail::history_append(cursor_, ring_.data(), ring_.size(), bin_width_, T, dt);
+}
+
+double FloatingAverage::mean(double window) const {
+  require_positive_finite(window, "window");
+  if (window > max_window_) {
+    throw Error("window must be <= max_window (" + std::to_string(max_window_) + " s), got " +
+                std::to_string(window));
+  }
+  return detail::history_mean(cursor_, ring_.data(), ring_.size(), bin_width_, window);
+}
+
+// ---------------------------------------------------------------------------------------
+// FatigueBank
+// ---------------------------------------------------------------------------------------
+
+FatigueBank::FatigueBank(std::size_t n, const FatigueParams& params)
+    : FatigueBank(std::vector<FatigueParams>(n, params)) {}
+
+FatigueBank::FatigueBank(std::vector<FatigueParams> params) : params_(std::move(params)) {
+  const std::size_t n = params_.size();
+  layout_.resize(n);
+  std::size_t offset = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    params_[i].validate();
+    const double max_window = std::max(params_[i].w_rest, params_[i].w_load);
+    layout_[i] = {offset, detail::history_capacity(max_window, params_[i].bin_width)};
+    offset += layout_[i].capacity;
+  }
+  state_.ring.assign(offset, 0.0);
+  reset();
+}
+
+const FatigueParams& FatigueBank::params(std::size_t i) const {
+  check_index(i, "params");
+  return params_[i];
+}
+
+void FatigueBank::check_index(std::size_t i, const char* what) const {
+  if (i >= size()) {
+    throw Error(std::string(what) + ": half-joint index " + std::to_string(i) +
+                " out of range (bank of " + std::to_string(size()) + ")");
+  }
+}
+
+void FatigueBank::reset() {
+  const std::size_t n = size();
+  state_.fatigue.assign(n, 0.0);
+  state_.MA.assign(n, 0.0);
+  state_.MF.assign(n, 0.0);
+  state_.MR.assign(n, 1.0);
+  state_.history.assign(n, detail::HistoryCursor{});
+  // Grid sample k = 0 at t = 0 holds I = 0: the ring must start from zeros.
+  std::fill(state_.ring.begin(), state_.ring.end(), 0.0);
+}
+
+void FatigueBank::set_fatigue(std::size_t i, double fatigue) {
+  check_index(i, "set_fatigue");
+  require_fatigue_level(fatigue, "fatigue");
+  state_.fatigue[i] = fatigue;
+  const ThreeCompartmentState s = three_compartment_state_at_rest(fatigue);
+  state_.MA[i] = s.MA;
+  state_.MF[i] = s.MF;
+  state_.MR[i] = s.MR;
+}
+
+void FatigueBank::set_fatigue(const std::vector<double>& fatigue) {
+  if (fatigue.size() != size()) {
+    throw Error("fatigue has " + std::to_string(fatigue.size()) + " values but the bank has " +
+                std::to_string(size()) + " half-joints");
+  }
+  for (std::size_t i = 0; i < size(); ++i) require_fatigue_level(fatigue[i], indexed("fatigue", i));
+  for (std::size_t i = 0; i < size(); ++i) set_fatigue(i, fatigue[i]);
+}
+
+double FatigueBank::fatigue(std::size_t i) const {
+  check_index(i, "fatigue");
+  return state_.fatigue[i];
+}
+
+double FatigueBank::history_length(std::size_t i) const {
+  check_index(i, "history_length");
+  return state_.history[i].t_now;
+}
+
+void FatigueBank::restore(const State& s) {
+  const std::size_t n = size();
+  if (s.fatigue.size() != n || s.MA.size() != n || s.MF.size() != n || s.MR.size() != n ||
+      s.history.size() != n || s.ring.size() != state_.ring.size()) {
+    throw Error("restore: the saved state does not match this bank (" + std::to_string(n) +
+                " half-joints, " + std::to_string(state_.ring.size()) + " history samples)");
+  }
+  state_ = s;
+}
+
+// One half-joint, one step: MODEL.md 4.1-4.8 (or the section 7 three-compartment model).
+// Inputs are already checked.
+FatigueStepResult FatigueBank::advance(std::size_t i, double tau, double st0, double dt) {
+  const FatigueParams& p = params_[i];
+  const Layout& L = layout_[i];
+  const double f0 = state_.fatigue[i];
+  FatigueStepResult r;
+  r.torque = tau;
+  r.max_strength = st0;
+  r.strength = st0 * strength_decrement(f0);                 // section 3, f at the step start
+  r.normalized_torque = normalized_torque(tau, r.strength);  // 4.1
+  const double T = r.normalized_torque;
+  r.mht = max_holding_time(p.curve, T);                // 4.2
+  r.fatigue_factor = fatigue_factor(T, p.factors);     // 4.3
+  r.recovery_factor = recovery_factor(T, p.factors);   // 4.4
+  r.window = averaging_window(T, p.w_rest, p.w_load);  // 4.5, window of the current T
+  double* ring = state_.ring.data() + L.ring_offset;
+  detail::HistoryCursor& h = state_.history[i];
+  // The current step belongs to the average: append first, then take the mean.
+  detail::history_append(h, ring, L.capacity, p.bin_width, T, dt);
+  r.mean_normalized_torque = detail::history_mean(h, ring, L.capacity, p.bin_width, r.window);
+  // Tbar is a mean of T >= 0; max() only removes round-off below zero.
+  const double mht_mean = max_holding_time(p.curve, std::max(r.mean_normalized_torque, 0.0));
+  r.mdr = minimum_duration_of_recovery(mht_mean, f0);  // 4.6
+  if (p.model == FatigueModelKind::Paper) {
+    r.fatigue = update_fatigue_level(f0, dt, r.fatigue_factor, r.recovery_factor, r.mht, mht_mean,
+                                     p.integrator);  // 4.7
+  } else {
+    // Section 7: the target load of the three-compartment model is the normalized torque.
+    ThreeCompartmentState s{state_.MA[i], state_.MF[i], state_.MR[i]};
+    advance_three_compartment(s, T, dt, p.three_compartment);
+    state_.MA[i] = s.MA;
+    state_.MF[i] = s.MF;
+    state_.MR[i] = s.MR;
+    r.fatigue = three_compartment_fatigue_level(s, T);
+  }
+  state_.fatigue[i] = r.fatigue;
+  r.overloaded = T > 1.0;
+  r.exhausted = r.fatigue >= 1.0;
+  return r;
+}
+
+void FatigueBank::step(const double* torque, const double* st0, double dt,
+                       const FatigueOutputs& out) {
+  require_positive_finite(dt, "dt");
+  const std::size_t n = size();
+  // Check everything before touching the state, so a bad frame leaves the bank as it was.
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(torque[i]) || torque[i] < 0.0)
+      require_torque(torque[i], indexed("torque", i));
+    if (!std::isfinite(st0[i]) || st0[i] <= 0.0) require_positive_finite(st0[i], indexed("st0", i));
+    const double T = torque[i] / (st0[i] * strength_decrement(state_.fatigue[i]));
+    if (!std::isfinite(T)) {
+      checked_normalized_torque(torque[i], st0[i], state_.fatigue[i], indexed("half-joint", i));
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const FatigueStepResult r = advance(i, torque[i], st0[i], dt);
+    write_result(out, i, r);
+  }
+}
+
+FatigueStepResult FatigueBank::step_one(std::size_t i, double torque, double st0, double dt) {
+  check_index(i, "step_one");
+  require_positive_finite(dt, "dt");
+  require_torque(torque, "torque");
+  require_positive_finite(st0, "st0");
+  checked_normalized_torque(torque, st0, state_.fatigue[i], "the half-joint");
+  return advance(i, torque, st0, dt);
+}
+
+// ---------------------------------------------------------------------------------------
+// One half-joint
+// ---------------------------------------------------------------------------------------
+
+HalfJointFatigue::HalfJointFatigue(const FatigueParams& params, double initial_fatigue)
+    : bank_(1, params) {
+  bank_.set_fatigue(0, initial_fatigue);
+}
+
+FatigueStepResult HalfJointFatigue::step(double torque, double st0, double dt) {
+  return bank_.step_one(0, torque, st0, dt);
+}
+
+void simulate_half_joint(std::size_t n, const double* torque, const double* strength,
+                         std::size_t strength_stride, const double* dt, std::size_t dt_stride,
+                         const FatigueParams& params, double initial_fatigue,
+                         const FatigueOutputs& out) {
+  params.validate();
+  require_fatigue_level(initial_fatigue, "initial_fatigue");
+  // All inputs first, with the names the caller used.
+  for (std::size_t i = 0; i < n; ++i) require_torque(torque[i], indexed("torque", i));
+  const std::size_t n_strength = strength_stride == 0 ? std::min<std::size_t>(n, 1) : n;
+  for (std::size_t i = 0; i < n_strength; ++i) {
+    require_positive_finite(strength[i * strength_stride], strength_stride == 0
+                                                               ? std::string("strength")
+                                                               : indexed("strength", i));
+  }
+  const std::size_t n_dt = dt_stride == 0 ? std::min<std::size_t>(n, 1) : n;
+  for (std::size_t i = 0; i < n_dt; ++i) {
+    require_positive_finite(dt[i * dt_stride],
+                            dt_stride == 0 ? std::string("dt") : indexed("dt", i));
+  }
+  HalfJointFatigue joint(params, initial_fatigue);
+  for (std::size_t i = 0; i < n; ++i) {
+    const FatigueStepResult r =
+        joint.step(torque[i], strength[i * strength_stride], dt[i * dt_stride]);
+    write_result(out, i, r);
+  }
+}
+
+}  // namespace halfjoint

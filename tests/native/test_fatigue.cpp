@@ -1,0 +1,589 @@
+// The half-joint fatigue update, MODEL.md section 4: factors, closed forms of holds and
+// rests, frame-rate independence, the floating average against a brute-force reference,
+// FatigueBank save/restore and input validation.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "halfjoint/errors.hpp"
+#include "halfjoint/fatigue.hpp"
+#include "halfjoint/strength_decrement.hpp"
+
+namespace halfjoint {
+namespace {
+
+constexpr double kEps = 1e-9;
+
+// Expects `call` to throw Error whose message contains every one of `words`.
+template <typename F>
+void expect_error_naming(F&& call, std::vector<std::string> words) {
+  try {
+    call();
+    ADD_FAILURE() << "expected halfjoint::Error mentioning " << words.front();
+  } catch (const Error& e) {
+    for (const std::string& w : words) {
+      EXPECT_NE(std::string(e.what()).find(w), std::string::npos)
+          << "message '" << e.what() << "' does not name '" << w << "'";
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// Factors and window (MODEL.md 4.3-4.5)
+// ---------------------------------------------------------------------------------------
+
+TEST(FatigueFactors, ContinuousFatigueFactorHasNoJumps) {
+  const FactorMode c = FactorMode::Continuous;
+  EXPECT_NEAR(fatigue_factor(0.15 - kEps, c), fatigue_factor(0.15 + kEps, c), 1e-7);
+  EXPECT_NEAR(fatigue_factor(0.30 - kEps, c), fatigue_factor(0.30 + kEps, c), 1e-7);
+  EXPECT_DOUBLE_EQ(fatigue_factor(0.10, c), 0.0);
+  EXPECT_NEAR(fatigue_factor(0.225, c), 0.5, 1e-12);
+  EXPECT_DOUBLE_EQ(fatigue_factor(0.30, c), 1.0);
+  EXPECT_DOUBLE_EQ(fatigue_factor(1.7, c), 1.0);
+}
+
+TEST(FatigueFactors, ContinuousRecoveryFactorHasNoJumps) {
+  const FactorMode c = FactorMode::Continuous;
+  EXPECT_DOUBLE_EQ(recovery_factor(0.0, c), 1.0);
+  EXPECT_NEAR(recovery_factor(0.075, c), 0.5, 1e-12);
+  EXPECT_NEAR(recovery_factor(0.15 - kEps, c), recovery_factor(0.15 + kEps, c), 1e-7);
+  EXPECT_NEAR(recovery_factor(0.30 - kEps, c), recovery_factor(0.30 + kEps, c), 1e-12);
+  EXPECT_DOUBLE_EQ(recovery_factor(0.5, c), 0.0);
+}
+
+TEST(FatigueFactors, PaperLiteralKeepsThePrintedJumps) {
+  const FactorMode p = FactorMode::PaperLiteral;
+  EXPECT_DOUBLE_EQ(fatigue_factor(0.15 - kEps, p), 0.0);
+  EXPECT_NEAR(fatigue_factor(0.15, p), 0.99, 1e-12);  // jumps 0 -> 0.99
+  EXPECT_NEAR(fatigue_factor(0.30, p), 1.98, 1e-12);  // and 1.98 -> 1
+  EXPECT_DOUBLE_EQ(fatigue_factor(0.30 + kEps, p), 1.0);
+  EXPECT_DOUBLE_EQ(recovery_factor(0.0, p), 1.0);
+  EXPECT_NEAR(recovery_factor(0.15, p), 0.01, 1e-12);  // 1 - 6.6 * 0.15
+  EXPECT_DOUBLE_EQ(recovery_factor(0.15 + kEps, p), 0.0);
+  EXPECT_DOUBLE_EQ(recovery_factor(0.30 + kEps, p), 0.0);
+}
+
+TEST(FatigueFactors, WindowNarrowsWithLoad) {
+  EXPECT_DOUBLE_EQ(averaging_window(0.0, 120.0, 10.0), 120.0);
+  EXPECT_NEAR(averaging_window(0.075, 120.0, 10.0), 65.0, 1e-12);
+  EXPECT_DOUBLE_EQ(averaging_window(0.15, 120.0, 10.0), 10.0);
+  EXPECT_DOUBLE_EQ(averaging_window(0.9, 120.0, 10.0), 10.0);
+}
+
+TEST(FatigueFactors, ParsesModeNames) {
+  EXPECT_EQ(parse_factor_mode("continuous"), FactorMode::Continuous);
+  EXPECT_EQ(parse_factor_mode("paper_literal"), FactorMode::PaperLiteral);
+  EXPECT_EQ(parse_integrator("exact"), Integrator::Exact);
+  EXPECT_EQ(parse_integrator("paper_euler"), Integrator::PaperEuler);
+  EXPECT_EQ(parse_fatigue_model("paper"), FatigueModelKind::Paper);
+  EXPECT_EQ(parse_fatigue_model("three_compartment"), FatigueModelKind::ThreeCompartment);
+  expect_error_naming([] { parse_factor_mode("linear"); }, {"factors", "linear"});
+  expect_error_naming([] { parse_integrator("rk4"); }, {"integrator", "rk4"});
+  expect_error_naming([] { parse_fatigue_model("hill"); }, {"model", "hill"});
+}
+
+// ---------------------------------------------------------------------------------------
+// One step, reported values (MODEL.md 4.1-4.8)
+// ---------------------------------------------------------------------------------------
+
+TEST(FatigueStep, ReportsTheQuantitiesOfTheStep) {
+  HalfJointFatigue joint({}, 0.7);
+  const FatigueStepResult r = joint.step(20.0, 50.0, 0.1);
+  const double st = 50.0 * strength_decrement(0.7);  // 0.85 * 50
+  EXPECT_DOUBLE_EQ(r.torque, 20.0);
+  EXPECT_DOUBLE_EQ(r.max_strength, 50.0);
+  EXPECT_NEAR(r.strength, st, 1e-12);
+  EXPECT_NEAR(r.normalized_torque, 20.0 / st, 1e-12);
+  EXPECT_NEAR(r.mht, manenica_max_holding_time(20.0 / st), 1e-9);
+  EXPECT_NEAR(r.fatigue_factor, 1.0, 1e-12);  // T = 0.47
+  EXPECT_DOUBLE_EQ(r.recovery_factor, 0.0);
+  EXPECT_DOUBLE_EQ(r.window, 10.0);
+  EXPECT_NEAR(r.mean_normalized_torque, r.normalized_torque, 1e-12);  // only history
+  EXPECT_NEAR(r.mdr, manenica_max_holding_time(r.mean_normalized_torque) * 0.7, 1e-9);
+  EXPECT_NEAR(r.fatigue, 0.7 + 0.1 / r.mht, 1e-12);
+  EXPECT_FALSE(r.overloaded);
+  EXPECT_FALSE(r.exhausted);
+}
+
+TEST(FatigueStep, StrengthDecrementAtThresholdAndExhaustion) {
+  EXPECT_DOUBLE_EQ(strength_decrement(0.4), 1.0);
+  EXPECT_DOUBLE_EQ(strength_decrement(1.0), 0.7);
+  for (auto [f, s] : {std::pair{0.0, 1.0}, {0.4, 1.0}, {0.7, 0.85}, {1.0, 0.7}}) {
+    HalfJointFatigue joint({}, f);
+    EXPECT_NEAR(joint.step(0.0, 80.0, 0.1).strength, 80.0 * s, 1e-12) << "f = " << f;
+  }
+}
+
+TEST(FatigueStep, OverloadAndExhaustionFlags) {
+  HalfJointFatigue joint({}, 0.9999);
+  const FatigueStepResult r = joint.step(60.0, 50.0, 1.0);
+  EXPECT_TRUE(r.overloaded);  // T = 1.2 > 1, not clamped
+  EXPECT_NEAR(r.normalized_torque, 60.0 / (50.0 * strength_decrement(0.9999)), 1e-12);
+  EXPECT_TRUE(r.exhausted);
+  EXPECT_DOUBLE_EQ(r.fatigue, 1.0);  // clamped
+  EXPECT_TRUE(joint.step(60.0, 50.0, 1.0).exhausted);
+}
+
+// ---------------------------------------------------------------------------------------
+// Closed forms: sustained hold and full rest
+// ---------------------------------------------------------------------------------------
+
+// Holds a constant normalized torque T (the torque follows the strength decrement) and
+// returns the time at which the half-joint is exhausted.
+double time_to_exhaustion(double T, const FatigueParams& params, double dt) {
+  HalfJointFatigue joint(params);
+  const double st0 = 70.0;
+  double t = 0.0;
+  while (t < 1e4) {
+    const double tau = T * st0 * strength_decrement(joint.fatigue());
+    const FatigueStepResult r = joint.step(tau, st0, dt);
+    EXPECT_NEAR(r.normalized_torque, T, 1e-12);
+    t += dt;
+    if (r.exhausted) break;
+  }
+  return t;
+}
+
+TEST(FatigueClosedForm, SustainedHoldExhaustsAtMhtOverFatigueFactor) {
+  for (Integrator integrator : {Integrator::Exact, Integrator::PaperEuler}) {
+    FatigueParams params;
+    params.integrator = integrator;
+    for (double T : {0.18, 0.225, 0.3, 0.5, 0.8, 1.0}) {
+      const double closed =
+          manenica_max_holding_time(T) / fatigue_factor(T, FactorMode::Continuous);
+      const double dt = 0.01;
+      EXPECT_NEAR(time_to_exhaustion(T, params, dt), closed, 2.0 * dt)
+          << "T = " << T << " " << to_string(integrator);
+    }
+  }
+}
+
+TEST(FatigueClosedForm, PaperLiteralHoldUsesSixPointSixT) {
+  FatigueParams params;
+  params.factors = FactorMode::PaperLiteral;
+  const double T = 0.2;
+  const double closed = manenica_max_holding_time(T) / (6.6 * T);
+  EXPECT_NEAR(time_to_exhaustion(T, params, 0.01), closed, 0.02);
+}
+
+TEST(FatigueClosedForm, AlternativeCurveHoldUsesItsMht) {
+  FatigueParams params;
+  params.curve = {EnduranceCurveKind::FreyLaw, BodyRegion::Shoulder};
+  const double T = 0.5;
+  EXPECT_NEAR(time_to_exhaustion(T, params, 0.01),
+              frey_law_max_holding_time(T, BodyRegion::Shoulder), 0.02);
+}
+
+// Rests (torque 0) from fatigue f0 with no loaded history (Tbar = 0) and returns the time
+// at which fatigue reaches 0.
+double time_to_full_recovery(double f0, Integrator integrator, double dt) {
+  FatigueParams params;
+  params.integrator = integrator;
+  HalfJointFatigue joint(params, f0);
+  double t = 0.0;
+  bool first = true;
+  while (joint.fatigue() > 0.0 && t < 1e4) {
+    const FatigueStepResult r = joint.step(0.0, 40.0, dt);
+    EXPECT_DOUBLE_EQ(r.mean_normalized_torque, 0.0);
+    EXPECT_DOUBLE_EQ(r.window, 120.0);
+    if (first) {
+      EXPECT_NEAR(r.mdr, 892.8 * f0, 0.05 * f0);
+    }
+    first = false;
+    t += dt;
+  }
+  return t;
+}
+
+TEST(FatigueClosedForm, ExactRecoveryTakesExactlyMdr) {
+  for (double f0 : {0.2, 0.6, 1.0}) {
+    const double mdr = manenica_max_holding_time(0.0) * f0;
+    for (double dt : {0.01, 1.0 / 24.0, 0.5}) {
+      EXPECT_NEAR(time_to_full_recovery(f0, Integrator::Exact, dt), mdr, 1.01 * dt + 1e-6)
+          << "f0 = " << f0 << " dt = " << dt;
+    }
+  }
+}
+
+TEST(FatigueClosedForm, PaperEulerRecoveryTakesHalfOfFatigueTimesMdr) {
+  for (double f0 : {0.3, 0.8}) {
+    const double mdr = manenica_max_holding_time(0.0) * f0;
+    const double closed = f0 * mdr / 2.0;  // f df = -dt / mht
+    EXPECT_NEAR(time_to_full_recovery(f0, Integrator::PaperEuler, 0.01), closed, 0.005 * closed)
+        << "f0 = " << f0;
+  }
+}
+
+TEST(FatigueClosedForm, RecoveryAfterLoadUsesFloatingAverage) {
+  // After a heavy hold the 120-s window still remembers it: mdr = mht(Tbar) f is shorter.
+  HalfJointFatigue joint;
+  for (int i = 0; i < 600; ++i) joint.step(15.0, 60.0, 0.1);  // T = 0.25 for 60 s
+  const double f0 = joint.fatigue();
+  ASSERT_LT(f0, 0.4);  // no strength decrement yet: T stayed 0.25
+  const FatigueStepResult r = joint.step(0.0, 60.0, 0.1);
+  EXPECT_DOUBLE_EQ(r.window, 120.0);
+  EXPECT_NEAR(r.mean_normalized_torque, 0.25 * 60.0 / 60.1, 1e-9);  // all 60.1 s of history
+  EXPECT_NEAR(r.mdr, manenica_max_holding_time(r.mean_normalized_torque) * f0, 1e-9);
+  EXPECT_NEAR(r.fatigue, f0 - 0.1 / manenica_max_holding_time(r.mean_normalized_torque), 1e-12);
+}
+
+// ---------------------------------------------------------------------------------------
+// Frame-rate independence (exact integrator)
+// ---------------------------------------------------------------------------------------
+
+// A 30-minute profile of muscle torque (N m) for a 60 N m half-joint: light work, holds of
+// increasing load, a slow oscillation, rests and a long final hold.
+double profile_torque(double t) {
+  struct Piece {
+    double end, torque;
+  };
+  static const Piece pieces[] = {{60, 3},   {180, 12},  {240, 0},  {420, 15}, {480, 4},
+                                 {600, 18}, {780, 0},   {960, -1}, {1080, 2}, {1200, 14},
+                                 {1380, 0}, {1500, 14}, {1560, 1}, {1800, 8}};
+  for (const Piece& p : pieces) {
+    if (t < p.end) {
+      if (p.torque >= 0.0) return p.torque;
+      return 9.0 + 6.0 * std::sin(2.0 * M_PI * t / 40.0);  // oscillating carry
+    }
+  }
+  return 0.0;
+}
+
+std::vector<double> fatigue_every_second(double fps) {
+  HalfJointFatigue joint;
+  const double dt = 1.0 / fps;
+  const int steps = static_cast<int>(std::lround(1800.0 * fps));
+  const int per_second = static_cast<int>(std::lround(fps));
+  std::vector<double> out;
+  for (int k = 0; k < steps; ++k) {
+    // Torque sampled at the step's midpoint, as a renderer would hold it over the frame.
+    joint.step(profile_torque((k + 0.5) * dt), 60.0, dt);
+    if ((k + 1) % per_second == 0) out.push_back(joint.fatigue());
+  }
+  return out;
+}
+
+TEST(FatigueFrameRate, SameProfileAt24And60And240StepsPerSecond) {
+  const std::vector<double> f24 = fatigue_every_second(24.0);
+  const std::vector<double> f60 = fatigue_every_second(60.0);
+  const std::vector<double> f240 = fatigue_every_second(240.0);
+  ASSERT_EQ(f24.size(), 1800u);
+  ASSERT_EQ(f60.size(), 1800u);
+  ASSERT_EQ(f240.size(), 1800u);
+  double peak = 0.0, worst = 0.0;
+  for (std::size_t s = 0; s < f24.size(); ++s) {
+    peak = std::max(peak, f240[s]);
+    worst = std::max({worst, std::abs(f24[s] - f240[s]), std::abs(f60[s] - f240[s])});
+  }
+  EXPECT_LT(worst, 0.01);
+  EXPECT_NEAR(f24.back(), f240.back(), 0.01);
+  EXPECT_NEAR(f60.back(), f240.back(), 0.01);
+  // The profile must exercise the model: past the 0.4 strength threshold, not exhausted,
+  // with recovery in between.
+  EXPECT_GT(peak, 0.45);
+  EXPECT_LT(peak, 1.0);
+  EXPECT_LT(f240[659], f240[599]);  // rest after the 48 N m hold recovers
+}
+
+// ---------------------------------------------------------------------------------------
+// Floating average against a brute-force reference
+// ---------------------------------------------------------------------------------------
+
+struct Sample {
+  double T, dt;
+};
+
+// Time-weighted mean of T over the last W seconds of the samples (all if shorter).
+double brute_force_mean(const std::vector<Sample>& history, double W) {
+  double covered = 0.0, integral = 0.0;
+  for (auto it = history.rbegin(); it != history.rend() && covered < W; ++it) {
+    const double part = std::min(it->dt, W - covered);
+    integral += it->T * part;
+    covered += part;
+  }
+  return integral / covered;
+}
+
+TEST(FatigueFloatingAverage, MatchesBruteForceOnRandomVariableSteps) {
+  std::mt19937 rng(20240611);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double h = kMaxBinWidth;
+  const double T_max = 1.2;
+  for (int trial = 0; trial < 4; ++trial) {
+    FloatingAverage avg(120.0);
+    std::vector<Sample> history;
+    double worst = 0.0;
+    for (int k = 0; k < 6000; ++k) {
+      // Mostly frame-sized steps, some tiny, some longer than a bin, a few of seconds.
+      const double u = unit(rng);
+      const double dt = u < 0.6    ? 0.005 + 0.05 * unit(rng)
+                        : u < 0.9  ? 0.0005 + 0.003 * unit(rng)
+                        : u < 0.99 ? 0.05 + 0.5 * unit(rng)
+                                   : 1.0 + 4.0 * unit(rng);
+      const double T = unit(rng) < 0.2 ? 0.0 : T_max * unit(rng);
+      avg.append(T, dt);
+      history.push_back({T, dt});
+      const double W = unit(rng) < 0.1 ? 0.01 + 0.2 * unit(rng) : 10.0 + 110.0 * unit(rng);
+      const double err = std::abs(avg.mean(W) - brute_force_mean(history, W));
+      // Only the window start is interpolated inside one bin: |error| <= h (Tmax-Tmin)/(4 W).
+      EXPECT_LE(err, h * T_max / (4.0 * W) + 1e-9) << "trial " << trial << " step " << k;
+      worst = std::max(worst, err * W);
+    }
+    EXPECT_GT(avg.elapsed(), 120.0);  // the ring wrapped many times
+  }
+}
+
+TEST(FatigueFloatingAverage, ExactWhenStepsAlignWithBins) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  FloatingAverage avg(120.0);
+  std::vector<Sample> history;
+  for (int k = 0; k < 5000; ++k) {
+    const double dt = 0.05 * (1 + static_cast<int>(4 * unit(rng)));
+    const double T = unit(rng);
+    avg.append(T, dt);
+    history.push_back({T, dt});
+    const double W = 0.05 * (1 + static_cast<int>(2400 * unit(rng)));
+    EXPECT_NEAR(avg.mean(W), brute_force_mean(history, W), 1e-9) << k;
+  }
+}
+
+TEST(FatigueFloatingAverage, OnlyExistingHistoryCounts) {
+  FloatingAverage avg(120.0);
+  EXPECT_DOUBLE_EQ(avg.mean(120.0), 0.0);  // empty
+  avg.append(0.6, 2.0);
+  EXPECT_NEAR(avg.mean(120.0), 0.6, 1e-12);  // not diluted by 118 s that never happened
+  avg.append(0.0, 2.0);
+  EXPECT_NEAR(avg.mean(120.0), 0.3, 1e-12);
+  EXPECT_NEAR(avg.mean(1.0), 0.0, 1e-12);  // inside the current step: exact
+  avg.append(0.9, 500.0);                  // one step longer than the whole ring
+  EXPECT_NEAR(avg.mean(120.0), 0.9, 1e-12);
+  avg.append(0.1, 0.02);
+  EXPECT_NEAR(avg.mean(120.0), (0.9 * 119.98 + 0.1 * 0.02) / 120.0, 1e-9);
+}
+
+TEST(FatigueFloatingAverage, BankUsesTheWindowOfTheCurrentTorque) {
+  // 100 s at T = 0.25 then one rest step: W = 120 s covers everything; one loaded step:
+  // W = 10 s covers only the hold.
+  HalfJointFatigue rest, load;
+  for (int i = 0; i < 1000; ++i) {
+    rest.step(12.5, 50.0, 0.1);
+    load.step(12.5, 50.0, 0.1);
+  }
+  ASSERT_LT(rest.fatigue(), 0.4);  // T stayed 0.25
+  const FatigueStepResult r = rest.step(0.0, 50.0, 1.0);
+  EXPECT_DOUBLE_EQ(r.window, 120.0);
+  EXPECT_NEAR(r.mean_normalized_torque, 0.25 * 100.0 / 101.0, 1e-9);
+  const FatigueStepResult l = load.step(10.0, 50.0, 1.0);
+  EXPECT_DOUBLE_EQ(l.window, 10.0);
+  EXPECT_NEAR(l.normalized_torque, 0.2, 1e-12);
+  EXPECT_NEAR(l.mean_normalized_torque, (0.25 * 9.0 + 0.2 * 1.0) / 10.0, 1e-9);
+}
+
+// ---------------------------------------------------------------------------------------
+// FatigueBank
+// ---------------------------------------------------------------------------------------
+
+std::vector<FatigueParams> mixed_params() {
+  std::vector<FatigueParams> params(6);
+  params[1].factors = FactorMode::PaperLiteral;
+  params[2].integrator = Integrator::PaperEuler;
+  params[3].curve = {EnduranceCurveKind::FreyLaw, BodyRegion::Elbow};
+  params[3].w_rest = 60.0;
+  params[4].model = FatigueModelKind::ThreeCompartment;
+  params[4].three_compartment = three_compartment_params("rakshit_elbow_flexor_male");
+  params[5].curve = {EnduranceCurveKind::Rohmert, BodyRegion::General};
+  params[5].bin_width = 0.02;
+  return params;
+}
+
+struct Frame {
+  std::vector<double> fatigue, T, Tbar, mdr;
+};
+
+Frame run_frame(FatigueBank& bank, int k) {
+  const std::size_t n = bank.size();
+  std::vector<double> tau(n), st0(n, 55.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    tau[i] = 30.0 * std::max(0.0, std::sin(0.01 * k + 0.9 * static_cast<double>(i)));
+  }
+  Frame f{std::vector<double>(n), std::vector<double>(n), std::vector<double>(n),
+          std::vector<double>(n)};
+  FatigueOutputs out;
+  out.fatigue = f.fatigue.data();
+  out.normalized_torque = f.T.data();
+  out.mean_normalized_torque = f.Tbar.data();
+  out.mdr = f.mdr.data();
+  bank.step(tau.data(), st0.data(), k % 7 == 0 ? 0.1 : 1.0 / 30.0, out);
+  return f;
+}
+
+TEST(FatigueBankState, SaveRestoreReproducesTheContinuationBitForBit) {
+  FatigueBank bank(mixed_params());
+  bank.set_fatigue(2, 0.3);
+  for (int k = 0; k < 3000; ++k) run_frame(bank, k);
+  const FatigueBank::State saved = bank.save();
+  std::vector<Frame> first;
+  for (int k = 3000; k < 4500; ++k) first.push_back(run_frame(bank, k));
+  bank.restore(saved);
+  FatigueBank other(mixed_params());  // a fresh bank resumes the same state too
+  other.restore(saved);
+  for (int k = 3000; k < 4500; ++k) {
+    const Frame a = run_frame(bank, k);
+    const Frame b = run_frame(other, k);
+    const Frame& ref = first[static_cast<std::size_t>(k - 3000)];
+    for (std::size_t i = 0; i < bank.size(); ++i) {
+      ASSERT_EQ(a.fatigue[i], ref.fatigue[i]) << k << " " << i;
+      ASSERT_EQ(a.Tbar[i], ref.Tbar[i]) << k << " " << i;
+      ASSERT_EQ(a.mdr[i], ref.mdr[i]) << k << " " << i;
+      ASSERT_EQ(b.fatigue[i], ref.fatigue[i]) << k << " " << i;
+      ASSERT_EQ(b.T[i], ref.T[i]) << k << " " << i;
+    }
+  }
+  // The run went somewhere: some half-joints fatigued.
+  EXPECT_GT(*std::max_element(first.back().fatigue.begin(), first.back().fatigue.end()), 0.05);
+}
+
+TEST(FatigueBankState, MatchesIndependentHalfJoints) {
+  const std::vector<FatigueParams> params = mixed_params();
+  FatigueBank bank(params);
+  std::vector<HalfJointFatigue> joints(params.begin(), params.end());
+  for (int k = 0; k < 2000; ++k) {
+    const std::size_t n = bank.size();
+    std::vector<double> tau(n), st0(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      tau[i] = 25.0 * std::max(0.0, std::cos(0.003 * k * (1.0 + static_cast<double>(i))));
+      st0[i] = 45.0 + static_cast<double>(i);
+    }
+    bank.step(tau.data(), st0.data(), 1.0 / 24.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      ASSERT_EQ(joints[i].step(tau[i], st0[i], 1.0 / 24.0).fatigue, bank.fatigue(i));
+    }
+  }
+}
+
+TEST(FatigueBankState, RestoreRejectsAnotherShape) {
+  FatigueBank bank(3, FatigueParams{});
+  FatigueBank other(4, FatigueParams{});
+  EXPECT_THROW(bank.restore(other.save()), Error);
+  FatigueParams narrow;
+  narrow.w_rest = 30.0;
+  FatigueBank small(3, narrow);
+  EXPECT_THROW(bank.restore(small.save()), Error);
+}
+
+TEST(FatigueBankState, ResetClearsFatigueAndHistory) {
+  FatigueBank bank(2, FatigueParams{});
+  const double tau[2] = {30.0, 0.0}, st0[2] = {50.0, 50.0};
+  for (int k = 0; k < 100; ++k) bank.step(tau, st0, 0.1);
+  EXPECT_GT(bank.fatigue(0), 0.0);
+  EXPECT_NEAR(bank.history_length(0), 10.0, 1e-9);
+  bank.reset();
+  EXPECT_DOUBLE_EQ(bank.fatigue(0), 0.0);
+  EXPECT_DOUBLE_EQ(bank.history_length(0), 0.0);
+}
+
+// ---------------------------------------------------------------------------------------
+// simulate_half_joint (the loop behind the Python interface of MODEL.md section 8)
+// ---------------------------------------------------------------------------------------
+
+TEST(FatigueSimulate, MatchesStepByStepAndAcceptsPerStepStrengthAndDt) {
+  const std::size_t n = 500;
+  std::vector<double> tau(n), st0(n), dt(n), f(n), T(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    tau[i] = 20.0 + 10.0 * std::sin(0.05 * static_cast<double>(i));
+    st0[i] = 50.0 + 5.0 * std::cos(0.02 * static_cast<double>(i));
+    dt[i] = 0.02 + 0.01 * static_cast<double>(i % 3);
+  }
+  FatigueOutputs out;
+  out.fatigue = f.data();
+  out.normalized_torque = T.data();
+  simulate_half_joint(n, tau.data(), st0.data(), 1, dt.data(), 1, {}, 0.25, out);
+  HalfJointFatigue joint({}, 0.25);
+  for (std::size_t i = 0; i < n; ++i) {
+    const FatigueStepResult r = joint.step(tau[i], st0[i], dt[i]);
+    ASSERT_EQ(r.fatigue, f[i]);
+    ASSERT_EQ(r.normalized_torque, T[i]);
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// Bad input
+// ---------------------------------------------------------------------------------------
+
+TEST(FatigueErrors, StepRejectsBadInputNamingIt) {
+  HalfJointFatigue joint;
+  const double nan = std::nan(""), inf = INFINITY;
+  expect_error_naming([&] { joint.step(1.0, 50.0, 0.0); }, {"dt"});
+  expect_error_naming([&] { joint.step(1.0, 50.0, -0.1); }, {"dt"});
+  expect_error_naming([&] { joint.step(1.0, 50.0, nan); }, {"dt"});
+  expect_error_naming([&] { joint.step(1.0, 50.0, inf); }, {"dt"});
+  expect_error_naming([&] { joint.step(nan, 50.0, 0.1); }, {"torque", "finite"});
+  expect_error_naming([&] { joint.step(inf, 50.0, 0.1); }, {"torque", "finite"});
+  expect_error_naming([&] { joint.step(-1.0, 50.0, 0.1); }, {"torque", ">= 0"});
+  expect_error_naming([&] { joint.step(1.0, 0.0, 0.1); }, {"st0"});
+  expect_error_naming([&] { joint.step(1.0, -5.0, 0.1); }, {"st0"});
+  expect_error_naming([&] { joint.step(1.0, nan, 0.1); }, {"st0"});
+  expect_error_naming([&] { joint.step(1e300, 1e-300, 0.1); }, {"normalized torque"});
+  EXPECT_DOUBLE_EQ(joint.fatigue(), 0.0);  // nothing happened
+  expect_error_naming([&] { joint.set_fatigue(1.5); }, {"fatigue"});
+}
+
+TEST(FatigueErrors, ParamsRejectBadWindows) {
+  FatigueParams p;
+  p.w_rest = 0.0;
+  expect_error_naming([&] { FatigueBank bank(1, p); }, {"w_rest"});
+  p = FatigueParams{};
+  p.w_load = -3.0;
+  expect_error_naming([&] { HalfJointFatigue joint(p); }, {"w_load"});
+  p = FatigueParams{};
+  p.w_rest = std::nan("");
+  expect_error_naming([&] { p.validate(); }, {"w_rest"});
+  p = FatigueParams{};
+  p.bin_width = 0.1;
+  expect_error_naming([&] { p.validate(); }, {"bin_width"});
+}
+
+TEST(FatigueErrors, BankRejectsBadFrameAndKeepsItsState) {
+  FatigueBank bank(3, FatigueParams{});
+  const double good_tau[3] = {10.0, 20.0, 30.0}, st0[3] = {50.0, 50.0, 50.0};
+  for (int k = 0; k < 50; ++k) bank.step(good_tau, st0, 0.1);
+  const FatigueBank::State before = bank.save();
+  const double bad_tau[3] = {10.0, 20.0, -1.0};
+  expect_error_naming([&] { bank.step(bad_tau, st0, 0.1); }, {"torque[2]"});
+  const double bad_st0[3] = {50.0, 0.0, 50.0};
+  expect_error_naming([&] { bank.step(good_tau, bad_st0, 0.1); }, {"st0[1]"});
+  expect_error_naming([&] { bank.step(good_tau, st0, -1.0); }, {"dt"});
+  const FatigueBank::State after = bank.save();
+  EXPECT_EQ(before.fatigue, after.fatigue);
+  EXPECT_EQ(before.ring, after.ring);
+  expect_error_naming([&] { bank.set_fatigue(7, 0.1); }, {"index 7"});
+}
+
+TEST(FatigueErrors, SimulateNamesTheArgumentAndIndex) {
+  const double tau[3] = {1.0, 2.0, std::nan("")};
+  const double st0[3] = {50.0, 50.0, 50.0};
+  const double dt[3] = {0.1, 0.1, 0.1};
+  FatigueOutputs out;
+  expect_error_naming([&] { simulate_half_joint(3, tau, st0, 1, dt, 1, {}, 0.0, out); },
+                      {"torque[2]"});
+  const double st_bad[3] = {50.0, -2.0, 50.0};
+  expect_error_naming([&] { simulate_half_joint(2, tau, st_bad, 1, dt, 1, {}, 0.0, out); },
+                      {"strength[1]"});
+  const double st_scalar = 0.0;
+  expect_error_naming([&] { simulate_half_joint(2, tau, &st_scalar, 0, dt, 1, {}, 0.0, out); },
+                      {"strength"});
+  const double dt_bad[3] = {0.1, 0.0, 0.1};
+  expect_error_naming([&] { simulate_half_joint(2, tau, st0, 1, dt_bad, 1, {}, 0.0, out); },
+                      {"dt[1]"});
+  expect_error_naming([&] { simulate_half_joint(2, tau, st0, 1, dt, 1, {}, 2.0, out); },
+                      {"initial_fatigue"});
+}
+
+}  // namespace
+}  // namespace halfjoint
