@@ -1,0 +1,204 @@
+#include "halfjoint/torque_gradient.hpp"
+
+#include <string>
+
+#include "halfjoint/errors.hpp"
+#include "halfjoint/kinematics.hpp"
+
+namespace halfjoint {
+
+void TorqueGradientScratch::resize(const Skeleton& model) {
+  const size_t nb = model.bone_count(), nd = model.dof_count();
+  if (force.size() != nb) {
+    force.assign(nb, Vec3::Zero());
+    outer.assign(nb, Mat3::Zero());
+  }
+  if (w.size() != nd) {
+    w.assign(nd, Vec3::Zero());
+    sigma.assign(nd, 0.0);
+  }
+  if (dt.size() != static_cast<Eigen::Index>(nd)) dt.setZero(nd);
+  if (com_jacobian.cols() != static_cast<Eigen::Index>(nd)) com_jacobian.setZero(3, nd);
+}
+
+void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const LoadCase& load_case,
+                            Eigen::Ref<Eigen::MatrixXd> dtau_dq, TorqueGradientScratch& s,
+                            Eigen::VectorXd* tau_muscle) {
+  const int nb = model.bone_count(), nd = model.dof_count();
+  if (dtau_dq.rows() != nd || dtau_dq.cols() != nd) {
+    throw Error("muscle_torque_gradient: matrix must be " + std::to_string(nd) + " x " +
+                std::to_string(nd));
+  }
+  validate(model, load_case);
+  s.resize(model);
+  if (tau_muscle && tau_muscle->size() != nd) tau_muscle->resize(nd);
+
+  // Per bone: net force F_b and S_b = sum p_k f_k^T of the forces acting on it, then summed
+  // over subtrees (children follow parents, so one backward sweep does it).
+  for (int b = 0; b < nb; ++b) {
+    const Vec3 weight = model.bone(b).mass * load_case.gravity;
+    s.force[b] = weight;
+    s.outer[b] = ws.com[b] * weight.transpose();
+  }
+  for (const PointLoad& load : load_case.loads) {
+    s.force[load.bone] += load.force;
+    s.outer[load.bone] += load.point * load.force.transpose();
+  }
+  Vec3 force_total = Vec3::Zero();
+  Mat3 outer_total = Mat3::Zero();
+  for (int b = nb - 1; b >= 0; --b) {
+    const int p = model.bone(b).parent;
+    if (p >= 0) {
+      s.force[p] += s.force[b];
+      s.outer[p] += s.outer[b];
+    } else {
+      force_total += s.force[b];
+      outer_total += s.outer[b];
+    }
+  }
+  // sum p x f from the antisymmetric part of sum p f^T.
+  auto moment_of = [](const Mat3& S) {
+    return Vec3(S(1, 2) - S(2, 1), S(2, 0) - S(0, 2), S(0, 1) - S(1, 0));
+  };
+  const Vec3 moment_total = moment_of(outer_total);
+
+  // w_e = sum_{k in subtree(bone(e))} (a_e x (p_k - o_e)) x f_k
+  //     = (S - o_e F^T) a_e - a_e (tr S - o_e . F)   [(v x r) x f = r (f.v) - v (f.r)].
+  for (int e = 0; e < nd; ++e) {
+    const int b = model.dof(e).bone;
+    const Vec3& a = ws.axis[e];
+    const Vec3& o = ws.origin[e];
+    const Mat3& S = s.outer[b];
+    const Vec3& F = s.force[b];
+    s.w[e] = S * a - o * F.dot(a) - a * (S.trace() - o.dot(F));
+  }
+
+  // Support shares (MODEL.md 2) and, with two supports, d t / d q.
+  const auto& supports = load_case.supports;
+  const std::vector<double> shares = support_shares(ws, load_case);
+  bool share_varies = false;
+  if (supports.size() == 2) {
+    const Eigen::Vector2d pa = supports[0].point.head<2>();
+    const Eigen::Vector2d u = supports[1].point.head<2>() - pa;
+    const Eigen::Vector2d v = ws.center_of_mass.head<2>() - pa;
+    const double len2 = u.squaredNorm();
+    const double t_raw = len2 > 1e-18 ? u.dot(v) / len2 : 0.5;
+    if (len2 > 1e-18 && t_raw > 0.0 && t_raw < 1.0 && model.total_mass() > 0.0) {
+      share_varies = true;
+      center_of_mass_jacobian(model, ws, s.com_jacobian);
+      for (int e = 0; e < nd; ++e) {
+        const int be = model.dof(e).bone;
+        const Vec3& a = ws.axis[e];
+        const Vec3& o = ws.origin[e];
+        Vec3 d0 = Vec3::Zero(), d1 = Vec3::Zero();
+        if (model.in_subtree(be, supports[0].bone)) d0 = a.cross(supports[0].point - o);
+        if (model.in_subtree(be, supports[1].bone)) d1 = a.cross(supports[1].point - o);
+        const Eigen::Vector2d du = (d1 - d0).head<2>();
+        const Eigen::Vector2d dv = s.com_jacobian.col(e).head<2>() - d0.head<2>();
+        s.dt[e] = (du.dot(v) + u.dot(dv)) / len2 - 2.0 * t_raw * u.dot(du) / len2;
+      }
+    }
+  }
+  for (int d = 0; d < nd; ++d) {
+    double sigma = 0.0;
+    for (size_t i = 0; i < supports.size(); ++i) {
+      if (model.in_subtree(model.dof(d).bone, supports[i].bone)) sigma += shares[i];
+    }
+    s.sigma[d] = sigma;
+  }
+
+  dtau_dq.setZero();
+  // Rows: the entries where e moves d's axis (outer axes of d's bone, all axes of its
+  // strict ancestors), and e on d's own bone at or after d.
+  for (int d = 0; d < nd; ++d) {
+    const Dof& dof = model.dof(d);
+    const int b = dof.bone;
+    const Bone& bone = model.bone(b);
+    const Vec3& a_d = ws.axis[d];
+    const Vec3& o_d = ws.origin[d];
+    const Mat3& S = s.outer[b];
+    const Vec3& F = s.force[b];
+    // u_d = (K_b - [o_d]x [F_b]x)^T a_d with K_b = S_b^T - tr(S_b) I, [o]x [F]x = F o^T - (o.F) I.
+    const Vec3 u_d = S * a_d - o_d * F.dot(a_d) + (o_d.dot(F) - S.trace()) * a_d;
+    for (int e = bone.first_dof; e < d; ++e) dtau_dq(d, e) = u_d.dot(ws.axis[e]);
+    for (int e = d; e < bone.first_dof + bone.dof_count; ++e) dtau_dq(d, e) = a_d.dot(s.w[e]);
+    for (int p = bone.parent; p >= 0; p = model.bone(p).parent) {
+      const Bone& pb = model.bone(p);
+      for (int e = pb.first_dof; e < pb.first_dof + pb.dof_count; ++e) {
+        dtau_dq(d, e) = u_d.dot(ws.axis[e]);
+      }
+    }
+    if (tau_muscle) (*tau_muscle)[d] = a_d.dot(moment_of(S) - o_d.cross(F));
+  }
+  // Columns: e on a strict descendant of d's bone moves part of the subtree: a_d . w_e.
+  for (int e = 0; e < nd; ++e) {
+    for (int p = model.bone(model.dof(e).bone).parent; p >= 0; p = model.bone(p).parent) {
+      const Bone& pb = model.bone(p);
+      for (int d = pb.first_dof; d < pb.first_dof + pb.dof_count; ++d) {
+        dtau_dq(d, e) = ws.axis[d].dot(s.w[e]);
+      }
+    }
+  }
+  // Ground reaction rows: - sigma_d dR_d - R_d dsigma_d, R_d = a_d . (M_tot - o_d x F_tot).
+  if (!supports.empty()) {
+    for (int d = 0; d < nd; ++d) {
+      double dchi = 0.0;  // d sigma_d / d t
+      if (share_varies) {
+        const int b = model.dof(d).bone;
+        dchi = (model.in_subtree(b, supports[1].bone) ? 1.0 : 0.0) -
+               (model.in_subtree(b, supports[0].bone) ? 1.0 : 0.0);
+      }
+      const double sigma = s.sigma[d];
+      if (sigma == 0.0 && dchi == 0.0) continue;
+      const Vec3& a_d = ws.axis[d];
+      const Vec3& o_d = ws.origin[d];
+      const Vec3 m_d = moment_total - o_d.cross(force_total);
+      const double R_d = a_d.dot(m_d);
+      if (tau_muscle) (*tau_muscle)[d] -= sigma * R_d;
+      const Dof& dof = model.dof(d);
+      for (int e = 0; e < nd; ++e) {
+        double dR = a_d.dot(s.w[e]);
+        const Dof& de = model.dof(e);
+        const bool moves_axis = (de.bone == dof.bone && e < d) ||
+                                (de.bone != dof.bone && model.in_subtree(de.bone, dof.bone));
+        if (moves_axis) {
+          const Vec3& a_e = ws.axis[e];
+          dR += a_e.cross(a_d).dot(m_d) - a_d.dot(a_e.cross(o_d - ws.origin[e]).cross(force_total));
+        }
+        dtau_dq(d, e) -= sigma * dR + (share_varies ? R_d * dchi * s.dt[e] : 0.0);
+      }
+    }
+  }
+  // Muscle torque = - load torque.
+  dtau_dq = -dtau_dq;
+  if (tau_muscle) *tau_muscle = -*tau_muscle;
+}
+
+void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const LoadCase& load_case,
+                            Eigen::Ref<Eigen::MatrixXd> dtau_dq) {
+  TorqueGradientScratch scratch;
+  muscle_torque_gradient(model, ws, load_case, dtau_dq, scratch);
+}
+
+void half_joint_torque_gradient(const Eigen::Ref<const Eigen::VectorXd>& tau_muscle,
+                                const Eigen::Ref<const Eigen::MatrixXd>& dtau_dq,
+                                Eigen::Ref<Eigen::MatrixXd> dtau_h_dq) {
+  const Eigen::Index nd = tau_muscle.size();
+  if (dtau_dq.rows() != nd || dtau_h_dq.rows() != 2 * nd || dtau_h_dq.cols() != dtau_dq.cols()) {
+    throw Error("half_joint_torque_gradient: shape mismatch");
+  }
+  for (Eigen::Index d = 0; d < nd; ++d) {
+    if (tau_muscle[d] > 0.0) {
+      dtau_h_dq.row(2 * d) = dtau_dq.row(d);
+      dtau_h_dq.row(2 * d + 1).setZero();
+    } else if (tau_muscle[d] < 0.0) {
+      dtau_h_dq.row(2 * d).setZero();
+      dtau_h_dq.row(2 * d + 1) = -dtau_dq.row(d);
+    } else {
+      dtau_h_dq.row(2 * d).setZero();
+      dtau_h_dq.row(2 * d + 1).setZero();
+    }
+  }
+}
+
+}  // namespace halfjoint
