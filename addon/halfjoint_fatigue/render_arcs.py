@@ -1,0 +1,444 @@
+"""Renderable fatigue arcs: real scene geometry that every render engine shows.
+
+Draw handlers never reach a final render, so ``make_arcs`` turns the baked fatigue
+(keyframed pose-bone properties ``hj_fatigue_<axis><side>``, see bake.PROPERTY_KEYS) into
+curve objects in the collection "Fatigue Arcs": per half-joint a semicircle (pi radians) in
+the plane perpendicular to the dof's rotation axis, centred on the joint, whose
+``bevel_factor_end`` is keyed to the fatigue (1 = the full half circle = exhaustion, paper
+Figure 3) and whose material colour is keyed green -> yellow -> red. The two half-joints of a
+pair sweep to opposite sides, starting from the limb: ``+`` in the direction the muscle group
+drives the angle, ``-`` the other way. Nothing but keyframes and parenting is needed at
+render time: no add-on, no handler, no driver.
+
+Which frame keeps the arc around the dof's CURRENT axis: an arc is parented to its own bone
+(parent type BONE, origin moved to the bone head), so it follows everything above the dof.
+A bone's local rotation is R(a1, q1) R(a2, q2) R(a3, q3), a1 outermost (MODEL.md section 8,
+Euler order reversed); dof k's axis lives in the frame after R(a1..ak), so the arc carries
+the inverse of the inner rotations R(a_k+1..a3), keyed per frame from the bone's baked
+rotation channels. For the innermost dof (and every 1-dof hinge) that is the identity and
+no keys are written.
+"""
+
+import math
+import re
+
+import bpy
+from mathutils import Euler, Matrix, Quaternion, Vector
+
+COLLECTION = "Fatigue Arcs"
+ARC_TAG = "hj_arc"  # custom property on every object/data/material this module creates
+FATIGUE_PREFIX = "hj_fatigue_"  # bake.PROPERTY_KEYS' fatigue prefix (tests check they agree)
+QUATERNION_ORDER = "XYZ"  # core/euler.py: quaternion bones are three dofs in this order
+_PATH = re.compile(r'^pose\.bones\["((?:[^"\\]|\\.)*)"\]\["' + FATIGUE_PREFIX + r'([XYZ])([+-])"\]$')
+AXES = {"X": Vector((1, 0, 0)), "Y": Vector((0, 1, 0)), "Z": Vector((0, 0, 1))}
+GREEN, YELLOW, RED = (0.05, 0.75, 0.10), (1.0, 0.80, 0.0), (0.90, 0.04, 0.02)
+GUIDE_RGB = (0.22, 0.22, 0.22)
+N_POINTS = 33  # poly points on a semicircle: smooth at review resolutions
+LINEAR = 1  # index of 'LINEAR' in Keyframe.interpolation's items
+
+
+def fatigue_color(f: float) -> tuple:
+    """Green (rested) -> yellow (0.5) -> red (exhausted), linear in each half."""
+    f = min(max(float(f), 0.0), 1.0)
+    a, b, t = (GREEN, YELLOW, f / 0.5) if f <= 0.5 else (YELLOW, RED, (f - 0.5) / 0.5)
+    return tuple(x + (y - x) * t for x, y in zip(a, b, strict=True))
+
+
+# --------------------------------------------------------------------------- reading
+
+
+def _action_fcurves(action) -> list:
+    if action is None:
+        return []
+    if hasattr(action, "fcurves"):  # Blender < 5.0 (4.4 keeps a legacy view)
+        try:
+            return list(action.fcurves)
+        except (AttributeError, RuntimeError):
+            pass
+    out = []
+    for layer in getattr(action, "layers", ()):
+        for strip in layer.strips:
+            for bag in getattr(strip, "channelbags", ()):
+                out.extend(bag.fcurves)
+    return out
+
+
+def fatigue_curves(obj) -> dict:
+    """{(bone, axis, side): fcurve} of the baked fatigue on ``obj``'s current action."""
+    adt = obj.animation_data if obj is not None else None
+    out = {}
+    for fc in _action_fcurves(adt.action if adt else None):
+        m = _PATH.match(fc.data_path)
+        if m:
+            bone = m.group(1).replace('\\"', '"').replace("\\\\", "\\")
+            out[(bone, m.group(2), m.group(3))] = fc
+    return out
+
+
+def find_baked_armature(scene):
+    """The scene's armature with baked fatigue: scene.halfjoint.armature first, else any."""
+    cands = []
+    props = getattr(scene, "halfjoint", None)
+    if props is not None and getattr(props, "armature", None) is not None:
+        cands.append(props.armature)
+    cands += [o for o in scene.objects if o.type == "ARMATURE" and o not in cands]
+    for obj in cands:
+        if fatigue_curves(obj):
+            return obj
+    return None
+
+
+def fatigue_at(obj, frame: float, curves=None) -> dict:
+    """{(bone, axis, side): fatigue} evaluated from the baked keys at ``frame``."""
+    curves = curves if curves is not None else fatigue_curves(obj)
+    return {k: min(max(fc.evaluate(frame), 0.0), 1.0) for k, fc in curves.items()}
+
+
+def most_fatigued(obj, frame: float, curves=None):
+    """((bone, axis, side), fatigue) of the most fatigued half-joint, or (None, 0.0)."""
+    vals = fatigue_at(obj, frame, curves)
+    if not vals:
+        return None, 0.0
+    key = max(sorted(vals), key=lambda k: vals[k])  # sorted: ties resolve the same way
+    return key, vals[key]
+
+
+# --------------------------------------------------------------------------- geometry
+
+
+def _rotation_order(pbone) -> str:
+    mode = pbone.rotation_mode
+    return mode if mode in ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX") else QUATERNION_ORDER
+
+
+def _channel_curves(obj, bone):
+    """(attribute, {index: fcurve}) of a pose bone's rotation channel in the current action."""
+    pb = obj.pose.bones[bone]
+    attr = {"QUATERNION": "rotation_quaternion", "AXIS_ANGLE": "rotation_axis_angle"}.get(
+        pb.rotation_mode, "rotation_euler"
+    )
+    path = f'pose.bones["{bpy.utils.escape_identifier(bone)}"].{attr}'
+    adt = obj.animation_data
+    curves = {fc.array_index: fc for fc in _action_fcurves(adt.action if adt else None)
+              if fc.data_path == path}  # fmt: skip
+    return attr, curves
+
+
+def _bone_euler(pb, attr, curves, frame) -> Euler:
+    """The bone's local rotation at ``frame`` as an Euler in the order its dofs use."""
+    vals = list(getattr(pb, attr))
+    for i, fc in curves.items():
+        vals[i] = fc.evaluate(frame)
+    order = _rotation_order(pb)
+    if attr == "rotation_euler":
+        return Euler(vals[:3], order)
+    if attr == "rotation_quaternion":
+        q = Quaternion(vals)
+    else:
+        q = Quaternion(Vector(vals[1:4]) if Vector(vals[1:4]).length else (0, 0, 1), vals[0])
+    return q.normalized().to_euler(order)
+
+
+def _inner_inverse(eul: Euler, axis: str) -> Matrix:
+    """Inverse of the rotations applied before (inside) ``axis`` in the Euler's order.
+
+    Order "XYZ" applies X first: R = Rz Ry Rx; the frame of dof Y is R' = Rz Ry, and in
+    bone space R^-1 R' = Rx^-1.
+    """
+    m = Matrix.Identity(3)
+    for a in eul.order:
+        if a == axis:
+            break
+        m = m @ Matrix.Rotation(-eul["XYZ".index(a)], 3, a)
+    return m
+
+
+def _semicircle(axis: Vector, start: Vector, radius: float, sign: float) -> list:
+    side = axis.cross(start)
+    pts = []
+    for i in range(N_POINTS):
+        t = sign * math.pi * i / (N_POINTS - 1)
+        pts.append(radius * (math.cos(t) * start + math.sin(t) * side))
+    return pts
+
+
+def _curve(name, pts, depth, cyclic=False):
+    cu = bpy.data.curves.new(name, "CURVE")
+    cu.dimensions = "3D"
+    cu.bevel_depth = depth
+    cu.bevel_resolution = 2
+    cu.use_fill_caps = True
+    # Map the bevel factors over the spline's length so fatigue f shows f * pi radians.
+    cu.bevel_factor_mapping_start = "SPLINE"
+    cu.bevel_factor_mapping_end = "SPLINE"
+    sp = cu.splines.new("POLY")
+    sp.points.add(len(pts) - 1)
+    for p, v in zip(sp.points, pts, strict=True):
+        p.co = (v.x, v.y, v.z, 1.0)
+    sp.use_cyclic_u = cyclic
+    cu[ARC_TAG] = 1
+    return cu
+
+
+def _material(name, rgb):
+    mat = bpy.data.materials.new(name)
+    mat[ARC_TAG] = 1
+    mat.diffuse_color = (*rgb, 1.0)  # Workbench (MATERIAL colour mode)
+    mat.use_nodes = True
+    nt = mat.node_tree
+    nt.nodes.clear()
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    em = nt.nodes.new("ShaderNodeEmission")
+    em.name = "Emission"
+    em.inputs["Color"].default_value = (*rgb, 1.0)  # Eevee and Cycles: flat, light-free
+    em.inputs["Strength"].default_value = 1.0
+    nt.links.new(em.outputs["Emission"], out.inputs["Surface"])
+    return mat
+
+
+def _fcurve(id_data, path, index=0):
+    """An F-curve on ``id_data``'s own action (created); Blender 3.4 to 5.x."""
+    adt = id_data.animation_data or id_data.animation_data_create()
+    if adt.action is None:
+        act = bpy.data.actions.new(f"HJArc.{id_data.name}")
+        act[ARC_TAG] = 1
+        adt.action = act
+    act = adt.action
+    if hasattr(act, "fcurve_ensure_for_datablock"):  # 4.4+: slotted actions
+        return act.fcurve_ensure_for_datablock(id_data, path, index=index)
+    fc = act.fcurves.find(path, index=index)
+    return fc or act.fcurves.new(path, index=index)
+
+
+def _set_keys(fc, frames, values):
+    n = len(frames)
+    fc.keyframe_points.clear()
+    fc.keyframe_points.add(n)
+    co = [0.0] * (2 * n)
+    co[0::2] = [float(f) for f in frames]
+    co[1::2] = [float(v) for v in values]
+    fc.keyframe_points.foreach_set("co", co)
+    fc.keyframe_points.foreach_set("interpolation", [LINEAR] * n)
+    fc.update()
+
+
+def _radius(bone, k, radius_scale):
+    base = min(max(0.5 * bone.length, 0.13), 0.18) * radius_scale
+    return base * (1.0 + 0.14 * k)  # several dofs of one bone: nested, never overlapping
+
+
+def _parent(obj_arc, arm, bone_name):
+    obj_arc.parent = arm
+    obj_arc.parent_type = "BONE"
+    obj_arc.parent_bone = bone_name
+    # BONE parenting is relative to the tail; move the origin back to the joint (the head).
+    obj_arc.matrix_parent_inverse = Matrix.Translation((0, -arm.data.bones[bone_name].length, 0))
+    obj_arc.location = (0, 0, 0)
+
+
+# --------------------------------------------------------------------------- public
+
+
+def arcs_collection(scene, create=True):
+    col = bpy.data.collections.get(COLLECTION)
+    if col is None and create:
+        col = bpy.data.collections.new(COLLECTION)
+        col[ARC_TAG] = 1
+    if col is not None and create and col.name not in scene.collection.children:
+        scene.collection.children.link(col)
+    return col
+
+
+def make_arcs(scene, arm, radius_scale=1.0, thickness=0.012, guide=True) -> list:
+    """Creates (replacing earlier ones) the arc objects for ``arm``'s baked fatigue."""
+    curves = fatigue_curves(arm)
+    if not curves:
+        raise ValueError(
+            f"armature {arm.name!r} has no baked fatigue (no '{FATIGUE_PREFIX}*' keys): "
+            "bake first (bpy.ops.halfjoint.bake or scripts/halfjoint bake)"
+        )
+    remove_arcs(scene)
+    col = arcs_collection(scene)
+    guide_mat = None
+    created = []
+    by_bone = {}
+    for bone, axis, side in sorted(curves):
+        if bone in arm.pose.bones:
+            by_bone.setdefault(bone, {}).setdefault(axis, []).append(side)
+    for bone, dofs in by_bone.items():
+        pb = arm.pose.bones[bone]
+        order = _rotation_order(pb)
+        attr, chan = _channel_curves(arm, bone)
+        # Nest radii outermost dof inside, in the model's outermost-first order.
+        for k, axis in enumerate(a for a in reversed(order) if a in dofs):
+            a = AXES[axis]
+            start = Vector((0, 0, 1)) if axis == "Y" else Vector((0, 1, 0))
+            r = _radius(arm.data.bones[bone], k, radius_scale)
+            objs = []
+            for side in sorted(dofs[axis]):
+                fc_src = curves[(bone, axis, side)]
+                name = f"Arc.{bone}.{axis}{side}"
+                pts = _semicircle(a, start, r, 1.0 if side == "+" else -1.0)
+                cu = _curve(name, pts, thickness)
+                ob = bpy.data.objects.new(name, cu)
+                ob[ARC_TAG] = 1
+                ob["hj_half_joint"] = f"{bone}|{axis}|{side}"
+                col.objects.link(ob)
+                _parent(ob, arm, bone)
+                mat = _material(name, GREEN)
+                cu.materials.append(mat)
+                frames = [kp.co[0] for kp in fc_src.keyframe_points]
+                vals = [min(max(kp.co[1], 0.0), 1.0) for kp in fc_src.keyframe_points]
+                _set_keys(_fcurve(cu, "bevel_factor_end"), frames, vals)
+                cols = [fatigue_color(v) for v in vals]
+                for c in range(3):
+                    ch = [rgb[c] for rgb in cols]
+                    _set_keys(_fcurve(mat, "diffuse_color", c), frames, ch)
+                    _set_keys(
+                        _fcurve(mat.node_tree, 'nodes["Emission"].inputs[0].default_value', c),
+                        frames,
+                        ch,
+                    )
+                objs.append((ob, frames))
+                created.append(ob)
+            if guide:
+                if guide_mat is None:
+                    guide_mat = _material("ArcGuide", GUIDE_RGB)
+                pts = _semicircle(a, start, r, 1.0)[:-1] + _semicircle(a, start, r, -1.0)[::-1][:-1]
+                cu = _curve(f"ArcGuide.{bone}.{axis}", pts, thickness * 0.3, cyclic=True)
+                cu.materials.append(guide_mat)
+                ob = bpy.data.objects.new(f"ArcGuide.{bone}.{axis}", cu)
+                ob[ARC_TAG] = 1
+                col.objects.link(ob)
+                _parent(ob, arm, bone)
+                objs.append((ob, objs[0][1] if objs else []))
+                created.append(ob)
+            if order.index(axis) > 0 and objs:  # inner rotations exist: key the frame
+                _key_axis_frame(arm, pb, attr, chan, axis, objs)
+    return created
+
+
+def _key_axis_frame(arm, pb, attr, chan, axis, objs):
+    """Keys the arc's rotation so it stays around the dof's current axis (see module doc)."""
+    frames = objs[0][1]
+    rots = []
+    prev = None
+    for f in frames:
+        m = _inner_inverse(_bone_euler(pb, attr, chan, f), axis)
+        e = m.to_euler("XYZ", prev) if prev is not None else m.to_euler("XYZ")
+        rots.append(e)
+        prev = e
+    if all(abs(v) < 1e-9 for e in rots for v in e):
+        return  # inner axes never move: the bone frame is the dof frame
+    for ob, _ in objs:
+        ob.rotation_mode = "XYZ"
+        for c in range(3):
+            _set_keys(_fcurve(ob, "rotation_euler", c), frames, [e[c] for e in rots])
+
+
+def remove_arcs(scene) -> int:
+    """Deletes every arc object, its curve, material and actions, and the collection."""
+    n = 0
+    col = bpy.data.collections.get(COLLECTION)
+    for ob in [o for o in bpy.data.objects if o.get(ARC_TAG)]:
+        data = ob.data
+        adt = ob.animation_data
+        act = adt.action if adt else None
+        bpy.data.objects.remove(ob)
+        n += 1
+        if act is not None and act.get(ARC_TAG) and act.users == 0:
+            bpy.data.actions.remove(act)
+        if data is not None and data.users == 0:
+            _remove_curve(data)
+    for mat in [m for m in bpy.data.materials if m.get(ARC_TAG) and m.users == 0]:
+        for idb in (mat, mat.node_tree):
+            adt = idb.animation_data if idb else None
+            if adt and adt.action and adt.action.get(ARC_TAG):
+                act = adt.action
+                adt.action = None
+                if act.users == 0:
+                    bpy.data.actions.remove(act)
+        bpy.data.materials.remove(mat)
+    if col is not None:
+        bpy.data.collections.remove(col)
+    for act in [a for a in bpy.data.actions if a.get(ARC_TAG) and a.users == 0]:
+        bpy.data.actions.remove(act)
+    return n
+
+
+def _remove_curve(cu):
+    adt = cu.animation_data
+    act = adt.action if adt else None
+    bpy.data.curves.remove(cu)  # its tagged materials go with the unused-material sweep
+    if act is not None and act.users == 0:
+        bpy.data.actions.remove(act)
+
+
+def show_arc_colours(scene) -> None:
+    """Workbench shows material colours only in MATERIAL colour mode."""
+    shading = scene.display.shading
+    if shading.color_type not in ("MATERIAL", "TEXTURE"):
+        shading.color_type = "MATERIAL"
+
+
+# --------------------------------------------------------------------------- operators
+
+
+def _armature_for(context):
+    obj = context.object
+    if obj is not None and obj.type == "ARMATURE" and fatigue_curves(obj):
+        return obj
+    return find_baked_armature(context.scene)
+
+
+class HALFJOINT_OT_make_render_arcs(bpy.types.Operator):
+    """Create renderable fatigue arcs (curves keyed to the baked fatigue) per half-joint"""
+
+    bl_idname = "halfjoint.make_render_arcs"
+    bl_label = "Make Render Arcs"
+    bl_options = {"REGISTER", "UNDO"}
+
+    radius_scale: bpy.props.FloatProperty(name="Radius scale", default=1.0, min=0.05)
+    thickness: bpy.props.FloatProperty(name="Thickness", default=0.012, min=0.0005, unit="LENGTH")
+    guide: bpy.props.BoolProperty(name="Guide ring", default=True)
+
+    def execute(self, context):
+        arm = _armature_for(context)
+        if arm is None:
+            self.report({"ERROR"}, "no armature with baked fatigue: bake first")
+            return {"CANCELLED"}
+        try:
+            objs = make_arcs(context.scene, arm, self.radius_scale, self.thickness, self.guide)
+        except ValueError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        show_arc_colours(context.scene)
+        self.report({"INFO"}, f"{len(objs)} arc objects in '{COLLECTION}'")
+        return {"FINISHED"}
+
+
+class HALFJOINT_OT_remove_render_arcs(bpy.types.Operator):
+    """Remove the renderable fatigue arcs and their collection"""
+
+    bl_idname = "halfjoint.remove_render_arcs"
+    bl_label = "Remove Render Arcs"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        n = remove_arcs(context.scene)
+        self.report({"INFO"}, f"removed {n} arc objects")
+        return {"FINISHED"}
+
+
+classes = (HALFJOINT_OT_make_render_arcs, HALFJOINT_OT_remove_render_arcs)
+CLASSES = classes
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

@@ -1,0 +1,385 @@
+"""Builds the sample scenes: arm_lift.blend, box_lift.blend, overhead_hold.blend.
+
+    blender --background --factory-startup --python-exit-code 1 \
+        --python sample_scenes/make_scenes.py -- [--only NAME] [--out DIR]
+
+Fixed data only, no randomness: running it again gives the same bones, loads, goals and
+keys (the tests rebuild the scenes and compare their structure with the committed files).
+``SCENES`` maps a name to its builder; tests import this module and call the builders.
+"""
+
+import argparse
+import math
+import os
+import sys
+
+import bpy
+from mathutils import Matrix, Vector
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+if HERE not in sys.path:
+    sys.path.insert(0, HERE)
+
+import scene_lib as sl  # noqa: E402
+
+SKIN = (0.42, 0.52, 0.70)  # blue-grey: never confused with the green-red fatigue arcs
+SKIN_DARK = (0.30, 0.36, 0.48)
+
+
+# --------------------------------------------------------------------------- arm_lift
+
+
+def _arm_point(shoulder, lengths, s_deg, e_deg):
+    """Hand-tail position of the sagittal arm for shoulder/elbow flexion angles (degrees).
+
+    Flexion is a positive rotation about the bones' local X, which points to world -X.
+    """
+    axis = Vector((-1.0, 0.0, 0.0))
+    down = Vector((0.0, 0.0, -1.0))
+    r1 = Matrix.Rotation(math.radians(s_deg), 3, axis)
+    r2 = Matrix.Rotation(math.radians(s_deg + e_deg), 3, axis)
+    return Vector(shoulder) + lengths[0] * (r1 @ down) + (lengths[1] + lengths[2]) * (r2 @ down)
+
+
+def build_arm_lift():
+    """The paper's case study (section 5): shoulder + elbow flexion in the sagittal plane."""
+    scene = sl.reset_file()
+    col = sl.new_collection(scene, "Character")
+    props = sl.new_collection(scene, "Props")
+    shoulder = (-0.18, 0.0, 1.42)
+    lengths = (0.28, 0.27, 0.085)  # de Leva male upper arm, forearm, hand
+    rig = sl.RigBuilder("ArmRig")
+    rig.bone("DEF-spine.003", None, (0, 0, 1.10), (0, 0, 1.42))
+    elbow = (shoulder[0], 0.0, shoulder[2] - lengths[0])
+    wrist = (shoulder[0], 0.0, elbow[2] - lengths[1])
+    hand_tip = (shoulder[0], 0.0, wrist[2] - lengths[2])
+    rig.bone("DEF-upper_arm.R", "DEF-spine.003", shoulder, elbow, x_dir=(-1, 0, 0))
+    rig.bone("DEF-forearm.R", "DEF-upper_arm.R", elbow, wrist, (-1, 0, 0), connect=True)
+    rig.bone("DEF-hand.R", "DEF-forearm.R", wrist, hand_tip, (-1, 0, 0), connect=True)
+    arm = rig.build(scene, col)
+    pb = arm.pose.bones
+    sl.set_dofs(pb["DEF-spine.003"], free="")  # the trunk is held by the world
+    sl.set_dofs(pb["DEF-upper_arm.R"], free="X", limits={"X": (-60, 180)})
+    sl.set_dofs(pb["DEF-forearm.R"], free="X", limits={"X": (0, 150)})
+    sl.set_dofs(pb["DEF-hand.R"], free="")
+
+    goal = sl.empty("Goal.hand.R", props, hand_tip, display="SPHERE", size=0.04)
+    sl.ik(pb["DEF-hand.R"], goal, chain_count=3, name="Reach")
+    # Rest (arm hanging), lift to a curl hold, hold, lower, rest: fatigue rises while
+    # holding and recovers afterwards.
+    hold = tuple(_arm_point(shoulder, lengths, 35.0, 75.0))
+    start = tuple(_arm_point(shoulder, lengths, 2.0, 2.0))  # off-singular hanging pose
+    sl.key_locations(goal, [(1, start), (24, start), (60, hold), (204, hold), (240, start)])
+    goal.keyframe_insert("location", frame=300)
+
+    skin = sl.material("Skin", SKIN)
+    sl.body_shapes(
+        arm,
+        col,
+        {
+            "DEF-spine.003": (0.16, 0.11),
+            "DEF-upper_arm.R": (0.050, 0.050),
+            "DEF-forearm.R": (0.040, 0.040),
+            "DEF-hand.R": (0.022, 0.040),
+        },
+        skin,
+    )
+    # The load: a 4 kg dumbbell in the hand (an object parented to the hand bone).
+    iron = sl.material("Iron", (0.08, 0.08, 0.09), roughness=0.3)
+    bell = sl.mesh_object(
+        "Dumbbell", sl.cylinder_mesh("Dumbbell", 0.035, 0.22), props, mat=iron
+    )
+    world = Matrix.Translation(hand_tip) @ Matrix.Rotation(math.radians(90), 4, "Y")
+    sl.parent_to_bone(bell, arm, "DEF-hand.R", world)
+    bell[sl.LOAD_PROP] = 4.0
+
+    floor = sl.mesh_object(
+        "Floor", sl.box_mesh("Floor", (4, 4, 0.02)), props, (0, 0, -0.01),
+        sl.material("Floor", (0.35, 0.35, 0.33)),
+    )
+    floor.hide_select = True
+    sl.camera_and_light(scene, props, (-2.6, -0.9, 1.15), (-0.18, -0.2, 1.15), lens=40)
+    sl.render_defaults(scene, frame_end=300)
+    sl.set_addon_settings(scene, arm, time_scale=15.0)
+    return scene
+
+
+# --------------------------------------------------------------------------- humanoid
+
+FINGERS = ("f_index", "f_middle", "f_ring", "f_pinky")
+FINGER_Y = (-0.03, -0.01, 0.01, 0.03)
+FINGER_LEN = (0.045, 0.028, 0.022)
+
+
+def _humanoid_bones(rig):
+    """A 55-bone Rigify-DEF-style humanoid, 1.75 m, arms hanging, facing -Y."""
+    spine = [
+        ((0, 0.0, 0.95), (0, 0.0, 1.05)),
+        ((0, 0.0, 1.05), (0, 0.01, 1.17)),
+        ((0, 0.01, 1.17), (0, 0.01, 1.29)),
+        ((0, 0.01, 1.29), (0, 0.0, 1.42)),
+        ((0, 0.0, 1.42), (0, -0.01, 1.50)),
+        ((0, -0.01, 1.50), (0, -0.01, 1.57)),
+        ((0, -0.01, 1.57), (0, 0.0, 1.75)),
+    ]
+    parent = None
+    for i, (h, t) in enumerate(spine):
+        name = "DEF-spine" if i == 0 else f"DEF-spine.{i:03d}"
+        rig.bone(name, parent, h, t, (1, 0, 0), connect=i > 0)
+        parent = name
+    for side, sx in (("L", 1.0), ("R", -1.0)):
+
+        def p(x, y, z, sx=sx):
+            return (sx * x, y, z)
+
+        s = "." + side
+        rig.bone("DEF-pelvis" + s, "DEF-spine", p(0, 0, 0.95), p(0.11, -0.04, 0.97))
+        rig.bone("DEF-thigh" + s, "DEF-spine", p(0.09, 0, 0.92), p(0.09, -0.01, 0.50), (-1, 0, 0))
+        rig.bone(
+            "DEF-shin" + s, "DEF-thigh" + s, p(0.09, -0.01, 0.50), p(0.09, 0, 0.08), (1, 0, 0),
+            connect=True,
+        )
+        rig.bone(
+            "DEF-foot" + s, "DEF-shin" + s, p(0.09, 0, 0.08), p(0.09, -0.14, 0.02), (-1, 0, 0),
+            connect=True,
+        )
+        rig.bone(
+            "DEF-toe" + s, "DEF-foot" + s, p(0.09, -0.14, 0.02), p(0.09, -0.20, 0.02),
+            (-1, 0, 0), connect=True,
+        )
+        rig.bone(
+            "DEF-shoulder" + s, "DEF-spine.003", p(0.02, -0.02, 1.40), p(0.17, 0.0, 1.42),
+            (0, 0, 1),
+        )
+        rig.bone(
+            "DEF-upper_arm" + s, "DEF-shoulder" + s, p(0.18, 0.0, 1.41), p(0.20, 0.01, 1.13),
+            (-1, 0, 0),
+        )
+        rig.bone(
+            "DEF-forearm" + s, "DEF-upper_arm" + s, p(0.20, 0.01, 1.13), p(0.21, -0.01, 0.86),
+            (-1, 0, 0), connect=True,
+        )
+        rig.bone(
+            "DEF-hand" + s, "DEF-forearm" + s, p(0.21, -0.01, 0.86), p(0.21, -0.01, 0.775),
+            (-1, 0, 0), connect=True,
+        )
+        thumb = [(0.20, -0.025, 0.83), (0.205, -0.05, 0.80), (0.21, -0.06, 0.78),
+                 (0.21, -0.065, 0.765)]  # fmt: skip
+        for k in range(3):
+            rig.bone(
+                f"DEF-thumb.{k + 1:02d}{s}",
+                "DEF-hand" + s if k == 0 else f"DEF-thumb.{k:02d}{s}",
+                p(*thumb[k]), p(*thumb[k + 1]), (0, 1, 0), connect=k > 0,
+            )
+        for finger, fy in zip(FINGERS, FINGER_Y, strict=True):
+            z = 0.775
+            for k, ln in enumerate(FINGER_LEN):
+                rig.bone(
+                    f"DEF-{finger}.{k + 1:02d}{s}",
+                    "DEF-hand" + s if k == 0 else f"DEF-{finger}.{k:02d}{s}",
+                    p(0.21, fy, z), p(0.21, fy, z - ln), (0, 1, 0), connect=k > 0,
+                )
+                z -= ln
+
+
+def _humanoid_dofs(arm):
+    for pb in arm.pose.bones:
+        sl.set_dofs(pb, free="")  # fingers, toes, pelvis and clavicles are rigid here
+    pbs = arm.pose.bones
+    sl.set_dofs(pbs["DEF-spine"], free="")  # the root, held by the world
+    for name in ("DEF-spine.001", "DEF-spine.002", "DEF-spine.003"):
+        sl.set_dofs(pbs[name], "XYZ", {"X": (-20, 40), "Y": (-20, 20), "Z": (-15, 15)})
+    sl.set_dofs(pbs["DEF-spine.004"], "X", {"X": (-30, 40)})
+    sl.set_dofs(pbs["DEF-spine.006"], "X", {"X": (-40, 40)})
+    for s, sign in (("L", 1.0), ("R", -1.0)):
+        # Local Z points forward on both arms: +Z abducts the left arm, adducts the right.
+        abd = (-30, 170) if sign > 0 else (-170, 30)
+        sl.set_dofs(pbs["DEF-upper_arm." + s], "XYZ", {"X": (-60, 180), "Y": (-80, 80), "Z": abd})
+        sl.set_dofs(pbs["DEF-forearm." + s], "X", {"X": (0, 150)})
+        sl.set_dofs(pbs["DEF-hand." + s], "XZ", {"X": (-60, 60), "Z": (-25, 25)})
+        sl.set_dofs(pbs["DEF-thigh." + s], "XZ", {"X": (-20, 120), "Z": (-30, 30)})
+        sl.set_dofs(pbs["DEF-shin." + s], "X", {"X": (0, 150)})
+        sl.set_dofs(pbs["DEF-foot." + s], "X", {"X": (-45, 25)})
+        pbs["DEF-foot." + s][sl.SUPPORT_PROP] = 1
+
+
+def _humanoid_body(arm, col):
+    skin = sl.material("Skin", SKIN)
+    dark = sl.material("SkinDark", SKIN_DARK)
+    radii = {
+        "DEF-spine": (0.15, 0.11),
+        "DEF-spine.001": (0.14, 0.10),
+        "DEF-spine.002": (0.15, 0.10),
+        "DEF-spine.003": (0.17, 0.11),
+        "DEF-spine.004": (0.05, 0.05),
+        "DEF-spine.005": (0.05, 0.05),
+        "DEF-spine.006": (0.085, 0.10),
+    }
+    for s in ("L", "R"):
+        radii.update(
+            {
+                f"DEF-upper_arm.{s}": (0.048, 0.048),
+                f"DEF-forearm.{s}": (0.038, 0.038),
+                f"DEF-hand.{s}": (0.02, 0.04),
+                f"DEF-thigh.{s}": (0.075, 0.075),
+                f"DEF-shin.{s}": (0.05, 0.05),
+                f"DEF-foot.{s}": (0.04, 0.035),
+            }
+        )
+    sphere = sl.sphere_mesh()
+    objs = sl.body_shapes(arm, col, radii, skin, sphere)
+    fingers = {}
+    for s in ("L", "R"):
+        for f in (*FINGERS, "thumb"):
+            for k in (1, 2, 3):
+                fingers[f"DEF-{f}.{k:02d}.{s}"] = (0.009, 0.009)
+        fingers[f"DEF-toe.{s}"] = (0.035, 0.02)
+    objs += sl.body_shapes(arm, col, fingers, dark, sphere)
+    return objs
+
+
+def _humanoid(scene, col, name):
+    rig = sl.RigBuilder(name)
+    _humanoid_bones(rig)
+    arm = rig.build(scene, col)
+    _humanoid_dofs(arm)
+    _humanoid_body(arm, col)
+    return arm
+
+
+def _floor(props):
+    floor = sl.mesh_object(
+        "Floor", sl.box_mesh("Floor", (6, 6, 0.02)), props, (0, 0, -0.01),
+        sl.material("Floor", (0.35, 0.35, 0.33)),
+    )
+    floor.hide_select = True
+    return floor
+
+
+def _hand_load(arm, props, side, kg):
+    """An invisible load point at the palm of one hand (parent type BONE)."""
+    bone = "DEF-hand." + side
+    load = sl.empty(f"Load.{side}", props, (0, 0, 0), display="SPHERE", size=0.03)
+    tail = arm.matrix_world @ arm.data.bones[bone].tail_local
+    sl.parent_to_bone(load, arm, bone, Matrix.Translation(tail))
+    load[sl.LOAD_PROP] = kg
+    load.hide_render = True
+    return load
+
+
+# --------------------------------------------------------------------------- box_lift
+
+
+def build_box_lift():
+    """Standing on both feet, lift a 10 kg box from a table and hold it at chest height."""
+    scene = sl.reset_file()
+    col = sl.new_collection(scene, "Character")
+    props = sl.new_collection(scene, "Props")
+    arm = _humanoid(scene, col, "Humanoid")
+    pbs = arm.pose.bones
+
+    table_top = 0.70
+    box_size = (0.34, 0.26, 0.24)
+    box_y = -0.34
+    grip_z = table_top + box_size[2] / 2.0
+    wood = sl.material("Wood", (0.45, 0.30, 0.17))
+    table = sl.mesh_object(
+        "Table", sl.box_mesh("Table", (0.9, 0.5, 0.04)), props, (0, -0.45, table_top - 0.02),
+        wood,
+    )
+    for i, (lx, ly) in enumerate(((-0.4, -0.22), (0.4, -0.22), (-0.4, 0.22), (0.4, 0.22))):
+        leg = sl.mesh_object(
+            f"TableLeg.{i}", sl.box_mesh(f"TableLeg.{i}", (0.04, 0.04, table_top - 0.04)),
+            props, (lx, -0.45 + ly, (table_top - 0.04) / 2), wood,
+        )
+        leg.hide_select = True
+
+    # Two reach goals, one per hand, animated: grip at the table, lift, hold at the chest.
+    grips = {"L": 0.19, "R": -0.19}
+    for s, gx in grips.items():
+        goal = sl.empty(f"Goal.hand.{s}", props, (gx, box_y, grip_z), size=0.04)
+        sl.ik(pbs["DEF-hand." + s], goal, chain_count=3, name="Reach")
+        lift = (gx, -0.30, 1.18)
+        sl.key_locations(
+            goal, [(1, (gx, box_y, grip_z)), (16, (gx, box_y, grip_z)), (52, lift), (192, lift)]
+        )
+        # 5 kg at each palm: the 10 kg box shared by the two hands.
+        _hand_load(arm, props, s, 5.0)
+
+    cardboard = sl.material("Cardboard", (0.62, 0.45, 0.26))
+    box = sl.mesh_object("Box", sl.box_mesh("Box", box_size), props, (0, box_y, grip_z), cardboard)
+    # The box follows the midpoint of the two palms (no parent: its mass is on the loads).
+    for s, infl in (("L", 1.0), ("R", 0.5)):
+        con = box.constraints.new("COPY_LOCATION")
+        con.name = f"Hand.{s}"
+        con.target = arm
+        con.subtarget = "DEF-hand." + s
+        con.head_tail = 1.0
+        con.influence = infl
+    box["halfjoint_note"] = "10 kg, carried by Load.L and Load.R"
+
+    _floor(props)
+    sl.camera_and_light(scene, props, (2.4, -2.6, 1.55), (0.0, -0.15, 0.95), lens=35)
+    sl.render_defaults(scene, frame_end=192)
+    sl.set_addon_settings(scene, arm, time_scale=8.0)
+    return scene
+
+
+# --------------------------------------------------------------------------- overhead_hold
+
+
+def build_overhead_hold():
+    """Arms raised overhead, a drill in the right hand: a ceiling job, minutes in seconds."""
+    scene = sl.reset_file()
+    col = sl.new_collection(scene, "Character")
+    props = sl.new_collection(scene, "Props")
+    arm = _humanoid(scene, col, "Humanoid")
+    pbs = arm.pose.bones
+
+    targets = {"L": (0.12, -0.22, 1.90), "R": (-0.14, -0.20, 1.92)}
+    for s, top in targets.items():
+        rest = arm.matrix_world @ arm.data.bones["DEF-hand." + s].tail_local
+        goal = sl.empty(f"Goal.hand.{s}", props, tuple(rest), size=0.04)
+        sl.ik(pbs["DEF-hand." + s], goal, chain_count=3, name="Reach")
+        sl.key_locations(goal, [(1, tuple(rest)), (8, tuple(rest)), (40, top), (240, top)])
+
+    steel = sl.material("Tool", (0.85, 0.45, 0.05), roughness=0.35)
+    tail_r = arm.matrix_world @ arm.data.bones["DEF-hand.R"].tail_local
+    drill = sl.mesh_object("Drill", sl.box_mesh("Drill", (0.07, 0.22, 0.10)), props, mat=steel)
+    sl.parent_to_bone(drill, arm, "DEF-hand.R", Matrix.Translation(tail_r))
+    drill[sl.LOAD_PROP] = 1.8
+    board = sl.mesh_object(
+        "CeilingBoard", sl.box_mesh("CeilingBoard", (1.2, 1.0, 0.02)), props, (0, -0.2, 2.12),
+        sl.material("Plaster", (0.80, 0.80, 0.78)),
+    )
+    board.hide_select = True
+
+    _floor(props)
+    sl.camera_and_light(scene, props, (2.5, -2.8, 1.7), (0.0, -0.1, 1.25), lens=32)
+    sl.render_defaults(scene, frame_end=240)
+    sl.set_addon_settings(scene, arm, time_scale=30.0)
+    return scene
+
+
+SCENES = {
+    "arm_lift": build_arm_lift,
+    "box_lift": build_box_lift,
+    "overhead_hold": build_overhead_hold,
+}
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(prog="make_scenes.py")
+    ap.add_argument("--only", choices=sorted(SCENES), action="append")
+    ap.add_argument("--out", default=HERE, help="folder for the .blend files")
+    args = ap.parse_args(argv)
+    os.makedirs(args.out, exist_ok=True)
+    for name in args.only or list(SCENES):
+        SCENES[name]()
+        path = os.path.join(args.out, name + ".blend")
+        sl.save(path)
+        print(f"make_scenes: wrote {path}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else [])
