@@ -154,8 +154,7 @@ int arc_segments(double fatigue, int segments_per_pi) {
 
 void build_fatigue_arcs(const FatigueArcInput& in, const FatigueArcOptions& options,
                         ArcBatch& out) {
-  if (in.dof_count > 0 &&
-      (!in.origins || !in.axes || !in.ref_dirs || !in.radii || !in.fatigue)) {
+  if (in.dof_count > 0 && (!in.origins || !in.axes || !in.ref_dirs || !in.radii || !in.fatigue)) {
     throw Error("build_fatigue_arcs: origins, axes, ref_dirs, radii and fatigue are required");
   }
   if (options.segments_per_pi < 1) {
@@ -184,10 +183,9 @@ void build_fatigue_arcs(const FatigueArcInput& in, const FatigueArcOptions& opti
     if (!make_frame(in, d, frame)) continue;
     // The guide first, so the arcs are drawn over it.
     if (options.guide) emit_guide(e, frame, options);
-    emit_half_joint(e, frame, clamp_fatigue(in.fatigue[2 * d]), flags_of(in, 2 * d), +1.0,
+    emit_half_joint(e, frame, clamp_fatigue(in.fatigue[2 * d]), flags_of(in, 2 * d), +1.0, options);
+    emit_half_joint(e, frame, clamp_fatigue(in.fatigue[2 * d + 1]), flags_of(in, 2 * d + 1), -1.0,
                     options);
-    emit_half_joint(e, frame, clamp_fatigue(in.fatigue[2 * d + 1]), flags_of(in, 2 * d + 1),
-                    -1.0, options);
   }
 }
 

@@ -6,9 +6,8 @@
 // GPU takes. No drawing API and no Blender here: positions and colours only.
 #include <cstddef>
 #include <cstdint>
-#include <vector>
-
 #include <glm/glm.hpp>
+#include <vector>
 
 namespace halfjoint {
 
@@ -64,7 +63,6 @@ int arc_segments(double fatigue, int segments_per_pi);
 // [0, 1]. Dofs with a zero axis, non-finite input or a radius <= 0 are skipped.
 // `out` is cleared and reserved to the exact size: the only allocation.
 // Throws Error when a required pointer is null or segments_per_pi < 1.
-void build_fatigue_arcs(const FatigueArcInput& in, const FatigueArcOptions& options,
-                        ArcBatch& out);
+void build_fatigue_arcs(const FatigueArcInput& in, const FatigueArcOptions& options, ArcBatch& out);
 
 }  // namespace halfjoint
