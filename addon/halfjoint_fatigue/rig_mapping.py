@@ -73,7 +73,13 @@ def _axis_letters(pbone) -> list:
 
 
 def _bone_props(pbone):
-    return getattr(pbone, "halfjoint", None)
+    # Reading a PointerProperty creates its ID property: check first, so that reading a
+    # rig never changes the file (a cancelled bake must leave it bit-identical).
+    return pbone.halfjoint if "halfjoint" in pbone.keys() else None
+
+
+def _object_props(ob):
+    return ob.halfjoint if "halfjoint" in ob.keys() else None
 
 
 def _parse_actions(text: str) -> dict:
@@ -165,7 +171,7 @@ def _rest_point(obj, bone_name, p_arm: Vector) -> Vector:
 
 
 def load_mass(ob) -> float:
-    props = getattr(ob, "halfjoint", None)
+    props = _object_props(ob)
     if props is not None and props.load_kg > 0.0:
         return float(props.load_kg)
     return float(ob.get("halfjoint_load_kg", 0.0) or 0.0)
@@ -218,7 +224,7 @@ def _tasks(obj, scene, index, s):
                 )
             )
     for ob in scene.objects:
-        props = getattr(ob, "halfjoint", None)
+        props = _object_props(ob)
         bone = (props.goal_bone if props is not None else "") or ob.get("halfjoint_goal_bone", "")
         if not bone or bone not in index:
             continue

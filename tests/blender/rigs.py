@@ -104,7 +104,7 @@ def mixamo_like():
     return build(obj, bones)
 
 
-def loaded_arm(hold_frames=48, rest_frames=72, load_kg=5.0, time_scale=20.0):
+def loaded_arm(hold_frames=48, rest_frames=72, load_kg=2.0, time_scale=10.0):
     """Trunk + left arm pointing forward (+Y) holding ``load_kg`` at the hand, then hanging.
 
     Local X of the arm bones is world X (roll 0 along +Y), so rotation_euler.x = -pi/2

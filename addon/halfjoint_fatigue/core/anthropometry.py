@@ -171,9 +171,17 @@ def _up(b: BoneIn) -> bool:
     return b.tail[2] >= b.head[2]
 
 
+def _column_total(col: int) -> float:
+    whole = ("head", "trunk", "upper_arm", "forearm", "hand", "thigh", "shank", "foot")
+    return sum(DE_LEVA[s][col] * (1 if s in ("head", "trunk") else 2) for s in whole)
+
+
 def map_masses(bones: list, body_mass: float, sex: str = "male") -> MassMapping:
     """Distributes ``body_mass`` (kg) over ``bones`` by de Leva's table (sex "male"/"female")."""
     col = 0 if sex == "male" else 1
+    # The printed female column sums to 99.99 % (rounding): normalize so a complete rig
+    # carries exactly the body mass.
+    body_mass_pct = body_mass / _column_total(col)
     parsed = [parse(b.name) for b in bones]
     keys = {p.key for p in parsed}
     rigify_spine = "head" not in keys and any(p.key == "spine" and p.index == 6 for p in parsed)
@@ -206,10 +214,10 @@ def map_masses(bones: list, body_mass: float, sex: str = "male") -> MassMapping:
             groups.setdefault((bm.segment, side), []).append(i)
     for (seg, side), idx in groups.items():
         if seg == "trunk":
-            _share_trunk(bones, out, idx, body_mass, col)
+            _share_trunk(bones, out, idx, body_mass_pct * 100.0, col)
             continue
-        m_pct, _, c_m, c_f, from_top = (*DE_LEVA[seg][:2], *DE_LEVA[seg][2:4], DE_LEVA[seg][4])
-        seg_mass = body_mass * DE_LEVA[seg][col] / 100.0
+        c_m, c_f, from_top = DE_LEVA[seg][2:5]
+        seg_mass = body_mass_pct * DE_LEVA[seg][col]
         com = (c_m, c_f)[col] / 100.0
         lengths = [_length(bones[i]) for i in idx]
         total = sum(lengths) or 1.0

@@ -1,0 +1,95 @@
+"""Inside ``blender --background``: open the scene, set the rig up, bake, write reports.
+
+Run by halfjoint_cli/bake.py with one JSON argument after ``--``. Exit codes: 0 done,
+2 bad input (unreadable file, no armature, bad range), 1 unexpected failure.
+"""
+
+import json
+import os
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+
+
+def fail(msg, code=2):
+    print(f"halfjoint bake: error: {msg}", file=sys.stderr)
+    sys.stderr.flush()
+    sys.stdout.flush()
+    os._exit(code)  # Blender's own exit path would turn every code into 0 or 1
+
+
+def pick_armature(scene, name):
+    arms = [o for o in scene.objects if o.type == "ARMATURE"]
+    if name:
+        for o in arms:
+            if o.name == name:
+                return o
+        fail(f"no armature named {name!r} in the scene (armatures: {[o.name for o in arms]})")
+    if scene.halfjoint.armature is not None:
+        return scene.halfjoint.armature
+    if not arms:
+        fail("the scene has no armature object")
+    return max(arms, key=lambda o: len(o.data.bones))
+
+
+def main():
+    job = json.loads(sys.argv[sys.argv.index("--") + 1])
+    for p in (os.path.join(ROOT, "addon"), os.path.join(os.environ.get("HALFJOINT_BUILD", os.path.join(ROOT, "build")), "python")):
+        if p not in sys.path:
+            sys.path.insert(0, p)
+    import addon_utils
+    import bpy
+
+    try:
+        bpy.ops.wm.open_mainfile(filepath=job["scene"], load_ui=False)
+    except RuntimeError as exc:
+        fail(f"cannot open {job['scene']}: {str(exc).strip()}")
+
+    def raise_(exc):
+        raise exc
+
+    addon_utils.enable("halfjoint_fatigue", default_set=True, handle_error=raise_)
+    from halfjoint_fatigue import bake, native
+    from halfjoint_fatigue.core import reports
+
+    if native.load() is None:
+        fail(native.error, 1)
+    scene = bpy.context.scene
+    obj = pick_armature(scene, job.get("armature"))
+    s = scene.halfjoint
+    if job.get("guards") is not None:
+        s.guards = job["guards"]
+    if job.get("time_scale") is not None:
+        s.time_scale = job["time_scale"]
+    a, b = job["frames"] or (scene.frame_start, scene.frame_end)
+    print(f"halfjoint bake: {obj.name}, frames {a}:{b}, time scale {s.time_scale}")
+    try:
+        bj = bake.BakeJob(scene, obj, a, b)
+        bj.run(report=lambda line: print(line, flush=True))
+    except ValueError as exc:
+        fail(str(exc))
+    rec = bj.record()
+    rec.settings["guards"] = bool(s.guards)
+    rec.settings["scene"] = job["scene"]
+    rec.settings["timings_s"] = bj.timings
+    paths = reports.write_all(rec, job["out"])
+    for p in paths.values():
+        print(f"halfjoint bake: wrote {p}")
+    if job.get("save"):
+        bpy.ops.wm.save_as_mainfile(filepath=job["save"])
+        print(f"halfjoint bake: saved {job['save']}")
+    sys.stdout.flush()
+
+
+try:
+    main()
+except SystemExit:
+    raise
+except BaseException as exc:  # noqa: BLE001 - a clear one-line message, then exit 1
+    import traceback
+
+    traceback.print_exc()
+    fail(f"{type(exc).__name__}: {exc}", 1)
+sys.stdout.flush()
+os._exit(0)

@@ -1,0 +1,51 @@
+"""Finding Blender and the compiled module, and running a script in ``blender --background``."""
+
+import glob
+import os
+import shutil
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def build_dir() -> str:
+    b = os.environ.get("HALFJOINT_BUILD", "build")
+    return b if os.path.isabs(b) else os.path.join(ROOT, b)
+
+
+def ensure_module() -> str:
+    """The checkout's build/python, built with scripts/build.sh when the module is absent."""
+    d = os.path.join(build_dir(), "python")
+    if not glob.glob(os.path.join(d, "halfjoint*.so")):
+        print(f"halfjoint: no compiled module in {d}; building it (bash scripts/build.sh)", file=sys.stderr)
+        rc = subprocess.call(["bash", os.path.join(ROOT, "scripts", "build.sh"), build_dir()],
+                             stdout=sys.stderr)
+        if rc != 0 or not glob.glob(os.path.join(d, "halfjoint*.so")):
+            raise RuntimeError(f"building the module failed (bash scripts/build.sh, exit {rc})")
+    return d
+
+
+def blender() -> str:
+    exe = os.environ.get("HALFJOINT_BLENDER") or shutil.which("blender")
+    if not exe:
+        raise RuntimeError("blender not found on PATH (set HALFJOINT_BLENDER)")
+    return exe
+
+
+def run_in_blender(script: str, script_args: list) -> int:
+    env = dict(os.environ)
+    env["HALFJOINT_ROOT"] = ROOT
+    env["HALFJOINT_BUILD"] = build_dir()
+    cmd = [
+        blender(),
+        "--background",
+        "--factory-startup",
+        "--python-exit-code",
+        "1",
+        "--python",
+        script,
+        "--",
+        *script_args,
+    ]
+    return subprocess.call(cmd, env=env)

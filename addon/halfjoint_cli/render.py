@@ -1,0 +1,94 @@
+"""``halfjoint render SCENE.blend --out DIR ...``: turntable / animation review renders.
+
+Renders PNG frames and an MP4 with a burnt-in caption (scene, frame, simulated time, the most
+fatigued half-joint and its level), the fatigue shown by real arc geometry (render_arcs.py),
+so render nodes need no add-on at render time. A scene without a bake is baked first (with
+the reports written next to the frames); ``--no-bake`` turns that into an error that says how.
+The Blender side is blender_render.py.
+"""
+
+import json
+import os
+import re
+
+from .launch import ROOT, ensure_module, run_in_blender
+from .main import UsageError
+
+ENGINES = ("WORKBENCH", "EEVEE", "CYCLES")
+
+
+def add_parser(sub):
+    p = sub.add_parser("render", help="render a review (turntable) of a baked scene: PNG + MP4")
+    p.add_argument("scene", metavar="SCENE.blend")
+    p.add_argument("--out", required=True, metavar="DIR", help="folder for frames and the MP4")
+    p.add_argument("--turntable", action="store_true", help="orbit the camera once around")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--frame", type=int, metavar="N", help="freeze the animation at frame N")
+    g.add_argument("--frames", metavar="A:B", help="play frames A..B (default: the scene's)")
+    p.add_argument("--orbit-frames", type=int, default=48, metavar="K",
+                   help="images of a frozen (--frame) turntable (default 48)")  # fmt: skip
+    p.add_argument("--step", type=int, default=1, metavar="S", help="render every S-th frame")
+    p.add_argument("--engine", type=str.upper, choices=ENGINES, default="WORKBENCH")
+    p.add_argument("--resolution", default="640x360", metavar="WxH")
+    p.add_argument("--samples", type=int, default=16, help="Cycles/Eevee samples")
+    p.add_argument("--no-arcs", action="store_true", help="render without the fatigue arcs")
+    p.add_argument("--no-caption", action="store_true", help="no burnt-in caption")
+    p.add_argument("--no-mp4", action="store_true", help="PNG frames only")
+    p.add_argument("--no-bake", action="store_true",
+                   help="fail on a scene without a bake instead of baking it first")  # fmt: skip
+    p.add_argument("--save", metavar="REVIEW.blend", help="save the review scene there")
+    return p
+
+
+def parse_resolution(text):
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text or "")
+    if not m:
+        raise UsageError(f"--resolution must be WxH, e.g. 640x360, got {text!r}")
+    w, h = int(m.group(1)), int(m.group(2))
+    if not (16 <= w <= 8192 and 16 <= h <= 8192):
+        raise UsageError(f"--resolution {text}: each side must be 16..8192 pixels")
+    return [w, h]
+
+
+def parse_frames(text):
+    if text is None:
+        return None
+    m = re.fullmatch(r"\s*(-?\d+)\s*:\s*(-?\d+)\s*", text)
+    if not m:
+        raise UsageError(f"--frames must be A:B with integers, got {text!r}")
+    a, b = int(m.group(1)), int(m.group(2))
+    if b < a:
+        raise UsageError(f"--frames {text}: the end comes before the start")
+    return [a, b]
+
+
+def run(args) -> int:
+    scene = os.path.abspath(args.scene)
+    if not os.path.isfile(scene) or not os.access(scene, os.R_OK):
+        raise UsageError(f"cannot read {args.scene!r}: no such readable file")
+    if args.orbit_frames < 2 or args.step < 1:
+        raise UsageError("--orbit-frames must be >= 2 and --step >= 1")
+    job = {
+        "scene": scene,
+        "out": os.path.abspath(args.out),
+        "turntable": bool(args.turntable),
+        "frame": args.frame,
+        "frames": parse_frames(args.frames),
+        "orbit_frames": args.orbit_frames,
+        "step": args.step,
+        "engine": args.engine,
+        "resolution": parse_resolution(args.resolution),
+        "samples": args.samples,
+        "arcs": not args.no_arcs,
+        "caption": not args.no_caption,
+        "mp4": not args.no_mp4,
+        "bake": not args.no_bake,
+        "save": os.path.abspath(args.save) if args.save else None,
+    }
+    try:
+        ensure_module()
+    except RuntimeError as exc:
+        if job["bake"]:
+            print(f"halfjoint render: warning: {exc}; a scene without a bake cannot be baked")
+    script = os.path.join(ROOT, "addon", "halfjoint_cli", "blender_render.py")
+    return run_in_blender(script, [json.dumps(job)])
