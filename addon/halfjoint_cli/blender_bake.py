@@ -53,10 +53,10 @@ def main():
     from halfjoint_fatigue import bake, native
     from halfjoint_fatigue.core import reports
 
-    if native.load() is None:
-        fail(native.error, 1)
     scene = bpy.context.scene
     obj = pick_armature(scene, job.get("armature"))
+    if native.load() is None:
+        fail(native.error, 1)
     s = scene.halfjoint
     if job.get("guards") is not None:
         s.guards = job["guards"]

@@ -34,7 +34,10 @@ def blender() -> str:
 
 
 def run_in_blender(script: str, script_args: list) -> int:
-    env = dict(os.environ)
+    # A pyenv interpreter running this launcher puts its own bin first on PATH, and Debian's
+    # Blender then picks up the wrong Python home (no numpy): give Blender a clean PATH.
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYENV")}
+    env["PATH"] = os.pathsep.join(p for p in env.get("PATH", "").split(os.pathsep) if ".pyenv" not in p)
     env["HALFJOINT_ROOT"] = ROOT
     env["HALFJOINT_BUILD"] = build_dir()
     cmd = [

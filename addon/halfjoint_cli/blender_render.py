@@ -1,0 +1,321 @@
+"""Inside ``blender --background``: review renders of a baked scene (halfjoint render).
+
+Run by halfjoint_cli/render.py with one JSON argument after ``--``. Exit codes: 0 done,
+2 bad input (unreadable scene, no armature, no bake with --no-bake), 1 unexpected failure.
+
+Frames are rendered one by one from this (main) thread: the caption (render stamp note) is
+set before each frame, so no frame-change handler has to touch data during a render. The
+MP4 is then encoded by Blender's own FFmpeg from the PNGs through a sequencer scene.
+"""
+
+import json
+import math
+import os
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+PIVOT = "HJ_TurntablePivot"
+
+
+def fail(msg, code=2):
+    print(f"halfjoint render: error: {msg}", file=sys.stderr)
+    sys.stderr.flush()
+    sys.stdout.flush()
+    os._exit(code)  # Blender's own exit path would turn every code into 0 or 1
+
+
+def log(msg):
+    print(f"halfjoint render: {msg}", flush=True)
+
+
+def _paths():
+    build = os.environ.get("HALFJOINT_BUILD", os.path.join(ROOT, "build"))
+    for p in (os.path.join(ROOT, "addon"), os.path.join(build, "python")):
+        if p not in sys.path:
+            sys.path.insert(0, p)
+
+
+def _enable_addon():
+    """The add-on (for bake and arcs); None when it cannot be enabled (arcs still work)."""
+    import addon_utils
+
+    def raise_(exc):
+        raise exc
+
+    try:
+        addon_utils.enable("halfjoint_fatigue", default_set=True, handle_error=raise_)
+        return True
+    except Exception as exc:  # noqa: BLE001 - reported, the render can go on without it
+        log(f"warning: add-on not enabled ({type(exc).__name__}: {exc})")
+        return False
+
+
+def pick_armature(scene):
+    arms = [o for o in scene.objects if o.type == "ARMATURE"]
+    props = getattr(scene, "halfjoint", None)
+    if props is not None and getattr(props, "armature", None) is not None:
+        return props.armature
+    if not arms:
+        fail("the scene has no armature object")
+    return max(arms, key=lambda o: len(o.data.bones))
+
+
+def bake_first(scene, job):
+    """Bakes the scene's armature over its frame range; reports go to OUT/bake/."""
+    from halfjoint_fatigue import bake, native
+    from halfjoint_fatigue.core import reports
+
+    if native.load() is None:
+        fail(f"the scene has no bake and the compiled module is missing ({native.error})", 1)
+    obj = pick_armature(scene)
+    a, b = scene.frame_start, scene.frame_end
+    log(f"the scene has no bake: baking {obj.name} frames {a}:{b} first")
+    bj = bake.BakeJob(scene, obj, a, b)
+    bj.run(report=lambda line: print(line, flush=True))
+    paths = reports.write_all(bj.record(), os.path.join(job["out"], "bake"))
+    for p in paths.values():
+        log(f"wrote {p}")
+    return obj
+
+
+def _engine_id(scene, name):
+    items = scene.render.bl_rna.properties["engine"].enum_items.keys()
+    if name == "WORKBENCH":
+        return "BLENDER_WORKBENCH"
+    if name == "CYCLES":
+        return "CYCLES"
+    return "BLENDER_EEVEE_NEXT" if "BLENDER_EEVEE_NEXT" in items else "BLENDER_EEVEE"
+
+
+def setup_render(scene, job):
+    r = scene.render
+    r.engine = _engine_id(scene, job["engine"])
+    r.resolution_x, r.resolution_y = job["resolution"]
+    r.resolution_percentage = 100
+    r.image_settings.file_format = "PNG"
+    r.image_settings.color_mode = "RGB"
+    r.use_file_extension = True
+    # Standard view: the arcs' keyed colours come out as keyed (Filmic would desaturate).
+    scene.view_settings.view_transform = "Standard"
+    if job["engine"] == "CYCLES":
+        scene.cycles.samples = job["samples"]
+        scene.cycles.device = "CPU"
+        scene.cycles.use_denoising = False
+    elif job["engine"] == "EEVEE":
+        scene.eevee.taa_render_samples = job["samples"]
+    else:
+        scene.display.shading.color_type = "MATERIAL"
+
+
+def setup_caption(scene, job):
+    r = scene.render
+    r.use_stamp = bool(job["caption"])
+    if not job["caption"]:
+        return
+    for attr in (
+        "use_stamp_date", "use_stamp_time", "use_stamp_render_time", "use_stamp_frame",
+        "use_stamp_frame_range", "use_stamp_memory", "use_stamp_hostname", "use_stamp_camera",
+        "use_stamp_lens", "use_stamp_scene", "use_stamp_marker", "use_stamp_filename",
+        "use_stamp_sequencer_strip", "use_stamp_labels",
+    ):  # fmt: skip
+        if hasattr(r, attr):
+            setattr(r, attr, False)
+    r.use_stamp_note = True
+    r.stamp_font_size = max(10, job["resolution"][1] // 24)
+    r.stamp_foreground = (1.0, 1.0, 1.0, 1.0)
+    r.stamp_background = (0.0, 0.0, 0.0, 0.6)
+
+
+def _focus(scene, arm):
+    """Orbit centre: the scene's CameraFocus empty, else the armature's bone centre."""
+    from mathutils import Vector
+
+    foc = scene.objects.get("CameraFocus")
+    if foc is not None:
+        return foc.matrix_world.translation.copy()
+    pts = [arm.matrix_world @ pb.head for pb in arm.pose.bones]
+    pts += [arm.matrix_world @ pb.tail for pb in arm.pose.bones]
+    lo = Vector([min(p[i] for p in pts) for i in range(3)])
+    hi = Vector([max(p[i] for p in pts) for i in range(3)])
+    return (lo + hi) / 2.0
+
+
+def setup_turntable(scene, arm, frames, playing):
+    """Camera parented to a pivot empty whose Z rotation goes 0 -> 2 pi (LINEAR keys)."""
+    import bpy
+    from mathutils import Vector
+
+    cam = scene.camera
+    if cam is None:
+        data = bpy.data.cameras.new("HJ_ReviewCamera")
+        cam = bpy.data.objects.new("HJ_ReviewCamera", data)
+        scene.collection.objects.link(cam)
+        scene.camera = cam
+        c = _focus(scene, arm)
+        cam.location = c + Vector((3.0, -3.0, 0.6))
+    center = _focus(scene, arm)
+    pivot = bpy.data.objects.new(PIVOT, None)
+    pivot.location = center
+    scene.collection.objects.link(pivot)
+    cam.constraints.clear()  # a Track To would fight the orbit; re-aim once instead
+    cam.parent = None
+    direction = center - cam.matrix_world.translation
+    cam.rotation_mode = "XYZ"
+    cam.rotation_euler = direction.to_track_quat("-Z", "Y").to_euler()
+    scene.view_layers[0].update()
+    cam.parent = pivot
+    cam.matrix_parent_inverse = pivot.matrix_world.inverted()
+    if playing:
+        a, b = frames[0], frames[-1]
+        n = len(frames)
+        # One full turn over the rendered frames; the key past the end keeps b != a.
+        end = b + (b - a) / max(n - 1, 1)
+        pivot.rotation_euler = (0, 0, 0)
+        pivot.keyframe_insert("rotation_euler", index=2, frame=a)
+        pivot.rotation_euler = (0, 0, 2 * math.pi)
+        pivot.keyframe_insert("rotation_euler", index=2, frame=end)
+        for fc in _fcurves(pivot.animation_data.action):
+            for kp in fc.keyframe_points:
+                kp.interpolation = "LINEAR"
+    return pivot
+
+
+def _fcurves(action):
+    if hasattr(action, "fcurves"):
+        return list(action.fcurves)
+    return [fc for ly in action.layers for st in ly.strips for bag in st.channelbags
+            for fc in bag.fcurves]  # fmt: skip
+
+
+def caption(scene_name, frame, arm, curves, start, dt_sim):
+    from halfjoint_fatigue import render_arcs
+
+    t = max(frame - start + 1, 0) * dt_sim
+    key, f = render_arcs.most_fatigued(arm, frame, curves)
+    worst = f"{key[0]} {key[1]}{key[2]} {f:.2f}" if key else "none"
+    return f"{scene_name} | frame {frame} | t = {t:.1f} s | most fatigued: {worst}"
+
+
+def encode_mp4(pngs, path, fps, size):
+    """FFmpeg H.264 from the PNG sequence, by Blender's sequencer (no external ffmpeg)."""
+    import bpy
+
+    enc = bpy.data.scenes.new("HJ_Encode")
+    se = enc.sequence_editor_create()
+    coll = getattr(se, "strips", None) or se.sequences
+    strip = coll.new_image("frames", pngs[0], channel=1, frame_start=1)
+    for p in pngs[1:]:
+        strip.elements.append(os.path.basename(p))
+    r = enc.render
+    r.resolution_x, r.resolution_y = size
+    r.resolution_percentage = 100
+    r.fps = int(round(fps))
+    r.fps_base = 1.0
+    enc.frame_start, enc.frame_end = 1, len(pngs)
+    r.image_settings.file_format = "FFMPEG"
+    r.ffmpeg.format = "MPEG4"
+    r.ffmpeg.codec = "H264"
+    r.ffmpeg.constant_rate_factor = "MEDIUM"
+    r.ffmpeg.gopsize = 12
+    r.use_file_extension = False
+    r.use_stamp = False
+    enc.view_settings.view_transform = "Standard"
+    r.filepath = path
+    if os.path.exists(path):
+        os.remove(path)
+    bpy.ops.render.render(animation=True, scene=enc.name)
+    bpy.data.scenes.remove(enc)
+    return path
+
+
+def main():
+    job = json.loads(sys.argv[sys.argv.index("--") + 1])
+    _paths()
+    import bpy
+
+    try:
+        bpy.ops.wm.open_mainfile(filepath=job["scene"], load_ui=False)
+    except RuntimeError as exc:
+        fail(f"cannot open {job['scene']}: {str(exc).strip()}")
+    have_addon = _enable_addon()
+    from halfjoint_fatigue import render_arcs
+
+    scene = bpy.context.scene
+    stem = os.path.splitext(os.path.basename(job["scene"]))[0]
+    os.makedirs(job["out"], exist_ok=True)
+    arm = render_arcs.find_baked_armature(scene)
+    if arm is None:
+        how = (
+            f"bake it first: scripts/halfjoint bake {job['scene']} --out DIR "
+            f"--save BAKED.blend, then render BAKED.blend (or drop --no-bake)"
+        )
+        if not job["bake"]:
+            fail(f"the scene has no baked fatigue; {how}")
+        if not have_addon:
+            fail(f"the scene has no baked fatigue and the add-on cannot be enabled; {how}", 1)
+        arm = bake_first(scene, job)
+    curves = render_arcs.fatigue_curves(arm)
+    start = int(min(kp.co[0] for fc in curves.values() for kp in fc.keyframe_points))
+    props = getattr(scene, "halfjoint", None)
+    time_scale = float(getattr(props, "time_scale", scene.get("halfjoint_time_scale", 1.0)))
+    fps = scene.render.fps / scene.render.fps_base
+    dt_sim = time_scale / fps
+
+    if job["arcs"]:
+        objs = render_arcs.make_arcs(scene, arm)
+        log(f"{len(objs)} arc objects in '{render_arcs.COLLECTION}'")
+    setup_render(scene, job)
+    setup_caption(scene, job)
+
+    if job["frame"] is not None:
+        anim = [job["frame"]] * (job["orbit_frames"] if job["turntable"] else 1)
+    else:
+        a, b = job["frames"] or (scene.frame_start, scene.frame_end)
+        anim = list(range(a, b + 1, job["step"]))
+    pivot = None
+    if job["turntable"]:
+        pivot = setup_turntable(scene, arm, anim, playing=job["frame"] is None)
+    frames_dir = os.path.join(job["out"], "frames")
+    os.makedirs(frames_dir, exist_ok=True)
+    for old in os.listdir(frames_dir):
+        if old.startswith(stem + "_") and old.endswith(".png"):
+            os.remove(os.path.join(frames_dir, old))
+    pngs = []
+    t0 = time.perf_counter()
+    n = len(anim)
+    for i, f in enumerate(anim):
+        if pivot is not None and job["frame"] is not None:
+            pivot.rotation_euler[2] = 2 * math.pi * i / n  # frozen pose, orbiting camera
+        scene.frame_set(f)
+        if job["caption"]:
+            scene.render.stamp_note_text = caption(stem, f, arm, curves, start, dt_sim)
+        path = os.path.join(frames_dir, f"{stem}_{i + 1:04d}.png")
+        scene.render.filepath = path
+        bpy.ops.render.render(write_still=True)
+        pngs.append(path)
+        if (i + 1) % 12 == 0 or i + 1 == n:
+            log(f"{i + 1}/{n} frames")
+    log(f"rendered {n} frames in {time.perf_counter() - t0:.1f} s ({job['engine']})")
+    log(f"wrote {frames_dir}/{stem}_0001.png .. {os.path.basename(pngs[-1])}")
+    if job["mp4"] and n > 1:
+        mp4 = encode_mp4(pngs, os.path.join(job["out"], f"{stem}.mp4"), fps, job["resolution"])
+        log(f"wrote {mp4}")
+    if job.get("save"):
+        bpy.ops.wm.save_as_mainfile(filepath=job["save"], compress=True)
+        log(f"saved {job['save']}")
+    sys.stdout.flush()
+
+
+try:
+    main()
+except SystemExit:
+    raise
+except BaseException as exc:  # noqa: BLE001 - a clear one-line message, then exit 1
+    import traceback
+
+    traceback.print_exc()
+    fail(f"{type(exc).__name__}: {exc}", 1)
+sys.stdout.flush()
+os._exit(0)

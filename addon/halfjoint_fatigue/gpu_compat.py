@@ -1,0 +1,71 @@
+"""GPU drawing differences between Blender versions, in one place (overlay only).
+
+- Builtin shader names: 3.4 accepts "POLYLINE_SMOOTH_COLOR" and the "3D_" prefixed names;
+  4.x only the unprefixed ones. The polyline shaders draw wide, anti-aliased lines on every
+  backend (plain ``gpu.state.line_width_set`` is capped at 1 px on Metal and Vulkan) and
+  need the ``viewportSize`` and ``lineWidth`` uniforms.
+- ``bgl`` is gone in 5.0: blending goes through ``gpu.state``.
+- In ``--background`` every ``gpu`` drawing call raises and ``gpu.platform`` getters
+  segfault: callers check ``drawing_available()`` first and never touch ``gpu.platform``.
+"""
+
+import bpy
+
+# Smooth-colour line shaders, best first: (name, is_polyline).
+_LINE_SHADERS = (
+    ("POLYLINE_SMOOTH_COLOR", True),
+    ("SMOOTH_COLOR", False),
+    ("3D_SMOOTH_COLOR", False),
+)
+
+_cache: dict = {}
+
+
+def drawing_available() -> bool:
+    """False in --background, where every gpu drawing call raises."""
+    return not bpy.app.background
+
+
+def line_shader():
+    """(shader, is_polyline) for per-vertex-colour 3D lines, or (None, False)."""
+    if "line" in _cache:
+        return _cache["line"]
+    result = (None, False)
+    if drawing_available():
+        import gpu
+
+        for name, is_polyline in _LINE_SHADERS:
+            try:
+                result = (gpu.shader.from_builtin(name), is_polyline)
+                break
+            except (ValueError, SystemError):
+                continue
+    _cache["line"] = result
+    return result
+
+
+def set_line_uniforms(shader, is_polyline: bool, width: float, region) -> None:
+    """Line width, the polyline shaders' way or the fixed-function way."""
+    import gpu
+
+    if is_polyline:
+        shader.uniform_float("viewportSize", (float(region.width), float(region.height)))
+        shader.uniform_float("lineWidth", float(width))
+    else:
+        gpu.state.line_width_set(float(width))
+
+
+def begin_overlay_state() -> None:
+    import gpu
+
+    gpu.state.blend_set("ALPHA")
+    # Drawn over the mesh like bones in X-ray: the arcs sit inside the body.
+    gpu.state.depth_test_set("NONE")
+
+
+def end_overlay_state(is_polyline: bool) -> None:
+    import gpu
+
+    gpu.state.blend_set("NONE")
+    if not is_polyline:
+        gpu.state.line_width_set(1.0)

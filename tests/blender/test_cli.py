@@ -1,0 +1,98 @@
+"""scripts/halfjoint bake: outputs and error exits, run through subprocess."""
+
+import csv
+import json
+import os
+import subprocess
+
+import bpy
+import halfjoint
+import pytest
+import rigs
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CLI = os.path.join(ROOT, "scripts", "halfjoint")
+
+
+def _cli(*args):
+    env = dict(os.environ)
+    env.setdefault("HALFJOINT_BUILD", os.path.join(ROOT, "build"))
+    return subprocess.run(
+        ["/usr/bin/python3" if os.path.exists("/usr/bin/python3") else "python3", CLI, *args],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
+
+
+def _scene(tmp_path, with_armature=True):
+    if with_armature:
+        rigs.loaded_arm()
+    else:
+        bpy.data.objects.new("Empty", None)
+        bpy.context.scene.collection.objects.link(bpy.data.objects["Empty"])
+    path = os.path.join(tmp_path, "scene.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    return path
+
+
+@pytest.mark.skipif(
+    not hasattr(halfjoint, "Simulation") or halfjoint.Simulation.__module__ == "stand_in_simulation",
+    reason="needs the compiled halfjoint.Simulation",
+)
+def test_bake_writes_csv_json_png_and_saves(tmp_path):
+    path = _scene(tmp_path)
+    out = os.path.join(tmp_path, "out")
+    saved = os.path.join(tmp_path, "baked.blend")
+    r = _cli("bake", path, "--out", out, "--frames", "1:60", "--guards", "off",
+             "--time-scale", "10", "--save", saved)
+    assert r.returncode == 0, r.stderr + r.stdout
+    assert "halfjoint bake: 60/60 frames" in r.stdout
+    with open(os.path.join(out, "fatigue.csv")) as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0]) == ["frame", "time_s", "bone", "dof", "side", "torque_nm",
+                             "strength_nm", "normalized_torque", "mht_s", "fatigue"]
+    n_hj = len({(r["bone"], r["dof"], r["side"]) for r in rows})
+    assert len(rows) == 60 * n_hj
+    with open(os.path.join(out, "summary.json")) as fh:
+        summary = json.load(fh)
+    assert summary["settings"]["guards"] is False
+    assert summary["settings"]["time_scale"] == 10.0
+    assert len(summary["half_joints"]) == n_hj
+    assert all("time_to_exhaustion_s" in h for h in summary["half_joints"])
+    assert max(h["peak_fatigue"] for h in summary["half_joints"]) > 0.0
+    with open(os.path.join(out, "fatigue.png"), "rb") as fh:
+        assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
+    assert os.path.isfile(saved)
+
+
+def test_missing_file_exits_nonzero(tmp_path):
+    r = _cli("bake", os.path.join(tmp_path, "nope.blend"), "--out", str(tmp_path))
+    assert r.returncode == 2 and "cannot read" in r.stderr
+
+
+def test_unreadable_file_exits_nonzero(tmp_path):
+    path = os.path.join(tmp_path, "junk.blend")
+    with open(path, "w") as fh:
+        fh.write("not a blend file")
+    r = _cli("bake", path, "--out", str(tmp_path))
+    assert r.returncode == 2 and "cannot open" in r.stderr
+
+
+def test_bad_range_exits_nonzero(tmp_path):
+    path = _scene(tmp_path)
+    for bad in ("9:3", "a:b", "12"):
+        r = _cli("bake", path, "--out", str(tmp_path), "--frames", bad)
+        assert r.returncode == 2 and "--frames" in r.stderr
+
+
+def test_no_armature_exits_nonzero(tmp_path):
+    path = _scene(tmp_path, with_armature=False)
+    r = _cli("bake", path, "--out", os.path.join(tmp_path, "o"))
+    assert r.returncode == 2 and "no armature" in r.stderr
+
+
+def test_render_slot_and_help():
+    r = _cli("--help")
+    assert r.returncode == 0 and "bake" in r.stdout
