@@ -14,14 +14,18 @@ bl_info = {
     "category": "Animation",
 }
 
-import bpy  # noqa: E402
+try:
+    import bpy
+except ImportError:  # core/ used without Blender (host-side tests, reports)
+    bpy = None
 
-from . import evaluation, native, operators, properties  # noqa: E402
+if bpy is not None:
+    from . import evaluation, native, operators, properties
 
-try:  # issue 5's sidebar panel, when it exists; else the minimal status panel
-    from . import panel as _panel
-except ImportError:
-    from . import status_panel as _panel
+    try:  # issue 5's sidebar panel, when it exists; else the minimal status panel
+        from . import panel as _panel
+    except ImportError:
+        from . import status_panel as _panel
 
 _overlay = None
 

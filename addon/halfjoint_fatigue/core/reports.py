@@ -92,7 +92,11 @@ def write_json(rec: BakeRecord, path: str) -> None:
 
 def write_png(rec: BakeRecord, path: str, top: int = 6) -> None:
     """Fatigue curves of the ``top`` most fatigued half-joints (matplotlib, Agg)."""
-    import matplotlib
+    try:
+        import matplotlib
+    except ImportError:  # e.g. Debian 13's Blender chroot: a plain plot, no labels
+        _write_png_plain(rec, path, top)
+        return
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -126,3 +130,38 @@ def write_all(rec: BakeRecord, out_dir: str) -> dict:
     write_json(rec, paths["json"])
     write_png(rec, paths["png"])
     return paths
+
+
+_COLOURS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75)]
+
+
+def _write_png_plain(rec: BakeRecord, path: str, top: int, w: int = 640, h: int = 360) -> None:
+    """Curves without matplotlib: white canvas, frame, one coloured line per half-joint."""
+    import struct
+    import zlib
+
+    img = np.full((h, w, 3), 255, dtype=np.uint8)
+    x0, x1, y0, y1 = 40, w - 10, h - 30, 10
+    img[y1:y0, x0] = img[y1:y0, x1] = 0
+    img[y0, x0:x1] = img[y1, x0:x1] = 0
+    fatigue = rec.arrays["fatigue"]
+    t = np.asarray(rec.time_s, dtype=float)
+    if fatigue.size and len(t) > 1:
+        span = (t[-1] - t[0]) or 1.0
+        for k, hj in enumerate(np.argsort(-fatigue.max(axis=0))[:top]):
+            xs = x0 + (t - t[0]) / span * (x1 - x0)
+            ys = y0 - np.clip(fatigue[:, hj], 0, 1) * (y0 - y1)
+            dense = np.linspace(0, len(t) - 1, 4 * w)
+            px = np.interp(dense, np.arange(len(t)), xs).astype(int)
+            py = np.interp(dense, np.arange(len(t)), ys).astype(int)
+            img[np.clip(py, 0, h - 1), np.clip(px, 0, w - 1)] = _COLOURS[k % len(_COLOURS)]
+    raw = b"".join(b"\x00" + img[r].tobytes() for r in range(h))
+
+    def chunk(tag, data):
+        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
+
+    with open(path, "wb") as fh:
+        fh.write(b"\x89PNG\r\n\x1a\n")
+        fh.write(chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)))
+        fh.write(chunk(b"IDAT", zlib.compress(raw, 6)))
+        fh.write(chunk(b"IEND", b""))
