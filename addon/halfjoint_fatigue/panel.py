@@ -1,0 +1,342 @@
+"""The sidebar (N-panel) tab "Fatigue": rig status, settings, bake/export, a live readout.
+
+Panels only read: the rig model and the last evaluated frame come from the add-on's
+evaluation cache through the two adapters below; settings are ``scene.halfjoint`` (model,
+owned by the add-on's properties) and ``scene.halfjoint_overlay`` (drawing, overlay_props).
+"""
+
+import bpy
+
+from . import native, overlay, overlay_props
+
+CATEGORY = "Fatigue"
+BAR_CELLS = 20  # text bar resolution on Blender < 4.0 (no layout.progress)
+
+# Operators drawn when registered: (idname, label). The export ones belong to the add-on
+# engineer and may not exist yet; a missing one is simply left out.
+BAKE_OPERATORS = (
+    ("halfjoint.evaluate", None),
+    ("halfjoint.bake", None),
+    ("halfjoint.invalidate", None),
+    ("halfjoint.use_original_action", None),
+)
+EXPORT_OPERATORS = (
+    ("halfjoint.export_report", None),
+    ("halfjoint.export_csv", None),
+    ("halfjoint.export_json", None),
+    ("halfjoint.make_render_arcs", None),
+    ("halfjoint.remove_render_arcs", None),
+)
+
+
+# --------------------------------------------------------------------------- adapters
+def armature_of(context):
+    from . import evaluation
+
+    try:
+        return evaluation.armature_of(context.scene)
+    except Exception:  # noqa: BLE001 - a panel draws whatever happens
+        return None
+
+
+def rig_model_of(obj):
+    """The add-on's RigModel of ``obj`` (from its evaluator), or None before evaluation."""
+    from . import evaluation
+
+    ev = getattr(evaluation, "_evaluators", {}).get(obj.name) if obj is not None else None
+    return getattr(ev, "rig", None)
+
+
+# --------------------------------------------------------------------------- helpers
+def operator_registered(idname: str) -> bool:
+    module, _, name = idname.partition(".")
+    return hasattr(bpy.types, f"{module.upper()}_OT_{name}")
+
+
+def draw_operators(layout, ops) -> None:
+    for idname, label in ops:
+        if operator_registered(idname):
+            if label:
+                layout.operator(idname, text=label)
+            else:
+                layout.operator(idname)
+
+
+def fatigue_bar(layout, fatigue: float, text: str) -> None:
+    """A bar for a value in [0, 1]: layout.progress on 4.0+, a text bar before."""
+    f = min(max(float(fatigue), 0.0), 1.0)
+    if hasattr(layout, "progress"):
+        layout.progress(factor=f, type="BAR", text=text)
+        return
+    filled = int(round(f * BAR_CELLS))
+    layout.label(text="\u2588" * filled + "\u2591" * (BAR_CELLS - filled) + "  " + text)
+
+
+def _fmt(value, unit="", digits=2) -> str:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return "-"
+    if v != v:  # NaN
+        return "-"
+    return f"{v:.{digits}f}{unit}"
+
+
+def _fmt_time(seconds) -> str:
+    try:
+        s = float(seconds)
+    except (TypeError, ValueError):
+        return "-"
+    if s >= 120.0:
+        return f"{s / 60.0:.1f} min"
+    return f"{s:.1f} s"
+
+
+# --------------------------------------------------------------------------- panels
+class HALFJOINT_PT_fatigue(bpy.types.Panel):
+    bl_label = "Rig Status"
+    bl_idname = "HALFJOINT_PT_fatigue"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = CATEGORY
+
+    def draw(self, context):
+        layout = self.layout
+        hj = native.load()
+        row = layout.row()
+        if hj is None:
+            col = layout.column()
+            col.alert = True
+            col.label(text="Compiled module missing", icon="ERROR")
+            for line in _wrap(native.error, 40):
+                col.label(text=line)
+        else:
+            row.label(text="Module loaded", icon="CHECKMARK")
+        s = getattr(context.scene, "halfjoint", None)
+        if s is not None:
+            layout.prop(s, "armature")
+            layout.prop(s, "live")
+        obj = armature_of(context)
+        rig = rig_model_of(obj)
+        col = layout.column(align=True)
+        if obj is None:
+            col.label(text="No armature", icon="INFO")
+        elif rig is None:
+            col.label(text=f"{obj.name}: not evaluated yet", icon="INFO")
+        else:
+            n_dofs = sum(len(b.axis_labels) for b in rig.bones)
+            col.label(text=f"Bones mapped: {len(rig.bones)} ({n_dofs} dofs, {2 * n_dofs} half-joints)")
+            if rig.unmapped:
+                sub = col.column(align=True)
+                sub.alert = True
+                sub.label(text=f"Unmapped bones: {len(rig.unmapped)}", icon="ERROR")
+                for name in rig.unmapped[:6]:
+                    sub.label(text=f"  {name}")
+                if len(rig.unmapped) > 6:
+                    sub.label(text=f"  ... and {len(rig.unmapped) - 6} more")
+            assumed = [
+                (b.name, a)
+                for b in rig.bones
+                for a, acts in zip(b.axis_labels, b.actions, strict=False)
+                if "generic" in acts
+            ]
+            if assumed:
+                col.label(
+                    text=f"Assumed strengths: {len(assumed)} dofs use the generic profile",
+                    icon="QUESTION",
+                )
+            col.label(text="X+ taken as flexion (bone roll)", icon="INFO")
+        res = overlay.result_for(obj)
+        if res is not None:
+            stale = res.frame != context.scene.frame_current
+            layout.label(
+                text=f"Showing frame {res.frame}" + (" (not the current frame)" if stale else ""),
+                icon="TIME",
+            )
+        from . import evaluation
+
+        status = getattr(evaluation, "status", {})
+        if status.get("error"):
+            layout.label(text=status["error"], icon="ERROR")
+        if overlay._state.error:
+            layout.label(text=f"Overlay: {overlay._state.error}", icon="ERROR")
+
+
+class HALFJOINT_PT_fatigue_settings(bpy.types.Panel):
+    bl_label = "Model Settings"
+    bl_idname = "HALFJOINT_PT_fatigue_settings"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = CATEGORY
+    bl_parent_id = "HALFJOINT_PT_fatigue"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        s = getattr(context.scene, "halfjoint", None)
+        if s is None:
+            return
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        for name in (
+            "body_mass",
+            "sex",
+            "percentile",
+            "strength_multiplier",
+            "time_scale",
+            "factors",
+            "integrator",
+            "w_rest",
+            "w_load",
+            "guards",
+            "f_guard",
+            "beta",
+            "comfort",
+            "comfort_k",
+            "v_max",
+        ):
+            if hasattr(s, name):
+                layout.prop(s, name)
+
+
+class HALFJOINT_PT_fatigue_bake(bpy.types.Panel):
+    bl_label = "Bake and Export"
+    bl_idname = "HALFJOINT_PT_fatigue_bake"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = CATEGORY
+    bl_parent_id = "HALFJOINT_PT_fatigue"
+
+    def draw(self, context):
+        layout = self.layout
+        s = getattr(context.scene, "halfjoint", None)
+        col = layout.column(align=True)
+        draw_operators(col, BAKE_OPERATORS)
+        if s is not None:
+            sub = layout.column(align=True)
+            for name in ("bake_pose", "bake_torque", "bake_strength", "bake_normalized_torque"):
+                if hasattr(s, name):
+                    sub.prop(s, name)
+        col = layout.column(align=True)
+        draw_operators(col, EXPORT_OPERATORS)
+
+
+class HALFJOINT_PT_fatigue_bone(bpy.types.Panel):
+    bl_label = "Active Bone"
+    bl_idname = "HALFJOINT_PT_fatigue_bone"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = CATEGORY
+    bl_parent_id = "HALFJOINT_PT_fatigue"
+
+    def draw(self, context):
+        layout = self.layout
+        obj = armature_of(context)
+        res = overlay.result_for(obj)
+        bone = _active_bone_name(context, obj)
+        if res is None:
+            layout.label(text="No evaluated frame: Evaluate or turn on Live")
+            return
+        if bone is None:
+            layout.label(text="Select a bone")
+            return
+        dofs = [d for d, n in enumerate(res.dof_bone_names) if n == bone]
+        layout.label(text=bone, icon="BONE_DATA")
+        if not dofs:
+            layout.label(text="Not modelled (no unlocked rotation)")
+            return
+        for d in dofs:
+            axis = res.dof_axis_labels[d] if d < len(res.dof_axis_labels) else str(d)
+            for h, side in ((2 * d, "+"), (2 * d + 1, "-")):
+                _draw_half_joint(layout, res, h, f"{axis}{side}")
+
+
+def _active_bone_name(context, obj):
+    if obj is None:
+        return None
+    pb = context.active_pose_bone
+    if pb is not None and pb.id_data == obj:
+        return pb.name
+    active = obj.data.bones.active
+    return active.name if active is not None else None
+
+
+def _value(res, key, h):
+    try:
+        return getattr(res, key)[h]
+    except (AttributeError, IndexError, KeyError, TypeError):
+        return None
+
+
+def _draw_half_joint(layout, res, h, label):
+    box = layout.box()
+    f = _value(res, "fatigue", h)
+    flags = []
+    if _value(res, "overloaded", h):
+        flags.append("OVERLOADED")
+    if _value(res, "exhausted", h):
+        flags.append("EXHAUSTED")
+    head = box.row()
+    head.alert = bool(flags)
+    head.label(text=f"{label}  " + " ".join(flags))
+    fatigue_bar(box, f if f is not None else 0.0, f"fatigue {_fmt(f, digits=3)}")
+    grid = box.grid_flow(row_major=True, columns=2, even_columns=True, align=True)
+    grid.label(text=f"torque {_fmt(_value(res, 'torque', h), ' N m', 1)}")
+    grid.label(text=f"strength {_fmt(_value(res, 'strength', h), ' N m', 1)}")
+    grid.label(text=f"T {_fmt(_value(res, 'normalized_torque', h), digits=3)}")
+    grid.label(text=f"mht {_fmt_time(_value(res, 'mht', h))}")
+
+
+class HALFJOINT_PT_fatigue_overlay(bpy.types.Panel):
+    bl_label = "Viewport Overlay"
+    bl_idname = "HALFJOINT_PT_fatigue_overlay"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = CATEGORY
+    bl_parent_id = "HALFJOINT_PT_fatigue"
+
+    def draw_header(self, context):
+        settings = overlay_props.settings(context.scene)
+        if settings is not None:
+            self.layout.prop(settings, "show_overlay", text="")
+
+    def draw(self, context):
+        settings = overlay_props.settings(context.scene)
+        if settings is None:
+            self.layout.label(text="Overlay not registered")
+            return
+        overlay.draw_settings(self.layout, settings)
+
+
+def _wrap(text: str, width: int) -> list:
+    words, lines, line = text.split(), [], ""
+    for w in words:
+        if line and len(line) + 1 + len(w) > width:
+            lines.append(line)
+            line = w
+        else:
+            line = f"{line} {w}" if line else w
+    if line:
+        lines.append(line)
+    return lines
+
+
+classes = (
+    HALFJOINT_PT_fatigue,
+    HALFJOINT_PT_fatigue_settings,
+    HALFJOINT_PT_fatigue_bake,
+    HALFJOINT_PT_fatigue_bone,
+    HALFJOINT_PT_fatigue_overlay,
+)
+CLASSES = classes  # the add-on's __init__ registers panel.CLASSES itself
+
+
+def register():
+    """For use without the add-on's __init__ (which registers CLASSES on its own)."""
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)
