@@ -123,7 +123,7 @@ def setup_caption(scene, job):
         if hasattr(r, attr):
             setattr(r, attr, False)
     r.use_stamp_note = True
-    r.stamp_font_size = max(10, job["resolution"][1] // 24)
+    r.stamp_font_size = max(8, job["resolution"][1] // 32)
     r.stamp_foreground = (1.0, 1.0, 1.0, 1.0)
     r.stamp_background = (0.0, 0.0, 0.0, 0.6)
 
@@ -195,7 +195,7 @@ def caption(scene_name, frame, arm, curves, start, dt_sim):
     t = max(frame - start + 1, 0) * dt_sim
     key, f = render_arcs.most_fatigued(arm, frame, curves)
     worst = f"{key[0]} {key[1]}{key[2]} {f:.2f}" if key else "none"
-    return f"{scene_name} | frame {frame} | t = {t:.1f} s | most fatigued: {worst}"
+    return f"{scene_name}  frame {frame}  t={t:.1f} s  most fatigued: {worst}"
 
 
 def encode_mp4(pngs, path, fps, size):
@@ -264,7 +264,7 @@ def main():
     dt_sim = time_scale / fps
 
     if job["arcs"]:
-        objs = render_arcs.make_arcs(scene, arm)
+        objs = render_arcs.make_arcs(scene, arm, guide=job.get("guide", False))
         log(f"{len(objs)} arc objects in '{render_arcs.COLLECTION}'")
     setup_render(scene, job)
     setup_caption(scene, job)
