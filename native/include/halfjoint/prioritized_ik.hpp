@@ -1,0 +1,112 @@
+#pragma once
+// Strict-priority inverse kinematics (MODEL.md 5; Baerlocher & Boulic 2004) for one
+// linearized step: any number of priority levels, joint limits by the clamping loop, the
+// fatigue guards as inequality rows created on the fly, and a gradient-descent term in
+// the last null space.
+//
+// Level i (MODEL.md 5):  dq_i = dq_{i-1} + (J_i P_{i-1})^{+lambda} (e_i - J_i dq_{i-1}),
+//                        P_i  = P_{i-1} - (J_i P_{i-1})^+ (J_i P_{i-1}),
+// the damped inverse for the step, the exact rank-thresholded inverse for the projector.
+// P is never formed: P = D - B B^T with D the diagonal of free (unclamped) dofs and B an
+// orthonormal basis of the row spaces of the levels solved so far, grown by the right
+// singular vectors of J_i P_{i-1} above the rank threshold. One SVD of the m x n level
+// matrix (m rows, usually <= 12) gives both inverses; nothing n x n is factorized.
+//
+// Inequalities (MODEL.md 5.1, 5.2), the clamping loop: solve; every free dof whose step
+// leaves [lower, upper] is fixed at the bound (its column removed from every level, the
+// levels' errors reduced by what the clamped motion already does, since e_i - J_i dq
+// starts from dq = clamped motion); then every guard candidate whose row the step would
+// raise (g . dq > 0) becomes an active row of the guard level, which sits above all user
+// levels; re-solve until nothing new is violated. Sets only grow, so it terminates.
+#include <Eigen/Core>
+#include <Eigen/SVD>
+#include <vector>
+
+namespace halfjoint {
+
+struct PrioritizedIkOptions {
+  double damping = 0.01;         // lambda of the damped least-squares step
+  double rank_tolerance = 1e-8;  // singular values <= this x the level's largest: rank loss
+  // Comfort: gradient descent along s = -P grad C with the step length that minimizes the
+  // Gauss-Newton model of C along s (C = |r|^2, grad C = 2 R^T r, R = comfort_jacobian),
+  // alpha* = |s|^2 / (2 |R s|^2), times this gain in (0, 1] ...
+  double comfort_gain = 0.5;
+  double comfort_max_step = 0.05;  // ... and capped at this many radians per dof.
+};
+
+struct PrioritizedIkReport {
+  int passes = 0;                  // solves done by the clamping loop
+  int clamped = 0;                 // dofs fixed at a bound
+  std::vector<int> active_guards;  // indices of active guard candidates, ascending
+  std::vector<int> level_rank;     // rank of J_i P_{i-1} per user level (after clamping)
+  double comfort_step = 0.0;       // max |dq_d| of the comfort step
+};
+
+class PrioritizedIk {
+ public:
+  // Sizes the solver for n dofs; levels and candidates are kept (cleared) for reuse.
+  void resize(int n_dofs);
+  int dof_count() const { return n_; }
+
+  // ---- problem definition, rebuilt before each solve without reallocating ----
+  // Removes all levels, guard candidates and the comfort term.
+  void clear();
+  // Appends a level with `rows` rows (solved after the levels added before it); returns
+  // its index. Fill jacobian(i) (rows x n) and error(i) (rows).
+  int add_level(int rows);
+  int level_count() const { return level_count_; }
+  Eigen::Ref<Eigen::MatrixXd> jacobian(int level);
+  Eigen::Ref<Eigen::VectorXd> error(int level);
+
+  // Guard candidates: the row g (1 x n) and right-hand side b of an inequality that
+  // becomes the equality g dq = b on the guard level when the step would raise g dq.
+  void add_guard_candidate(const Eigen::Ref<const Eigen::RowVectorXd>& g, double b);
+  int guard_candidate_count() const { return guard_count_; }
+
+  // Comfort term: grad C (n) and R (rows x n) of the Gauss-Newton model, see options.
+  void set_comfort(const Eigen::Ref<const Eigen::VectorXd>& gradient,
+                   const Eigen::Ref<const Eigen::MatrixXd>& residual_jacobian);
+
+  // One step: dq (n) with lower <= dq <= upper per dof (bounds on the step, e.g. joint
+  // range minus the current angle; may be -inf/+inf). A bound pair that excludes 0 pulls
+  // the dof back inside.
+  void solve(const Eigen::Ref<const Eigen::VectorXd>& lower,
+             const Eigen::Ref<const Eigen::VectorXd>& upper, const PrioritizedIkOptions& options,
+             Eigen::Ref<Eigen::VectorXd> dq, PrioritizedIkReport* report = nullptr);
+
+ private:
+  struct Level {
+    Eigen::MatrixXd J;   // rows x n
+    Eigen::VectorXd e;   // rows
+    Eigen::MatrixXd At;  // n x rows, (J P)^T
+    Eigen::MatrixXd JB;  // rows x basis
+    Eigen::VectorXd r, tmp;
+    Eigen::JacobiSVD<Eigen::MatrixXd> svd;
+    int rows = 0;
+  };
+  // One pass of all levels with the current clamped set and active guards.
+  void solve_levels(const PrioritizedIkOptions& options, Eigen::Ref<Eigen::VectorXd> dq,
+                    PrioritizedIkReport* report);
+  void solve_level(Level& level, const PrioritizedIkOptions& options,
+                   Eigen::Ref<Eigen::VectorXd> dq, int* rank);
+
+  int n_ = 0;
+  std::vector<Level> levels_;
+  int level_count_ = 0;
+  Level guard_level_;
+  Eigen::MatrixXd guard_rows_;  // candidates x n (capacity grows)
+  Eigen::VectorXd guard_rhs_;
+  int guard_count_ = 0;
+  std::vector<char> guard_active_;
+  bool comfort_ = false;
+  Eigen::VectorXd comfort_gradient_;
+  Eigen::MatrixXd comfort_jacobian_;
+  // Active set and null-space basis.
+  std::vector<char> clamped_;
+  Eigen::VectorXd clamp_value_;
+  Eigen::MatrixXd basis_;  // n x n capacity, first basis_count_ columns used
+  int basis_count_ = 0;
+  Eigen::VectorXd s_, t_, Rs_;
+};
+
+}  // namespace halfjoint

@@ -1,0 +1,182 @@
+#pragma once
+// The per-frame loop of MODEL.md 5 and 4: fatigue-aware prioritized IK, then static
+// torques, half-joint split, strengths and the fatigue update.
+//
+//   Simulation::step(dt_anim, dt_sim):
+//     1. up to max_iterations linearized IK steps (prioritized_ik.hpp) from the frame's
+//        start pose q0; every step is bounded so that the frame's motion stays inside
+//        [q_min, q_max] and inside q0 +- v_max dt_anim (MODEL.md 5: "at a rate compatible
+//        with joint velocity"), both handled by the clamping loop so the speed limit keeps
+//        the task priorities; stops early once every enabled task is within its tolerance
+//        and the last step moved no dof by more than `tolerance`;
+//     2. forward kinematics, muscle torques (MODEL.md 2), split into half-joints;
+//     3. strengths st0(q) (StrengthModel, MODEL.md 3) and the fatigue step over dt_sim
+//        (FatigueBank, MODEL.md 4), with the fatigue at the start of the step.
+// Deterministic: the same state and inputs give the same bits. The whole evolving state
+// (angles, fatigue bank with its floating-average histories, simulated time) can be saved
+// and restored, so callers can cache frames and resume from any of them.
+//
+// Loads and supports are attached to bones and given in REST armature coordinates; they
+// move with their bones as the pose changes (unlike muscle_torques() of MODEL.md 8, whose
+// points are at the current pose). Forces keep their armature-space direction.
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "halfjoint/fatigue.hpp"
+#include "halfjoint/prioritized_ik.hpp"
+#include "halfjoint/skeleton.hpp"
+#include "halfjoint/static_torques.hpp"
+#include "halfjoint/strength.hpp"
+#include "halfjoint/tasks.hpp"
+#include "halfjoint/torque_gradient.hpp"
+#include "halfjoint/workspace.hpp"
+
+namespace halfjoint {
+
+constexpr double kDefaultFatigueGuard = 0.6;  // f_guard, MODEL.md 5.2 and 6
+constexpr double kDefaultGuardBeta = 0.05;    // beta
+constexpr double kDefaultComfortK = 4.0;      // k of the comfort cost, MODEL.md 5.4
+constexpr double kDefaultMaxJointSpeed = 3.14159265358979323846;  // 180 deg/s, rad/s
+
+struct SimulationOptions {
+  FatigueParams fatigue;                  // MODEL.md 4 (factors, integrator, windows, curve, model)
+  double f_guard = kDefaultFatigueGuard;  // in [0, 1)
+  double beta = kDefaultGuardBeta;        // >= 0
+  double comfort_k = kDefaultComfortK;    // >= 0
+  double v_max = kDefaultMaxJointSpeed;   // rad per second of animation time, > 0
+  bool guards = true;                     // MODEL.md 5.2 switch
+  bool comfort = true;                    // MODEL.md 5.4 switch
+  int max_iterations = 10;                // IK steps per frame, >= 0
+  double tolerance = 1e-4;                // rad: "no dof moves more" for early convergence
+  PrioritizedIkOptions ik;                // damping lambda, rank tolerance, comfort step
+  // The error of one task fed to one IK step is clamped to these norms (metres for
+  // position and centre of mass, radians for orientation) so that far targets are
+  // approached along straight lines instead of through the linearization's overshoot.
+  double max_position_error = 0.2;
+  double max_orientation_error = 0.5;
+
+  // Throws Error naming the field.
+  void validate() const;
+};
+
+// Everything one frame reports (MODEL.md 4.8 per half-joint, plus the IK).
+struct SimulationFrame {
+  Eigen::VectorXd angles;         // n_dofs, after the step
+  Eigen::VectorXd muscle_torque;  // n_dofs, tau_m
+  // 2 n_dofs each: the values the fatigue step used (fatigue: after the step).
+  Eigen::VectorXd torque, st0, strength, normalized_torque, mht, fatigue_factor, recovery_factor,
+      mean_normalized_torque, window, mdr, fatigue;
+  Eigen::Array<bool, Eigen::Dynamic, 1> overloaded, exhausted;
+  Eigen::VectorXd task_errors;  // per task id: |e| at the final pose (0 when disabled)
+  int iterations = 0;           // IK steps done
+  bool converged = false;
+  double time = 0.0;               // simulated seconds after the step
+  std::vector<int> active_guards;  // half-joints with an active guard row (last IK step)
+};
+
+// The evolving state; a plain value.
+struct SimulationState {
+  Eigen::VectorXd angles;
+  double time = 0.0;
+  std::int64_t frame = 0;
+  FatigueBank::State fatigue;
+};
+
+class Simulation {
+ public:
+  // strength: nullopt = generic assumed strengths (StrengthModel(model) with every
+  // half-joint generic). The skeleton and strength model are copied.
+  Simulation(const Skeleton& model, std::optional<StrengthModel> strength = std::nullopt,
+             const SimulationOptions& options = {});
+
+  const Skeleton& skeleton() const { return model_; }
+  const SimulationOptions& options() const { return options_; }
+  const StrengthModel& strength() const { return strength_; }
+  int dof_count() const { return model_.dof_count(); }
+  int half_joint_count() const { return model_.half_joint_count(); }
+
+  // ---- tasks (ids are 0, 1, ... in the order added) ----
+  // Validates (Error naming "task <id>"), including the level it joins: a level may not
+  // hold more rows than the skeleton has dofs. Returns the id.
+  int add_task(const Task& task);
+  int task_count() const { return static_cast<int>(tasks_.size()); }
+  const Task& task(int id) const;
+  // Position task: target point; orientation: rotation; CoM: (x, y).
+  void set_position_target(int id, const Vec3& target);
+  void set_orientation_target(int id, const Mat3& target);
+  void set_com_target(int id, const std::optional<Eigen::Vector2d>& target);  // nullopt: supports
+  void set_task_enabled(int id, bool enabled);
+  // Current value of what the task controls (point, or CoM x, y in the first two entries).
+  Vec3 task_position(int id);
+  Mat3 task_rotation(int id);
+
+  // ---- loads (rest armature coordinates, attached to bones) ----
+  void set_loads(const LoadCase& rest_loads);  // validated
+  const LoadCase& loads() const { return rest_loads_; }
+
+  // ---- state ----
+  void set_angles(const Eigen::VectorXd& q);  // n_dofs, finite
+  const Eigen::VectorXd& angles() const { return q_; }
+  void set_fatigue(const Eigen::VectorXd& f);  // 2 n_dofs values in [0, 1]
+  const std::vector<double>& fatigue() const { return bank_.fatigue(); }
+  double time() const { return time_; }
+  SimulationState save_state() const;
+  void restore_state(const SimulationState& state);  // Error if the shapes differ
+  // A self-describing binary image of save_state() (for Python and caches).
+  std::string serialize_state() const;
+  void deserialize_state(const std::string& bytes);
+
+  // One frame (see the file comment). dt_anim, dt_sim > 0 and finite, else Error.
+  const SimulationFrame& step(double dt_anim, double dt_sim);
+  // The outputs at the current pose and fatigue without any IK step or state change
+  // (fatigue = the current level; mean_normalized_torque includes the current pose
+  // with a weight of 1e-9 s).
+  const SimulationFrame& evaluate();
+  const SimulationFrame& last_frame() const { return frame_; }
+
+ private:
+  void check_task_id(int id) const;
+  void check_level_rows(int priority, int extra_rows, int skip_id) const;
+  void rebuild_levels();
+  // FK, CoM and the current-pose load case at q.
+  void evaluate_pose(const Eigen::VectorXd& q);
+  Eigen::Vector2d support_centre() const;
+  // One IK step from q_ (bounds lower/upper on the step); returns max |dq|.
+  double ik_iteration(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper, bool* tasks_met);
+  // Torques, split, strengths into frame_ and the torque inputs at the current pose.
+  void evaluate_outputs();
+  FatigueOutputs fatigue_outputs();
+
+  Skeleton model_;
+  StrengthModel strength_;
+  SimulationOptions options_;
+  std::vector<Task> tasks_;
+  LoadCase rest_loads_;
+  LoadCase current_loads_;
+  Eigen::VectorXd q_;
+  double time_ = 0.0;
+  std::int64_t frame_index_ = 0;
+  FatigueBank bank_;
+  SimulationFrame frame_;
+
+  // Working storage, reused every frame.
+  Workspace ws_;
+  PrioritizedIk ik_;
+  PrioritizedIkReport report_;
+  TorqueGradientScratch gradient_scratch_;
+  Eigen::MatrixXd dtau_;      // n x n
+  Eigen::MatrixXd residual_;  // comfort Gauss-Newton rows, n x n
+  Eigen::VectorXd tau_m_, tau_h_, st0_, st_, comfort_gradient_, weights_;
+  Eigen::VectorXd dq_, lower_, upper_, q_start_;
+  Eigen::VectorXd task_error_;
+  Eigen::MatrixXd task_jacobian_, scratch3_;
+  std::vector<int> level_priorities_;          // distinct priorities, ascending
+  std::vector<std::vector<int>> level_tasks_;  // task ids per level, in id order
+  std::vector<int> guard_half_joint_;          // candidate -> half-joint
+  std::vector<double> fatigue_scratch_;
+};
+
+}  // namespace halfjoint

@@ -1,0 +1,56 @@
+#pragma once
+// Tasks of the prioritized IK (MODEL.md 5.3): a point fixed to a bone (3 rows, any subset
+// of the axes), a bone's orientation (3 rows) and the centre of mass over the support in
+// the floor plane (2 rows: x, y). Each task evaluates its error e (target - current) and
+// its Jacobian J (rows x n_dofs) from a Workspace, so that J dq ~ e.
+#include <Eigen/Core>
+#include <array>
+#include <string>
+
+#include "halfjoint/skeleton.hpp"
+#include "halfjoint/workspace.hpp"
+
+namespace halfjoint {
+
+enum class TaskKind { Position, Orientation, CenterOfMass };
+
+struct Task {
+  TaskKind kind = TaskKind::Position;
+  int bone = -1;                                 // Position, Orientation
+  Vec3 point = Vec3::Zero();                     // Position: rest armature space, fixed to `bone`
+  std::array<bool, 3> axes{{true, true, true}};  // Position: which of x, y, z are rows
+  Vec3 target_position = Vec3::Zero();           // Position: armature space
+  // Orientation: the wanted bone motion from rest, i.e. the rotation part of ws.rotation
+  // (identity = the rest orientation), armature space.
+  Mat3 target_rotation = Mat3::Identity();
+  // CenterOfMass: true = the centre of the support points (current pose); else target_com.
+  bool target_support_centre = true;
+  Eigen::Vector2d target_com = Eigen::Vector2d::Zero();
+  // Strict priority level: 0 is solved first; larger numbers are solved in the null space
+  // of all smaller ones. Several tasks may share a level (stacked rows).
+  int priority = 0;
+  double weight = 1.0;      // > 0; rows and error scaled by sqrt(weight) within the level
+  double tolerance = 1e-3;  // > 0; converged when |e| <= tolerance (m or rad)
+  bool enabled = true;
+
+  int rows() const;  // number of error rows: enabled axes, 3 or 2
+};
+
+// Throws Error naming the task (`who`) for: bone out of range, non-finite point or target,
+// a target rotation that is not a rotation, no axes (a level with no rows), weight or
+// tolerance not positive and finite.
+void validate_task(const Skeleton& model, const Task& task, const std::string& who);
+
+// Error (task.rows()) and Jacobian (task.rows() x n_dofs) at the pose of ws.
+// forward_kinematics() must have run; for CenterOfMass also center_of_mass().
+// support_centre: the floor target for a CoM task with target_support_centre (current
+// pose); ignored otherwise. `scratch` is 3 x n_dofs.
+void evaluate_task(const Skeleton& model, const Workspace& ws, const Task& task,
+                   const Eigen::Vector2d& support_centre, Eigen::Ref<Eigen::VectorXd> error,
+                   Eigen::Ref<Eigen::MatrixXd> jacobian, Eigen::Ref<Eigen::MatrixXd> scratch);
+
+// |e| of the task at the pose of ws (no Jacobian).
+double task_error_norm(const Skeleton& model, const Workspace& ws, const Task& task,
+                       const Eigen::Vector2d& support_centre);
+
+}  // namespace halfjoint

@@ -1,0 +1,252 @@
+#include "halfjoint/prioritized_ik.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "halfjoint/errors.hpp"
+
+namespace halfjoint {
+namespace {
+
+constexpr unsigned kSvdOptions = Eigen::ComputeThinU | Eigen::ComputeThinV;
+// A step beyond a bound by less than this is not a violation (round-off of the solve).
+constexpr double kBoundSlack = 1e-12;
+
+void size_level_storage(Eigen::MatrixXd& J, Eigen::VectorXd& e, int rows, int n) {
+  if (J.rows() != rows || J.cols() != n) J.resize(rows, n);
+  if (e.size() != rows) e.resize(rows);
+}
+
+}  // namespace
+
+void PrioritizedIk::resize(int n_dofs) {
+  if (n_dofs < 0) throw Error("PrioritizedIk: negative dof count");
+  n_ = n_dofs;
+  clamped_.assign(n_, 0);
+  clamp_value_.setZero(n_);
+  basis_.setZero(n_, std::max(n_, 1));
+  s_.setZero(n_);
+  t_.setZero(n_);
+  comfort_gradient_.setZero(n_);
+  for (Level& l : levels_) l.rows = 0;
+  clear();
+}
+
+void PrioritizedIk::clear() {
+  level_count_ = 0;
+  guard_count_ = 0;
+  comfort_ = false;
+}
+
+int PrioritizedIk::add_level(int rows) {
+  if (rows <= 0) throw Error("PrioritizedIk: a level needs at least one row");
+  if (level_count_ == static_cast<int>(levels_.size())) levels_.emplace_back();
+  Level& l = levels_[level_count_];
+  l.rows = rows;
+  size_level_storage(l.J, l.e, rows, n_);
+  return level_count_++;
+}
+
+Eigen::Ref<Eigen::MatrixXd> PrioritizedIk::jacobian(int level) { return levels_.at(level).J; }
+Eigen::Ref<Eigen::VectorXd> PrioritizedIk::error(int level) { return levels_.at(level).e; }
+
+void PrioritizedIk::add_guard_candidate(const Eigen::Ref<const Eigen::RowVectorXd>& g, double b) {
+  if (g.size() != n_) throw Error("PrioritizedIk: guard row has the wrong length");
+  if (guard_count_ >= guard_rows_.rows()) {
+    // Grows geometrically; the steady state reuses the capacity.
+    const int capacity = std::max(2 * guard_count_, std::max(4, 2 * n_));
+    Eigen::MatrixXd rows(capacity, n_);
+    Eigen::VectorXd rhs(capacity);
+    rows.topRows(guard_count_) = guard_rows_.topRows(guard_count_);
+    rhs.head(guard_count_) = guard_rhs_.head(guard_count_);
+    guard_rows_.swap(rows);
+    guard_rhs_.swap(rhs);
+  }
+  guard_rows_.row(guard_count_) = g;
+  guard_rhs_[guard_count_] = b;
+  ++guard_count_;
+}
+
+void PrioritizedIk::set_comfort(const Eigen::Ref<const Eigen::VectorXd>& gradient,
+                                const Eigen::Ref<const Eigen::MatrixXd>& residual_jacobian) {
+  if (gradient.size() != n_ || residual_jacobian.cols() != n_) {
+    throw Error("PrioritizedIk: comfort gradient has the wrong length");
+  }
+  comfort_ = true;
+  comfort_gradient_ = gradient;
+  comfort_jacobian_ = residual_jacobian;
+  if (Rs_.size() != residual_jacobian.rows()) Rs_.resize(residual_jacobian.rows());
+}
+
+void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& options,
+                                Eigen::Ref<Eigen::VectorXd> dq, int* rank) {
+  const int m = level.rows;
+  const int k = basis_count_;
+  // (J P)^T = (J D - (J B) B^T)^T; B has zero rows at clamped dofs, so J B = J D B.
+  if (level.At.rows() != n_ || level.At.cols() != m) level.At.resize(n_, m);
+  level.At = level.J.transpose();
+  for (int d = 0; d < n_; ++d) {
+    if (clamped_[d]) level.At.row(d).setZero();
+  }
+  if (k > 0) {
+    if (level.JB.rows() != m || level.JB.cols() != k) level.JB.resize(m, k);
+    level.JB.noalias() = level.J * basis_.leftCols(k);
+    level.At.noalias() -= basis_.leftCols(k) * level.JB.transpose();
+  }
+  // Residual of this level after the levels above (and the clamped motion).
+  if (level.r.size() != m) level.r.resize(m);
+  level.r = level.e;
+  level.r.noalias() -= level.J * dq;
+
+  level.svd.compute(level.At, kSvdOptions);
+  const auto& sigma = level.svd.singularValues();
+  const auto& U = level.svd.matrixU();  // n x m': right singular vectors of J P
+  const auto& V = level.svd.matrixV();  // m x m': left singular vectors of J P
+  const int mm = static_cast<int>(sigma.size());
+  if (level.tmp.size() != mm) level.tmp.resize(mm);
+  level.tmp.noalias() = V.transpose() * level.r;
+  const double lambda2 = options.damping * options.damping;
+  const double threshold = options.rank_tolerance * (mm > 0 ? sigma[0] : 0.0);
+  int r = 0;
+  for (int i = 0; i < mm; ++i) {
+    const double s = sigma[i];
+    level.tmp[i] *= s > 0.0 ? s / (s * s + lambda2) : 0.0;  // damped inverse for the step
+    // Exact rank-thresholded inverse for the projector: the direction joins B.
+    if (s > threshold && s > 1e-300 && basis_count_ < n_) {
+      auto b = basis_.col(basis_count_);
+      b = U.col(i);
+      for (int d = 0; d < n_; ++d) {
+        if (clamped_[d]) b[d] = 0.0;
+      }
+      // One Gram-Schmidt pass keeps B orthonormal against round-off.
+      if (basis_count_ > 0) {
+        t_.head(basis_count_).noalias() = basis_.leftCols(basis_count_).transpose() * b;
+        b.noalias() -= basis_.leftCols(basis_count_) * t_.head(basis_count_);
+      }
+      const double norm = b.norm();
+      if (norm > 0.5) {
+        b /= norm;
+        ++basis_count_;
+        ++r;
+      }
+    }
+  }
+  dq.noalias() += U * level.tmp;
+  if (rank) *rank = r;
+}
+
+void PrioritizedIk::solve_levels(const PrioritizedIkOptions& options,
+                                 Eigen::Ref<Eigen::VectorXd> dq, PrioritizedIkReport* report) {
+  dq.setZero();
+  for (int d = 0; d < n_; ++d) {
+    if (clamped_[d]) dq[d] = clamp_value_[d];
+  }
+  basis_count_ = 0;
+  // MODEL.md 5.2: the guard level sits just below the joint limits (which are handled by
+  // the clamped set) and above every user level.
+  int active = 0;
+  for (int c = 0; c < guard_count_; ++c) active += guard_active_[c];
+  if (active > 0) {
+    guard_level_.rows = active;
+    size_level_storage(guard_level_.J, guard_level_.e, active, n_);
+    int row = 0;
+    for (int c = 0; c < guard_count_; ++c) {
+      if (!guard_active_[c]) continue;
+      guard_level_.J.row(row) = guard_rows_.row(c);
+      guard_level_.e[row] = guard_rhs_[c];
+      ++row;
+    }
+    solve_level(guard_level_, options, dq, nullptr);
+  }
+  if (report) report->level_rank.assign(level_count_, 0);
+  for (int i = 0; i < level_count_; ++i) {
+    int rank = 0;
+    solve_level(levels_[i], options, dq, &rank);
+    if (report) report->level_rank[i] = rank;
+  }
+  // MODEL.md 5.4: comfort in the last null space, s = -P grad C = -(D g - B B^T g).
+  if (report) report->comfort_step = 0.0;
+  if (comfort_) {
+    s_ = comfort_gradient_;
+    for (int d = 0; d < n_; ++d) {
+      if (clamped_[d]) s_[d] = 0.0;
+    }
+    if (basis_count_ > 0) {
+      t_.head(basis_count_).noalias() = basis_.leftCols(basis_count_).transpose() * s_;
+      s_.noalias() -= basis_.leftCols(basis_count_) * t_.head(basis_count_);
+    }
+    s_ = -s_;
+    const double s2 = s_.squaredNorm();
+    Rs_.noalias() = comfort_jacobian_ * s_;
+    const double curvature = 2.0 * Rs_.squaredNorm();
+    if (s2 > 0.0 && curvature > 0.0) {
+      double alpha = options.comfort_gain * s2 / curvature;
+      const double biggest = alpha * s_.cwiseAbs().maxCoeff();
+      if (biggest > options.comfort_max_step) alpha *= options.comfort_max_step / biggest;
+      dq.noalias() += alpha * s_;
+      if (report) report->comfort_step = alpha * s_.cwiseAbs().maxCoeff();
+    }
+  }
+}
+
+void PrioritizedIk::solve(const Eigen::Ref<const Eigen::VectorXd>& lower,
+                          const Eigen::Ref<const Eigen::VectorXd>& upper,
+                          const PrioritizedIkOptions& options, Eigen::Ref<Eigen::VectorXd> dq,
+                          PrioritizedIkReport* report) {
+  if (lower.size() != n_ || upper.size() != n_ || dq.size() != n_) {
+    throw Error("PrioritizedIk::solve: bounds and step need " + std::to_string(n_) + " values");
+  }
+  std::fill(clamped_.begin(), clamped_.end(), 0);
+  guard_active_.assign(guard_count_, 0);
+  int passes = 0, clamped = 0;
+  // Each pass that changes something adds a clamped dof or an active guard, so n + guards
+  // + 1 passes always suffice.
+  const int max_passes = n_ + guard_count_ + 1;
+  while (passes < max_passes) {
+    ++passes;
+    solve_levels(options, dq, report);
+    bool changed = false;
+    for (int d = 0; d < n_; ++d) {
+      if (clamped_[d]) continue;
+      if (dq[d] < lower[d] - kBoundSlack) {
+        clamped_[d] = 1;
+        clamp_value_[d] = lower[d];
+        changed = true;
+      } else if (dq[d] > upper[d] + kBoundSlack) {
+        clamped_[d] = 1;
+        clamp_value_[d] = upper[d];
+        changed = true;
+      }
+    }
+    if (!changed) {
+      // MODEL.md 5.2: a guard row is created when the step would raise its torque.
+      for (int c = 0; c < guard_count_; ++c) {
+        if (guard_active_[c]) continue;
+        const double rise = guard_rows_.row(c).dot(dq);
+        if (rise > 1e-12 * (1.0 + guard_rows_.row(c).norm())) {
+          guard_active_[c] = 1;
+          changed = true;
+        }
+      }
+    }
+    if (!changed) break;
+  }
+  // Clamped dofs sit exactly at their bound (the final pass started from those values).
+  for (int d = 0; d < n_; ++d) {
+    if (clamped_[d]) {
+      dq[d] = clamp_value_[d];
+      ++clamped;
+    }
+  }
+  if (report) {
+    report->passes = passes;
+    report->clamped = clamped;
+    report->active_guards.clear();
+    for (int c = 0; c < guard_count_; ++c) {
+      if (guard_active_[c]) report->active_guards.push_back(c);
+    }
+  }
+}
+
+}  // namespace halfjoint

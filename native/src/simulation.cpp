@@ -1,0 +1,538 @@
+#include "halfjoint/simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "halfjoint/errors.hpp"
+#include "halfjoint/kinematics.hpp"
+
+namespace halfjoint {
+namespace {
+
+void require_positive(double v, const char* what) {
+  if (!(std::isfinite(v) && v > 0.0)) {
+    throw Error(std::string(what) + " must be finite and > 0, got " + std::to_string(v));
+  }
+}
+
+// Scales e so that |e| <= limit (MODEL.md 5: the linearized step is only trusted nearby).
+void clamp_norm(Eigen::Ref<Eigen::VectorXd> e, double limit) {
+  const double n = e.norm();
+  if (n > limit) e *= limit / n;
+}
+
+}  // namespace
+
+void SimulationOptions::validate() const {
+  fatigue.validate();
+  if (!(std::isfinite(f_guard) && f_guard >= 0.0 && f_guard < 1.0)) {
+    throw Error("f_guard must be in [0, 1), got " + std::to_string(f_guard));
+  }
+  if (!(std::isfinite(beta) && beta >= 0.0)) {
+    throw Error("beta must be finite and >= 0, got " + std::to_string(beta));
+  }
+  if (!(std::isfinite(comfort_k) && comfort_k >= 0.0)) {
+    throw Error("comfort_k must be finite and >= 0, got " + std::to_string(comfort_k));
+  }
+  require_positive(v_max, "v_max");
+  if (max_iterations < 0) throw Error("max_iterations must be >= 0");
+  require_positive(tolerance, "tolerance");
+  if (!(std::isfinite(ik.damping) && ik.damping >= 0.0)) {
+    throw Error("damping must be finite and >= 0, got " + std::to_string(ik.damping));
+  }
+  require_positive(ik.rank_tolerance, "rank_tolerance");
+  if (!(std::isfinite(ik.comfort_gain) && ik.comfort_gain > 0.0 && ik.comfort_gain <= 1.0)) {
+    throw Error("comfort_gain must be in (0, 1], got " + std::to_string(ik.comfort_gain));
+  }
+  require_positive(ik.comfort_max_step, "comfort_max_step");
+  require_positive(max_position_error, "max_position_error");
+  require_positive(max_orientation_error, "max_orientation_error");
+}
+
+Simulation::Simulation(const Skeleton& model, std::optional<StrengthModel> strength,
+                       const SimulationOptions& options)
+    : model_(model),
+      strength_(strength ? std::move(*strength) : StrengthModel(model)),
+      options_(options) {
+  options_.validate();
+  if (strength_.half_joint_count() != model_.half_joint_count()) {
+    throw Error("strength: the strength model has " + std::to_string(strength_.half_joint_count()) +
+                " half-joints, the skeleton " + std::to_string(model_.half_joint_count()));
+  }
+  const int n = model_.dof_count(), nh = model_.half_joint_count();
+  bank_ = FatigueBank(static_cast<std::size_t>(nh), options_.fatigue);
+  q_.setZero(n);
+  ws_.resize(model_);
+  ik_.resize(n);
+  gradient_scratch_.resize(model_);
+  dtau_.setZero(n, n);
+  residual_.setZero(n, n);
+  tau_m_.setZero(n);
+  tau_h_.setZero(nh);
+  st0_.setZero(nh);
+  st_.setZero(nh);
+  comfort_gradient_.setZero(n);
+  weights_.setZero(n);
+  dq_.setZero(n);
+  lower_.setZero(n);
+  upper_.setZero(n);
+  q_start_.setZero(n);
+  scratch3_.setZero(3, n);
+  fatigue_scratch_.assign(nh, 0.0);
+  SimulationFrame& f = frame_;
+  f.angles.setZero(n);
+  f.muscle_torque.setZero(n);
+  for (Eigen::VectorXd* v :
+       {&f.torque, &f.st0, &f.strength, &f.normalized_torque, &f.mht, &f.fatigue_factor,
+        &f.recovery_factor, &f.mean_normalized_torque, &f.window, &f.mdr, &f.fatigue}) {
+    v->setZero(nh);
+  }
+  f.overloaded.setConstant(nh, false);
+  f.exhausted.setConstant(nh, false);
+}
+
+// ---------------------------------------------------------------------------------------
+// Tasks
+
+void Simulation::check_task_id(int id) const {
+  if (id < 0 || id >= task_count()) {
+    throw Error("task id " + std::to_string(id) + " out of range (" + std::to_string(task_count()) +
+                " tasks)");
+  }
+}
+
+const Task& Simulation::task(int id) const {
+  check_task_id(id);
+  return tasks_[id];
+}
+
+void Simulation::check_level_rows(int priority, int extra_rows, int skip_id) const {
+  int rows = extra_rows;
+  for (int i = 0; i < task_count(); ++i) {
+    if (i != skip_id && tasks_[i].enabled && tasks_[i].priority == priority) {
+      rows += tasks_[i].rows();
+    }
+  }
+  if (rows > model_.dof_count()) {
+    throw Error("priority level " + std::to_string(priority) + " would have " +
+                std::to_string(rows) + " rows, more than the " +
+                std::to_string(model_.dof_count()) + " dofs");
+  }
+}
+
+int Simulation::add_task(const Task& task) {
+  const int id = task_count();
+  const std::string who = "task " + std::to_string(id);
+  validate_task(model_, task, who);
+  if (task.enabled) check_level_rows(task.priority, task.rows(), -1);
+  tasks_.push_back(task);
+  rebuild_levels();
+  return id;
+}
+
+void Simulation::rebuild_levels() {
+  level_priorities_.clear();
+  for (const Task& t : tasks_) {
+    if (t.enabled) level_priorities_.push_back(t.priority);
+  }
+  std::sort(level_priorities_.begin(), level_priorities_.end());
+  level_priorities_.erase(std::unique(level_priorities_.begin(), level_priorities_.end()),
+                          level_priorities_.end());
+  level_tasks_.assign(level_priorities_.size(), {});
+  int max_rows = 1;
+  for (size_t l = 0; l < level_priorities_.size(); ++l) {
+    int rows = 0;
+    for (int i = 0; i < task_count(); ++i) {
+      if (tasks_[i].enabled && tasks_[i].priority == level_priorities_[l]) {
+        level_tasks_[l].push_back(i);
+        rows += tasks_[i].rows();
+      }
+    }
+    max_rows = std::max(max_rows, rows);
+  }
+  task_error_.setZero(3);
+  task_jacobian_.setZero(3, model_.dof_count());
+  frame_.task_errors.setZero(task_count());
+}
+
+void Simulation::set_position_target(int id, const Vec3& target) {
+  check_task_id(id);
+  Task t = tasks_[id];
+  if (t.kind != TaskKind::Position) {
+    throw Error("task " + std::to_string(id) + ": not a position task");
+  }
+  t.target_position = target;
+  validate_task(model_, t, "task " + std::to_string(id));
+  tasks_[id] = t;
+}
+
+void Simulation::set_orientation_target(int id, const Mat3& target) {
+  check_task_id(id);
+  Task t = tasks_[id];
+  if (t.kind != TaskKind::Orientation) {
+    throw Error("task " + std::to_string(id) + ": not an orientation task");
+  }
+  t.target_rotation = target;
+  validate_task(model_, t, "task " + std::to_string(id));
+  tasks_[id] = t;
+}
+
+void Simulation::set_com_target(int id, const std::optional<Eigen::Vector2d>& target) {
+  check_task_id(id);
+  Task t = tasks_[id];
+  if (t.kind != TaskKind::CenterOfMass) {
+    throw Error("task " + std::to_string(id) + ": not a centre-of-mass task");
+  }
+  t.target_support_centre = !target.has_value();
+  if (target) t.target_com = *target;
+  validate_task(model_, t, "task " + std::to_string(id));
+  tasks_[id] = t;
+}
+
+void Simulation::set_task_enabled(int id, bool enabled) {
+  check_task_id(id);
+  if (enabled && !tasks_[id].enabled) check_level_rows(tasks_[id].priority, tasks_[id].rows(), id);
+  tasks_[id].enabled = enabled;
+  rebuild_levels();
+}
+
+Vec3 Simulation::task_position(int id) {
+  check_task_id(id);
+  evaluate_pose(q_);
+  const Task& t = tasks_[id];
+  switch (t.kind) {
+    case TaskKind::Position:
+      return transform_point(ws_, t.bone, t.point);
+    case TaskKind::CenterOfMass:
+      return ws_.center_of_mass;
+    case TaskKind::Orientation:
+      return ws_.head[t.bone];
+  }
+  return Vec3::Zero();
+}
+
+Mat3 Simulation::task_rotation(int id) {
+  check_task_id(id);
+  if (tasks_[id].kind != TaskKind::Orientation) return Mat3::Identity();
+  evaluate_pose(q_);
+  return ws_.rotation[tasks_[id].bone];
+}
+
+// ---------------------------------------------------------------------------------------
+// Loads and state
+
+void Simulation::set_loads(const LoadCase& rest_loads) {
+  validate(model_, rest_loads);
+  rest_loads_ = rest_loads;
+  current_loads_ = rest_loads;
+}
+
+void Simulation::set_angles(const Eigen::VectorXd& q) {
+  if (q.size() != model_.dof_count()) {
+    throw Error("angles: expected " + std::to_string(model_.dof_count()) + " values, got " +
+                std::to_string(q.size()));
+  }
+  for (Eigen::Index d = 0; d < q.size(); ++d) {
+    require_finite(q[d], "angles[" + std::to_string(d) + "]");
+  }
+  q_ = q;
+}
+
+void Simulation::set_fatigue(const Eigen::VectorXd& f) {
+  const int nh = half_joint_count();
+  if (f.size() != nh) {
+    throw Error("fatigue: expected " + std::to_string(nh) + " values, got " +
+                std::to_string(f.size()));
+  }
+  for (int h = 0; h < nh; ++h) {
+    if (!(std::isfinite(f[h]) && f[h] >= 0.0 && f[h] <= 1.0)) {
+      throw Error("fatigue[" + std::to_string(h) + "] must be in [0, 1], got " +
+                  std::to_string(f[h]));
+    }
+  }
+  bank_.set_fatigue(std::vector<double>(f.data(), f.data() + nh));
+}
+
+SimulationState Simulation::save_state() const {
+  return SimulationState{q_, time_, frame_index_, bank_.save()};
+}
+
+void Simulation::restore_state(const SimulationState& state) {
+  if (state.angles.size() != model_.dof_count()) {
+    throw Error("restore_state: the state has " + std::to_string(state.angles.size()) +
+                " angles, the skeleton " + std::to_string(model_.dof_count()) + " dofs");
+  }
+  bank_.restore(state.fatigue);
+  q_ = state.angles;
+  time_ = state.time;
+  frame_index_ = state.frame;
+}
+
+namespace {
+
+constexpr char kStateMagic[8] = {'H', 'J', 'S', 'I', 'M', 'S', 'T', '1'};
+
+template <class T>
+void put(std::string& out, const T& v) {
+  out.append(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+template <class T>
+void put_array(std::string& out, const T* data, std::uint64_t n) {
+  put(out, n);
+  out.append(reinterpret_cast<const char*>(data), n * sizeof(T));
+}
+
+struct Reader {
+  const std::string& in;
+  size_t pos = 0;
+  template <class T>
+  T get() {
+    if (pos + sizeof(T) > in.size()) throw Error("restore_state: truncated state");
+    T v;
+    std::memcpy(&v, in.data() + pos, sizeof(T));
+    pos += sizeof(T);
+    return v;
+  }
+  template <class T>
+  void get_array(std::vector<T>& out) {
+    const auto n = get<std::uint64_t>();
+    if (n > (in.size() - pos) / sizeof(T)) throw Error("restore_state: truncated state");
+    out.resize(n);
+    std::memcpy(out.data(), in.data() + pos, n * sizeof(T));
+    pos += n * sizeof(T);
+  }
+};
+
+}  // namespace
+
+std::string Simulation::serialize_state() const {
+  const SimulationState s = save_state();
+  std::string out;
+  out.append(kStateMagic, sizeof(kStateMagic));
+  put_array(out, s.angles.data(), s.angles.size());
+  put(out, s.time);
+  put(out, s.frame);
+  put_array(out, s.fatigue.fatigue.data(), s.fatigue.fatigue.size());
+  put_array(out, s.fatigue.MA.data(), s.fatigue.MA.size());
+  put_array(out, s.fatigue.MF.data(), s.fatigue.MF.size());
+  put_array(out, s.fatigue.MR.data(), s.fatigue.MR.size());
+  put_array(out, s.fatigue.history.data(), s.fatigue.history.size());
+  put_array(out, s.fatigue.ring.data(), s.fatigue.ring.size());
+  return out;
+}
+
+void Simulation::deserialize_state(const std::string& bytes) {
+  if (bytes.size() < sizeof(kStateMagic) ||
+      std::memcmp(bytes.data(), kStateMagic, sizeof(kStateMagic)) != 0) {
+    throw Error("restore_state: not a saved simulation state");
+  }
+  Reader r{bytes, sizeof(kStateMagic)};
+  SimulationState s;
+  std::vector<double> q;
+  r.get_array(q);
+  s.angles = Eigen::Map<Eigen::VectorXd>(q.data(), q.size());
+  s.time = r.get<double>();
+  s.frame = r.get<std::int64_t>();
+  r.get_array(s.fatigue.fatigue);
+  r.get_array(s.fatigue.MA);
+  r.get_array(s.fatigue.MF);
+  r.get_array(s.fatigue.MR);
+  r.get_array(s.fatigue.history);
+  r.get_array(s.fatigue.ring);
+  if (r.pos != bytes.size()) throw Error("restore_state: trailing bytes in the state");
+  restore_state(s);
+}
+
+// ---------------------------------------------------------------------------------------
+// The frame
+
+void Simulation::evaluate_pose(const Eigen::VectorXd& q) {
+  forward_kinematics(model_, q, ws_);
+  center_of_mass(model_, ws_);
+  // Rest-space loads carried to the current pose (sizes already match: no allocation).
+  current_loads_.gravity = rest_loads_.gravity;
+  for (size_t k = 0; k < rest_loads_.loads.size(); ++k) {
+    const PointLoad& l = rest_loads_.loads[k];
+    current_loads_.loads[k].point = transform_point(ws_, l.bone, l.point);
+  }
+  for (size_t k = 0; k < rest_loads_.supports.size(); ++k) {
+    const Support& s = rest_loads_.supports[k];
+    current_loads_.supports[k].point = transform_point(ws_, s.bone, s.point);
+  }
+}
+
+Eigen::Vector2d Simulation::support_centre() const {
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (const Support& s : current_loads_.supports) c += s.point.head<2>();
+  return current_loads_.supports.empty() ? c : Eigen::Vector2d(c / current_loads_.supports.size());
+}
+
+double Simulation::ik_iteration(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
+                                bool* tasks_met) {
+  const int n = model_.dof_count();
+  evaluate_pose(q_);
+  const Eigen::Vector2d centre = support_centre();
+  ik_.clear();
+  bool met = true;
+  for (size_t l = 0; l < level_tasks_.size(); ++l) {
+    int rows = 0;
+    for (int id : level_tasks_[l]) rows += tasks_[id].rows();
+    const int level = ik_.add_level(rows);
+    auto J = ik_.jacobian(level);
+    auto e = ik_.error(level);
+    int r = 0;
+    for (int id : level_tasks_[l]) {
+      const Task& t = tasks_[id];
+      if (t.kind == TaskKind::CenterOfMass && t.target_support_centre &&
+          current_loads_.supports.empty()) {
+        throw Error("task " + std::to_string(id) +
+                    ": centre-of-mass task without a target needs supports (set_loads)");
+      }
+      const int m = t.rows();
+      evaluate_task(model_, ws_, t, centre, task_error_.head(m), task_jacobian_.topRows(m),
+                    scratch3_);
+      if (task_error_.head(m).norm() > t.tolerance) met = false;
+      clamp_norm(task_error_.head(m), t.kind == TaskKind::Orientation
+                                          ? options_.max_orientation_error
+                                          : options_.max_position_error);
+      const double w = std::sqrt(t.weight);
+      e.segment(r, m) = w * task_error_.head(m);
+      J.middleRows(r, m) = w * task_jacobian_.topRows(m);
+      r += m;
+    }
+  }
+  *tasks_met = met;
+
+  guard_half_joint_.clear();
+  if (options_.guards || options_.comfort) {
+    muscle_torque_gradient(model_, ws_, current_loads_, dtau_, gradient_scratch_, &tau_m_);
+    const std::vector<double>& f = bank_.fatigue();
+    // Strength held constant over the step (not differentiated): MODEL.md 5.4.
+    strength_.evaluate(model_, ws_, f.data(), st0_.data(), st_.data(), nullptr);
+    for (int d = 0; d < n; ++d) {
+      const int h = half_joint_of(d, tau_m_[d] >= 0.0);
+      const double tau_h = std::abs(tau_m_[d]);
+      const double sign = tau_m_[d] >= 0.0 ? 1.0 : -1.0;
+      // MODEL.md 5.2: row d tau_h/dq . dq = -beta ((f_h - f_guard)/(1 - f_guard)) tau_h.
+      if (options_.guards && tau_h > 0.0 && f[h] >= options_.f_guard) {
+        const double excess = (f[h] - options_.f_guard) / (1.0 - options_.f_guard);
+        ik_.add_guard_candidate(sign * dtau_.row(d), -options_.beta * excess * tau_h);
+        guard_half_joint_.push_back(h);
+      }
+      // MODEL.md 5.4: C = sum_h (1 + k f_h)(tau_h / st_h)^2; the loaded half-joint of each
+      // dof carries tau_h = |tau_m[d]|, so grad C = sum_d 2 (1 + k f_h) tau_m[d] / st_h^2
+      // grad tau_m[d], and the Gauss-Newton rows are sqrt(1 + k f_h) / st_h grad tau_m[d].
+      const double c = 1.0 + options_.comfort_k * f[h];
+      comfort_gradient_[d] = 2.0 * c * tau_m_[d] / (st_[h] * st_[h]);
+      weights_[d] = std::sqrt(c) / st_[h];
+    }
+    if (options_.comfort) {
+      // grad C = dtau^T c (into dq_ as scratch), R = diag(weights) dtau.
+      dq_.noalias() = dtau_.transpose() * comfort_gradient_;
+      residual_ = weights_.asDiagonal() * dtau_;
+      ik_.set_comfort(dq_, residual_);
+    }
+  }
+  ik_.solve(lower, upper, options_.ik, dq_, &report_);
+  q_ += dq_;
+  return dq_.cwiseAbs().maxCoeff();
+}
+
+FatigueOutputs Simulation::fatigue_outputs() {
+  SimulationFrame& f = frame_;
+  FatigueOutputs out;
+  out.strength = f.strength.data();
+  out.normalized_torque = f.normalized_torque.data();
+  out.mht = f.mht.data();
+  out.fatigue_factor = f.fatigue_factor.data();
+  out.recovery_factor = f.recovery_factor.data();
+  out.mean_normalized_torque = f.mean_normalized_torque.data();
+  out.window = f.window.data();
+  out.mdr = f.mdr.data();
+  out.fatigue = f.fatigue.data();
+  out.overloaded = f.overloaded.data();
+  out.exhausted = f.exhausted.data();
+  return out;
+}
+
+void Simulation::evaluate_outputs() {
+  evaluate_pose(q_);
+  muscle_torques(model_, ws_, current_loads_, frame_.muscle_torque);
+  split_half_joints(frame_.muscle_torque, frame_.torque);
+  strength_.evaluate(model_, ws_, nullptr, frame_.st0.data(), nullptr, nullptr);
+  frame_.angles = q_;
+  const Eigen::Vector2d centre = support_centre();
+  for (int id = 0; id < task_count(); ++id) {
+    const Task& t = tasks_[id];
+    const bool unset = t.kind == TaskKind::CenterOfMass && t.target_support_centre &&
+                       current_loads_.supports.empty();
+    frame_.task_errors[id] = t.enabled && !unset ? task_error_norm(model_, ws_, t, centre) : 0.0;
+  }
+}
+
+const SimulationFrame& Simulation::step(double dt_anim, double dt_sim) {
+  require_positive(dt_anim, "dt_anim");
+  require_positive(dt_sim, "dt_sim");
+  const int n = model_.dof_count();
+  const SimulationState before = SimulationState{q_, time_, frame_index_, {}};
+  q_start_ = q_;
+  // The frame's box: joint range intersected with q0 +- v_max dt_anim. A start outside the
+  // range is pulled back at most at v_max.
+  const double reach = options_.v_max * dt_anim;
+  frame_.iterations = 0;
+  frame_.converged = false;
+  report_.active_guards.clear();
+  try {
+    for (int it = 0; it < options_.max_iterations; ++it) {
+      for (int d = 0; d < n; ++d) {
+        const Dof& dof = model_.dof(d);
+        double lo = std::max(dof.q_min, q_start_[d] - reach);
+        double hi = std::min(dof.q_max, q_start_[d] + reach);
+        if (lo > hi)
+          lo = hi = q_start_[d] > dof.q_max ? std::max(dof.q_max, q_start_[d] - reach)
+                                            : std::min(dof.q_min, q_start_[d] + reach);
+        lower_[d] = lo - q_[d];
+        upper_[d] = hi - q_[d];
+      }
+      bool tasks_met = false;
+      const double moved = ik_iteration(lower_, upper_, &tasks_met);
+      ++frame_.iterations;
+      if (tasks_met && moved <= options_.tolerance) {
+        frame_.converged = true;
+        break;
+      }
+    }
+    frame_.active_guards.clear();
+    for (int c : report_.active_guards) frame_.active_guards.push_back(guard_half_joint_[c]);
+    std::sort(frame_.active_guards.begin(), frame_.active_guards.end());
+    evaluate_outputs();
+    bank_.step(frame_.torque.data(), frame_.st0.data(), dt_sim, fatigue_outputs());
+  } catch (...) {
+    q_ = before.angles;  // a failed frame leaves the state as it was
+    throw;
+  }
+  time_ += dt_sim;
+  ++frame_index_;
+  frame_.time = time_;
+  return frame_;
+}
+
+const SimulationFrame& Simulation::evaluate() {
+  evaluate_outputs();
+  // A throw-away copy of the bank gives every MODEL.md 4.8 output without touching the
+  // state; its step is short enough to leave the levels unchanged to round-off.
+  FatigueBank probe = bank_;
+  probe.step(frame_.torque.data(), frame_.st0.data(), 1e-9, fatigue_outputs());
+  const std::vector<double>& f = bank_.fatigue();
+  std::copy(f.begin(), f.end(), frame_.fatigue.data());
+  for (int h = 0; h < half_joint_count(); ++h) frame_.exhausted[h] = f[h] >= 1.0;
+  frame_.iterations = 0;
+  frame_.converged = false;
+  frame_.active_guards.clear();
+  frame_.time = time_;
+  return frame_;
+}
+
+}  // namespace halfjoint

@@ -1,0 +1,111 @@
+#include "halfjoint/tasks.hpp"
+
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "halfjoint/errors.hpp"
+#include "halfjoint/kinematics.hpp"
+
+namespace halfjoint {
+namespace {
+
+// Rotation vector of R_target R^T: the world-frame angular displacement that takes the
+// current orientation to the target; its derivative is the angular Jacobian.
+Vec3 orientation_error(const Mat3& target, const Mat3& current) {
+  const Eigen::AngleAxisd aa(Mat3(target * current.transpose()));
+  return aa.angle() * aa.axis();
+}
+
+}  // namespace
+
+int Task::rows() const {
+  switch (kind) {
+    case TaskKind::Position:
+      return int(axes[0]) + int(axes[1]) + int(axes[2]);
+    case TaskKind::Orientation:
+      return 3;
+    case TaskKind::CenterOfMass:
+      return 2;
+  }
+  return 0;
+}
+
+void validate_task(const Skeleton& model, const Task& task, const std::string& who) {
+  if (task.kind != TaskKind::CenterOfMass) model.check_bone_index(task.bone, who);
+  if (!(std::isfinite(task.weight) && task.weight > 0.0)) {
+    throw Error(who + ": weight must be finite and > 0, got " + std::to_string(task.weight));
+  }
+  if (!(std::isfinite(task.tolerance) && task.tolerance > 0.0)) {
+    throw Error(who + ": tolerance must be finite and > 0, got " + std::to_string(task.tolerance));
+  }
+  switch (task.kind) {
+    case TaskKind::Position:
+      if (!task.point.allFinite()) throw Error(who + ": point must be finite");
+      if (!task.target_position.allFinite()) throw Error(who + ": target must be finite");
+      if (task.rows() == 0) throw Error(who + ": no axes enabled, the task has no rows");
+      break;
+    case TaskKind::Orientation: {
+      const Mat3& R = task.target_rotation;
+      if (!R.allFinite()) throw Error(who + ": target must be finite");
+      if (!(R.transpose() * R).isApprox(Mat3::Identity(), 1e-6) || R.determinant() < 0.0) {
+        throw Error(who + ": target must be a rotation matrix");
+      }
+      break;
+    }
+    case TaskKind::CenterOfMass:
+      if (!task.target_com.allFinite()) throw Error(who + ": target must be finite");
+      break;
+  }
+}
+
+void evaluate_task(const Skeleton& model, const Workspace& ws, const Task& task,
+                   const Eigen::Vector2d& support_centre, Eigen::Ref<Eigen::VectorXd> error,
+                   Eigen::Ref<Eigen::MatrixXd> jacobian, Eigen::Ref<Eigen::MatrixXd> scratch) {
+  switch (task.kind) {
+    case TaskKind::Position: {
+      const Vec3 p = transform_point(ws, task.bone, task.point);
+      point_jacobian(model, ws, task.bone, p, scratch);
+      int r = 0;
+      for (int k = 0; k < 3; ++k) {
+        if (!task.axes[k]) continue;
+        error[r] = task.target_position[k] - p[k];
+        jacobian.row(r++) = scratch.row(k);
+      }
+      break;
+    }
+    case TaskKind::Orientation:
+      error = orientation_error(task.target_rotation, ws.rotation[task.bone]);
+      orientation_jacobian(model, ws, task.bone, jacobian);
+      break;
+    case TaskKind::CenterOfMass: {
+      const Eigen::Vector2d target = task.target_support_centre ? support_centre : task.target_com;
+      error = target - ws.center_of_mass.head<2>();
+      center_of_mass_jacobian(model, ws, scratch);
+      jacobian = scratch.topRows<2>();
+      break;
+    }
+  }
+}
+
+double task_error_norm(const Skeleton&, const Workspace& ws, const Task& task,
+                       const Eigen::Vector2d& support_centre) {
+  switch (task.kind) {
+    case TaskKind::Position: {
+      const Vec3 p = transform_point(ws, task.bone, task.point);
+      double s = 0.0;
+      for (int k = 0; k < 3; ++k) {
+        if (task.axes[k]) s += std::pow(task.target_position[k] - p[k], 2);
+      }
+      return std::sqrt(s);
+    }
+    case TaskKind::Orientation:
+      return orientation_error(task.target_rotation, ws.rotation[task.bone]).norm();
+    case TaskKind::CenterOfMass: {
+      const Eigen::Vector2d target = task.target_support_centre ? support_centre : task.target_com;
+      return (target - ws.center_of_mass.head<2>()).norm();
+    }
+  }
+  return 0.0;
+}
+
+}  // namespace halfjoint
