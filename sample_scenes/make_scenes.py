@@ -98,7 +98,7 @@ def build_arm_lift():
         sl.material("Floor", (0.35, 0.35, 0.33)),
     )
     floor.hide_select = True
-    sl.camera_and_light(scene, props, (-2.6, -0.9, 1.15), (-0.18, -0.2, 1.15), lens=40)
+    sl.camera_and_light(scene, props, (-2.6, -0.9, 1.15), (-0.18, -0.2, 1.1), lens=55)
     sl.render_defaults(scene, frame_end=300)
     sl.set_addon_settings(scene, arm, time_scale=15.0)
     return scene
