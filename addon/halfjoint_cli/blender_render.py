@@ -264,7 +264,9 @@ def main():
     dt_sim = time_scale / fps
 
     if job["arcs"]:
-        objs = render_arcs.make_arcs(scene, arm, guide=job.get("guide", False))
+        objs = render_arcs.make_arcs(
+            scene, arm, guide=job.get("guide", False), min_peak=job.get("arc_min_peak", 0.01)
+        )
         log(f"{len(objs)} arc objects in '{render_arcs.COLLECTION}'")
     setup_render(scene, job)
     setup_caption(scene, job)

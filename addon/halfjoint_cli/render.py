@@ -33,6 +33,8 @@ def add_parser(sub):
     p.add_argument("--samples", type=int, default=16, help="Cycles/Eevee samples")
     p.add_argument("--no-arcs", action="store_true", help="render without the fatigue arcs")
     p.add_argument("--guide", action="store_true", help="faint full-circle guide per dof")
+    p.add_argument("--arc-min-peak", type=float, default=0.01, metavar="F",
+                   help="no arcs for dofs whose fatigue never exceeds F (default 0.01)")  # fmt: skip
     p.add_argument("--no-caption", action="store_true", help="no burnt-in caption")
     p.add_argument("--no-mp4", action="store_true", help="PNG frames only")
     p.add_argument("--no-bake", action="store_true",
@@ -82,6 +84,7 @@ def run(args) -> int:
         "samples": args.samples,
         "arcs": not args.no_arcs,
         "guide": bool(args.guide),
+        "arc_min_peak": args.arc_min_peak,
         "caption": not args.no_caption,
         "mp4": not args.no_mp4,
         "bake": not args.no_bake,

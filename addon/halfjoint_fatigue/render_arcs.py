@@ -29,7 +29,9 @@ COLLECTION = "Fatigue Arcs"
 ARC_TAG = "hj_arc"  # custom property on every object/data/material this module creates
 FATIGUE_PREFIX = "hj_fatigue_"  # bake.PROPERTY_KEYS' fatigue prefix (tests check they agree)
 QUATERNION_ORDER = "XYZ"  # core/euler.py: quaternion bones are three dofs in this order
-_PATH = re.compile(r'^pose\.bones\["((?:[^"\\]|\\.)*)"\]\["' + FATIGUE_PREFIX + r'([XYZ])([+-])"\]$')
+_PATH = re.compile(
+    r'^pose\.bones\["((?:[^"\\]|\\.)*)"\]\["' + FATIGUE_PREFIX + r'([XYZ])([+-])"\]$'
+)
 AXES = {"X": Vector((1, 0, 0)), "Y": Vector((0, 1, 0)), "Z": Vector((0, 0, 1))}
 GREEN, YELLOW, RED = (0.05, 0.75, 0.10), (1.0, 0.80, 0.0), (0.90, 0.04, 0.02)
 GUIDE_RGB = (0.22, 0.22, 0.22)
@@ -249,8 +251,12 @@ def arcs_collection(scene, create=True):
     return col
 
 
-def make_arcs(scene, arm, radius_scale=1.0, thickness=0.012, guide=True) -> list:
-    """Creates (replacing earlier ones) the arc objects for ``arm``'s baked fatigue."""
+def make_arcs(scene, arm, radius_scale=1.0, thickness=0.012, guide=True, min_peak=0.0) -> list:
+    """Creates (replacing earlier ones) the arc objects for ``arm``'s baked fatigue.
+
+    ``min_peak`` leaves out the pairs whose half-joints never exceed that fatigue (a full
+    body has dozens of dofs; most stay near zero and only clutter a review).
+    """
     curves = fatigue_curves(arm)
     if not curves:
         raise ValueError(
@@ -262,8 +268,12 @@ def make_arcs(scene, arm, radius_scale=1.0, thickness=0.012, guide=True) -> list
     guide_mat = None
     created = []
     by_bone = {}
+    peak = {}
+    for (bone, axis, _side), fc in curves.items():
+        top = max((kp.co[1] for kp in fc.keyframe_points), default=0.0)
+        peak[(bone, axis)] = max(peak.get((bone, axis), 0.0), top)
     for bone, axis, side in sorted(curves):
-        if bone in arm.pose.bones:
+        if bone in arm.pose.bones and (min_peak <= 0.0 or peak[(bone, axis)] > min_peak):
             by_bone.setdefault(bone, {}).setdefault(axis, []).append(side)
     for bone, dofs in by_bone.items():
         pb = arm.pose.bones[bone]
@@ -401,6 +411,13 @@ class HALFJOINT_OT_make_render_arcs(bpy.types.Operator):
     radius_scale: bpy.props.FloatProperty(name="Radius scale", default=1.0, min=0.05)
     thickness: bpy.props.FloatProperty(name="Thickness", default=0.012, min=0.0005, unit="LENGTH")
     guide: bpy.props.BoolProperty(name="Guide ring", default=True)
+    min_peak: bpy.props.FloatProperty(
+        name="Minimum peak",
+        default=0.0,
+        min=0.0,
+        max=1.0,
+        description="Leave out dofs whose fatigue never exceeds this",
+    )
 
     def execute(self, context):
         arm = _armature_for(context)
@@ -408,7 +425,9 @@ class HALFJOINT_OT_make_render_arcs(bpy.types.Operator):
             self.report({"ERROR"}, "no armature with baked fatigue: bake first")
             return {"CANCELLED"}
         try:
-            objs = make_arcs(context.scene, arm, self.radius_scale, self.thickness, self.guide)
+            objs = make_arcs(
+                context.scene, arm, self.radius_scale, self.thickness, self.guide, self.min_peak
+            )
         except ValueError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
