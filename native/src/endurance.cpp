@@ -29,11 +29,6 @@ constexpr double kRohmertCeiling = 1.0;
 
 }  // namespace
 
-// MODEL.md 4.2, eq. (1): mht = exp(2.70 - 0.0448 T%) minutes, T% = 100 T.
-double manenica_max_holding_time(double T) {
-  return kSecondsPerMinute * std::exp(2.70 - 0.0448 * 100.0 * T);
-}
-
 // endurance.md, Rohmert 1960: ET = -1.5 + 2.1/T - 0.6/T^2 + 0.1/T^3 minutes (T > 0.15).
 double rohmert_max_holding_time(double T) {
   const double u = 1.0 / T;
@@ -87,9 +82,12 @@ EnduranceValidity endurance_validity(EnduranceCurveKind kind) {
   throw Error("endurance_validity: unknown curve kind");
 }
 
-double max_holding_time(const EnduranceCurve& curve, double T) {
-  require_finite(T, "normalized torque T");
-  if (T < 0.0) throw Error("normalized torque T must be >= 0, got " + std::to_string(T));
+double max_holding_time_checked(const EnduranceCurve& curve, double T) {
+  // Checked without building a message on the hot path.
+  if (!(T >= 0.0) || !std::isfinite(T)) {
+    require_finite(T, "normalized torque T");
+    throw Error("normalized torque T must be >= 0, got " + std::to_string(T));
+  }
   const EnduranceValidity v = endurance_validity(curve.kind);
   const double t = std::clamp(T, v.lower, v.upper);
   switch (curve.kind) {

@@ -13,35 +13,47 @@ namespace halfjoint {
 
 namespace {
 
-std::string indexed(const char* what, std::size_t i) {
-  return std::string(what) + "[" + std::to_string(i) + "]";
-}
+constexpr std::size_t kNoIndex = static_cast<std::size_t>(-1);
 
-void require_positive_finite(double value, const std::string& what) {
+// The name of an argument, maybe with an element index ("torque[3]"). The string is only
+// built when a check fails: these checks run for every half-joint of every step.
+struct ArgName {
+  const char* name;
+  std::size_t index = kNoIndex;
+  ArgName(const char* n) : name(n) {}  // NOLINT: implicit from a literal on purpose
+  ArgName(const char* n, std::size_t i) : name(n), index(i) {}
+  std::string str() const {
+    return index == kNoIndex ? std::string(name)
+                             : std::string(name) + "[" + std::to_string(index) + "]";
+  }
+};
+
+void require_positive_finite(double value, const ArgName& what) {
   if (!std::isfinite(value) || value <= 0.0) {
-    throw Error(what + " must be positive and finite, got " + std::to_string(value));
+    throw Error(what.str() + " must be positive and finite, got " + std::to_string(value));
   }
 }
 
-void require_torque(double tau, const std::string& what) {
-  require_finite(tau, what);
+void require_torque(double tau, const ArgName& what) {
+  if (!std::isfinite(tau)) require_finite(tau, what.str());
   if (tau < 0.0) {
-    throw Error(what + " must be >= 0 (muscle torque of a half-joint), got " + std::to_string(tau));
+    throw Error(what.str() + " must be >= 0 (muscle torque of a half-joint), got " +
+                std::to_string(tau));
   }
 }
 
-void require_fatigue_level(double f, const std::string& what) {
+void require_fatigue_level(double f, const ArgName& what) {
   if (!std::isfinite(f) || f < 0.0 || f > 1.0) {
-    throw Error(what + " must be in [0, 1], got " + std::to_string(f));
+    throw Error(what.str() + " must be in [0, 1], got " + std::to_string(f));
   }
 }
 
 // 4.1 with the strength of section 3: T = tau / (st0 S(f)), checked so that a huge torque
 // over a tiny strength cannot put an infinity into the history.
-double checked_normalized_torque(double tau, double st0, double f, const std::string& what) {
+double checked_normalized_torque(double tau, double st0, double f, const ArgName& what) {
   const double T = normalized_torque(tau, st0 * strength_decrement(f));
   if (!std::isfinite(T)) {
-    throw Error("normalized torque of " + what +
+    throw Error("normalized torque of " + what.str() +
                 " overflows (torque / strength = " + std::to_string(T) + ")");
   }
   return T;
@@ -100,28 +112,6 @@ std::string to_string(FatigueModelKind model) {
 // ---------------------------------------------------------------------------------------
 // Formulas
 // ---------------------------------------------------------------------------------------
-
-// MODEL.md 4.3. The printed 6.6 T on [0.15, 0.30] jumps 0 -> 0.99 -> 1.98 -> 1; the
-// continuous default reads it as the ramp it was meant to be.
-double fatigue_factor(double T, FactorMode mode) {
-  if (mode == FactorMode::Continuous) {
-    return std::clamp((T - kFatigueOnset) / (kFatigueFull - kFatigueOnset), 0.0, 1.0);
-  }
-  if (T < kFatigueOnset) return 0.0;
-  if (T <= kFatigueFull) return kPaperFactorSlope * T;
-  return 1.0;
-}
-
-// MODEL.md 4.4. Recovery only for small loads; the printed 1 - 6.6 T ends at 0.01, not 0.
-double recovery_factor(double T, FactorMode mode) {
-  if (mode == FactorMode::Continuous) return std::clamp(1.0 - T / kRecoveryEnd, 0.0, 1.0);
-  return T <= kRecoveryEnd ? 1.0 - kPaperFactorSlope * T : 0.0;
-}
-
-// MODEL.md 4.5: wide window at rest (long memory for the recovery), narrow under load.
-double averaging_window(double T, double w_rest, double w_load) {
-  return w_rest + (w_load - w_rest) * std::clamp(T / kFatigueOnset, 0.0, 1.0);
-}
 
 // MODEL.md 4.7.
 double update_fatigue_level(double f, double dt, double Ff, double Rf, double mht, double mht_mean,
@@ -314,7 +304,7 @@ void FatigueBank::set_fatigue(const std::vector<double>& fatigue) {
     throw Error("fatigue has " + std::to_string(fatigue.size()) + " values but the bank has " +
                 std::to_string(size()) + " half-joints");
   }
-  for (std::size_t i = 0; i < size(); ++i) require_fatigue_level(fatigue[i], indexed("fatigue", i));
+  for (std::size_t i = 0; i < size(); ++i) require_fatigue_level(fatigue[i], {"fatigue", i});
   for (std::size_t i = 0; i < size(); ++i) set_fatigue(i, fatigue[i]);
 }
 
@@ -340,17 +330,16 @@ void FatigueBank::restore(const State& s) {
 
 // One half-joint, one step: MODEL.md 4.1-4.8 (or the section 7 three-compartment model).
 // Inputs are already checked.
-FatigueStepResult FatigueBank::advance(std::size_t i, double tau, double st0, double dt) {
+FatigueStepResult FatigueBank::advance(std::size_t i, double tau, double st0, double T, double dt) {
   const FatigueParams& p = params_[i];
   const Layout& L = layout_[i];
   const double f0 = state_.fatigue[i];
   FatigueStepResult r;
   r.torque = tau;
   r.max_strength = st0;
-  r.strength = st0 * strength_decrement(f0);                 // section 3, f at the step start
-  r.normalized_torque = normalized_torque(tau, r.strength);  // 4.1
-  const double T = r.normalized_torque;
-  r.mht = max_holding_time(p.curve, T);                // 4.2
+  r.strength = st0 * strength_decrement(f0);  // section 3, f at the step start
+  r.normalized_torque = T;               // 4.1, tau / st, computed by the caller while checking it
+  r.mht = max_holding_time(p.curve, T);  // 4.2
   r.fatigue_factor = fatigue_factor(T, p.factors);     // 4.3
   r.recovery_factor = recovery_factor(T, p.factors);   // 4.4
   r.window = averaging_window(T, p.w_rest, p.w_load);  // 4.5, window of the current T
@@ -380,23 +369,43 @@ FatigueStepResult FatigueBank::advance(std::size_t i, double tau, double st0, do
   return r;
 }
 
+// Hints the cache about the two history samples half-joint i will touch this step: the
+// write at the ring head and the read at the window start now - W(T). With many
+// half-joints the rings (19 kB each) do not fit in cache, and the window start jumps
+// whenever W(T) changes, so without this the floating average waits on memory.
+void FatigueBank::prefetch_history(std::size_t i, double T, double dt) const {
+  const FatigueParams& p = params_[i];
+  const Layout& L = layout_[i];
+  const detail::HistoryCursor& c = state_.history[i];
+  const double* ring = state_.ring.data() + L.ring_offset;
+  const auto cap = static_cast<std::int64_t>(L.capacity);
+  const std::int64_t next = c.head + 1 == cap ? 0 : c.head + 1;
+  __builtin_prefetch(ring + next, 1);
+  const double start = c.t_now + dt - averaging_window(T, p.w_rest, p.w_load);
+  if (start <= 0.0) return;
+  const auto back = c.k_last - static_cast<std::int64_t>(start / p.bin_width);
+  if (back < 0 || back >= cap) return;
+  const std::int64_t slot = c.head - back < 0 ? c.head - back + cap : c.head - back;
+  __builtin_prefetch(ring + slot, 0);
+}
+
 void FatigueBank::step(const double* torque, const double* st0, double dt,
                        const FatigueOutputs& out) {
   require_positive_finite(dt, "dt");
   const std::size_t n = size();
-  // Check everything before touching the state, so a bad frame leaves the bank as it was.
+  scratch_T_.resize(n);
+  // Pass 1: check everything before touching the state, so a bad frame leaves the bank as
+  // it was; compute the normalized torques and prefetch the histories on the way.
   for (std::size_t i = 0; i < n; ++i) {
-    if (!std::isfinite(torque[i]) || torque[i] < 0.0)
-      require_torque(torque[i], indexed("torque", i));
-    if (!std::isfinite(st0[i]) || st0[i] <= 0.0) require_positive_finite(st0[i], indexed("st0", i));
-    const double T = torque[i] / (st0[i] * strength_decrement(state_.fatigue[i]));
-    if (!std::isfinite(T)) {
-      checked_normalized_torque(torque[i], st0[i], state_.fatigue[i], indexed("half-joint", i));
-    }
+    require_torque(torque[i], {"torque", i});
+    require_positive_finite(st0[i], {"st0", i});
+    scratch_T_[i] =
+        checked_normalized_torque(torque[i], st0[i], state_.fatigue[i], {"half-joint", i});
+    prefetch_history(i, scratch_T_[i], dt);
   }
+  // Pass 2: the update.
   for (std::size_t i = 0; i < n; ++i) {
-    const FatigueStepResult r = advance(i, torque[i], st0[i], dt);
-    write_result(out, i, r);
+    write_result(out, i, advance(i, torque[i], st0[i], scratch_T_[i], dt));
   }
 }
 
@@ -405,8 +414,8 @@ FatigueStepResult FatigueBank::step_one(std::size_t i, double torque, double st0
   require_positive_finite(dt, "dt");
   require_torque(torque, "torque");
   require_positive_finite(st0, "st0");
-  checked_normalized_torque(torque, st0, state_.fatigue[i], "the half-joint");
-  return advance(i, torque, st0, dt);
+  const double T = checked_normalized_torque(torque, st0, state_.fatigue[i], "the half-joint");
+  return advance(i, torque, st0, T, dt);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -429,17 +438,15 @@ void simulate_half_joint(std::size_t n, const double* torque, const double* stre
   params.validate();
   require_fatigue_level(initial_fatigue, "initial_fatigue");
   // All inputs first, with the names the caller used.
-  for (std::size_t i = 0; i < n; ++i) require_torque(torque[i], indexed("torque", i));
+  for (std::size_t i = 0; i < n; ++i) require_torque(torque[i], {"torque", i});
   const std::size_t n_strength = strength_stride == 0 ? std::min<std::size_t>(n, 1) : n;
   for (std::size_t i = 0; i < n_strength; ++i) {
-    require_positive_finite(strength[i * strength_stride], strength_stride == 0
-                                                               ? std::string("strength")
-                                                               : indexed("strength", i));
+    require_positive_finite(strength[i * strength_stride],
+                            strength_stride == 0 ? ArgName("strength") : ArgName("strength", i));
   }
   const std::size_t n_dt = dt_stride == 0 ? std::min<std::size_t>(n, 1) : n;
   for (std::size_t i = 0; i < n_dt; ++i) {
-    require_positive_finite(dt[i * dt_stride],
-                            dt_stride == 0 ? std::string("dt") : indexed("dt", i));
+    require_positive_finite(dt[i * dt_stride], dt_stride == 0 ? ArgName("dt") : ArgName("dt", i));
   }
   HalfJointFatigue joint(params, initial_fatigue);
   for (std::size_t i = 0; i < n; ++i) {

@@ -3,6 +3,7 @@
 // (fraction of strength) can last. The paper's eq. (1) (Manenica 1986) is the default;
 // the others are the alternatives of MODEL.md section 7 (shared/data/endurance.md).
 // Every function returns seconds.
+#include <cmath>
 #include <string>
 
 namespace halfjoint {
@@ -28,9 +29,12 @@ struct PowerModelCoefficients {
   double b1;
 };
 
-// MODEL.md 4.2, eq. (1) with T in percent: 60 * exp(2.70 - 0.0448 * 100 T). Defined for
-// every T (never clamped): mht(0) = 892.8 s, mht(1) = 10.12 s.
-double manenica_max_holding_time(double T);
+// MODEL.md 4.2, eq. (1) with T in percent: mht = exp(2.70 - 0.0448 T%) minutes, converted
+// to seconds once, here. Defined for every T (never clamped): mht(0) = 892.8 s,
+// mht(1) = 10.12 s. Inline: it runs twice per half-joint step.
+inline double manenica_max_holding_time(double T) {
+  return 60.0 * std::exp(2.70 - 0.0448 * 100.0 * T);
+}
 
 // The raw alternative curves, valid only on their stated ranges (see max_holding_time).
 double rohmert_max_holding_time(double T);     // -1.5 + 2.1/T - 0.6/T^2 + 0.1/T^3 min
@@ -48,7 +52,14 @@ EnduranceValidity endurance_validity(EnduranceCurveKind kind);
 
 // The curve evaluated at T clamped to endurance_validity(kind): finite and positive for
 // every finite T >= 0. Throws Error if T is not finite or negative.
-double max_holding_time(const EnduranceCurve& curve, double T);
+double max_holding_time_checked(const EnduranceCurve& curve, double T);
+// Same; the default curve (eq. 1, valid T) is taken inline, the rest out of line.
+inline double max_holding_time(const EnduranceCurve& curve, double T) {
+  if (curve.kind == EnduranceCurveKind::Manenica && T >= 0.0 && T <= 1e300) {
+    return manenica_max_holding_time(T);
+  }
+  return max_holding_time_checked(curve, T);
+}
 
 // Names used by the Python module and the add-on: "manenica", "rohmert", "rohmert_ce",
 // "frey_law"; regions "general", "ankle", "trunk", "elbow", "hand" (alias "grip"), "knee",

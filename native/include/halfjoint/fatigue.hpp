@@ -4,6 +4,7 @@
 // torque, minimum duration of recovery and the fatigue level, for one half-joint
 // (HalfJointFatigue) or many at once (FatigueBank, the per-frame loop). The three-
 // compartment model of section 7 plugs in through FatigueParams::model.
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -56,12 +57,28 @@ constexpr double kMaxBinWidth = 0.05;         // history bins, s (MODEL.md 4.5)
 
 // 4.1: T = tau / st (not clamped).
 inline double normalized_torque(double tau, double st) { return tau / st; }
-// 4.3: fatigue factor F_f(T).
-double fatigue_factor(double T, FactorMode mode);
-// 4.4: recovery factor R_F(T).
-double recovery_factor(double T, FactorMode mode);
-// 4.5: floating-average window W(T) = W_rest + (W_load - W_rest) clamp(T / 0.15, 0, 1).
-double averaging_window(double T, double w_rest, double w_load);
+// 4.3: fatigue factor F_f(T) (Rohmert 1960: no fatigue below 15 %). The printed 6.6 T on
+// [0.15, 0.30] jumps 0 -> 0.99 -> 1.98 -> 1; the continuous default reads it as the ramp
+// it was meant to be.
+inline double fatigue_factor(double T, FactorMode mode) {
+  if (mode == FactorMode::Continuous) {
+    return std::clamp((T - kFatigueOnset) / (kFatigueFull - kFatigueOnset), 0.0, 1.0);
+  }
+  if (T < kFatigueOnset) return 0.0;
+  if (T <= kFatigueFull) return kPaperFactorSlope * T;
+  return 1.0;
+}
+// 4.4: recovery factor R_F(T): recovery only for small loads; the printed 1 - 6.6 T ends at
+// 0.01, not 0, at T = 0.15.
+inline double recovery_factor(double T, FactorMode mode) {
+  if (mode == FactorMode::Continuous) return std::clamp(1.0 - T / kRecoveryEnd, 0.0, 1.0);
+  return T <= kRecoveryEnd ? 1.0 - kPaperFactorSlope * T : 0.0;
+}
+// 4.5: floating-average window W(T) = W_rest + (W_load - W_rest) clamp(T / 0.15, 0, 1):
+// wide at rest (long memory for the recovery), narrow under load.
+inline double averaging_window(double T, double w_rest, double w_load) {
+  return w_rest + (w_load - w_rest) * std::clamp(T / kFatigueOnset, 0.0, 1.0);
+}
 // 4.6: minimum duration of recovery mdr = mht(Tbar) f (Milner 1986).
 inline double minimum_duration_of_recovery(double mht_mean, double f) { return mht_mean * f; }
 // 4.7: the fatigue level after a step of dt at fatigue factor Ff, recovery factor Rf,
@@ -227,12 +244,14 @@ class FatigueBank {
     std::size_t ring_offset;
     std::size_t capacity;
   };
-  FatigueStepResult advance(std::size_t i, double torque, double st0, double dt);
+  FatigueStepResult advance(std::size_t i, double torque, double st0, double T, double dt);
+  void prefetch_history(std::size_t i, double T, double dt) const;
   void check_index(std::size_t i, const char* what) const;
 
   std::vector<FatigueParams> params_;
   std::vector<Layout> layout_;
   State state_;
+  std::vector<double> scratch_T_;  // normalized torques of the frame in flight
 };
 
 // One half-joint: a bank of one, so it runs the same code as the per-frame loop.
