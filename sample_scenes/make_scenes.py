@@ -13,7 +13,6 @@ import math
 import os
 import sys
 
-import bpy
 from mathutils import Matrix, Vector
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -86,15 +85,16 @@ def build_arm_lift():
     )
     # The load: a 4 kg dumbbell in the hand (an object parented to the hand bone).
     iron = sl.material("Iron", (0.08, 0.08, 0.09), roughness=0.3)
-    bell = sl.mesh_object(
-        "Dumbbell", sl.cylinder_mesh("Dumbbell", 0.035, 0.22), props, mat=iron
-    )
+    bell = sl.mesh_object("Dumbbell", sl.cylinder_mesh("Dumbbell", 0.035, 0.22), props, mat=iron)
     world = Matrix.Translation(hand_tip) @ Matrix.Rotation(math.radians(90), 4, "Y")
     sl.parent_to_bone(bell, arm, "DEF-hand.R", world)
     bell[sl.LOAD_PROP] = 4.0
 
     floor = sl.mesh_object(
-        "Floor", sl.box_mesh("Floor", (4, 4, 0.02)), props, (0, 0, -0.01),
+        "Floor",
+        sl.box_mesh("Floor", (4, 4, 0.02)),
+        props,
+        (0, 0, -0.01),
         sl.material("Floor", (0.35, 0.35, 0.33)),
     )
     floor.hide_select = True
@@ -136,32 +136,58 @@ def _humanoid_bones(rig):
         rig.bone("DEF-pelvis" + s, "DEF-spine", p(0, 0, 0.95), p(0.11, -0.04, 0.97))
         rig.bone("DEF-thigh" + s, "DEF-spine", p(0.09, 0, 0.92), p(0.09, -0.01, 0.50), (-1, 0, 0))
         rig.bone(
-            "DEF-shin" + s, "DEF-thigh" + s, p(0.09, -0.01, 0.50), p(0.09, 0, 0.08), (1, 0, 0),
+            "DEF-shin" + s,
+            "DEF-thigh" + s,
+            p(0.09, -0.01, 0.50),
+            p(0.09, 0, 0.08),
+            (1, 0, 0),
             connect=True,
         )
         rig.bone(
-            "DEF-foot" + s, "DEF-shin" + s, p(0.09, 0, 0.08), p(0.09, -0.14, 0.02), (-1, 0, 0),
+            "DEF-foot" + s,
+            "DEF-shin" + s,
+            p(0.09, 0, 0.08),
+            p(0.09, -0.14, 0.02),
+            (-1, 0, 0),
             connect=True,
         )
         rig.bone(
-            "DEF-toe" + s, "DEF-foot" + s, p(0.09, -0.14, 0.02), p(0.09, -0.20, 0.02),
-            (-1, 0, 0), connect=True,
+            "DEF-toe" + s,
+            "DEF-foot" + s,
+            p(0.09, -0.14, 0.02),
+            p(0.09, -0.20, 0.02),
+            (-1, 0, 0),
+            connect=True,
         )
         rig.bone(
-            "DEF-shoulder" + s, "DEF-spine.003", p(0.02, -0.02, 1.40), p(0.17, 0.0, 1.42),
+            "DEF-shoulder" + s,
+            "DEF-spine.003",
+            p(0.02, -0.02, 1.40),
+            p(0.17, 0.0, 1.42),
             (0, 0, 1),
         )
         rig.bone(
-            "DEF-upper_arm" + s, "DEF-shoulder" + s, p(0.18, 0.0, 1.41), p(0.20, 0.01, 1.13),
+            "DEF-upper_arm" + s,
+            "DEF-shoulder" + s,
+            p(0.18, 0.0, 1.41),
+            p(0.20, 0.01, 1.13),
             (-1, 0, 0),
         )
         rig.bone(
-            "DEF-forearm" + s, "DEF-upper_arm" + s, p(0.20, 0.01, 1.13), p(0.21, -0.01, 0.86),
-            (-1, 0, 0), connect=True,
+            "DEF-forearm" + s,
+            "DEF-upper_arm" + s,
+            p(0.20, 0.01, 1.13),
+            p(0.21, -0.01, 0.86),
+            (-1, 0, 0),
+            connect=True,
         )
         rig.bone(
-            "DEF-hand" + s, "DEF-forearm" + s, p(0.21, -0.01, 0.86), p(0.21, -0.01, 0.775),
-            (-1, 0, 0), connect=True,
+            "DEF-hand" + s,
+            "DEF-forearm" + s,
+            p(0.21, -0.01, 0.86),
+            p(0.21, -0.01, 0.775),
+            (-1, 0, 0),
+            connect=True,
         )
         thumb = [(0.20, -0.025, 0.83), (0.205, -0.05, 0.80), (0.21, -0.06, 0.78),
                  (0.21, -0.065, 0.765)]  # fmt: skip
@@ -169,7 +195,10 @@ def _humanoid_bones(rig):
             rig.bone(
                 f"DEF-thumb.{k + 1:02d}{s}",
                 "DEF-hand" + s if k == 0 else f"DEF-thumb.{k:02d}{s}",
-                p(*thumb[k]), p(*thumb[k + 1]), (0, 1, 0), connect=k > 0,
+                p(*thumb[k]),
+                p(*thumb[k + 1]),
+                (0, 1, 0),
+                connect=k > 0,
             )
         for finger, fy in zip(FINGERS, FINGER_Y, strict=True):
             z = 0.775
@@ -177,7 +206,10 @@ def _humanoid_bones(rig):
                 rig.bone(
                     f"DEF-{finger}.{k + 1:02d}{s}",
                     "DEF-hand" + s if k == 0 else f"DEF-{finger}.{k:02d}{s}",
-                    p(0.21, fy, z), p(0.21, fy, z - ln), (0, 1, 0), connect=k > 0,
+                    p(0.21, fy, z),
+                    p(0.21, fy, z - ln),
+                    (0, 1, 0),
+                    connect=k > 0,
                 )
                 z -= ln
 
@@ -249,7 +281,10 @@ def _humanoid(scene, col, name):
 
 def _floor(props):
     floor = sl.mesh_object(
-        "Floor", sl.box_mesh("Floor", (6, 6, 0.02)), props, (0, 0, -0.01),
+        "Floor",
+        sl.box_mesh("Floor", (6, 6, 0.02)),
+        props,
+        (0, 0, -0.01),
         sl.material("Floor", (0.35, 0.35, 0.33)),
     )
     floor.hide_select = True
@@ -283,14 +318,20 @@ def build_box_lift():
     box_y = -0.34
     grip_z = table_top + box_size[2] / 2.0
     wood = sl.material("Wood", (0.45, 0.30, 0.17))
-    table = sl.mesh_object(
-        "Table", sl.box_mesh("Table", (0.9, 0.5, 0.04)), props, (0, -0.45, table_top - 0.02),
+    sl.mesh_object(
+        "Table",
+        sl.box_mesh("Table", (0.9, 0.5, 0.04)),
+        props,
+        (0, -0.45, table_top - 0.02),
         wood,
     )
     for i, (lx, ly) in enumerate(((-0.4, -0.22), (0.4, -0.22), (-0.4, 0.22), (0.4, 0.22))):
         leg = sl.mesh_object(
-            f"TableLeg.{i}", sl.box_mesh(f"TableLeg.{i}", (0.04, 0.04, table_top - 0.04)),
-            props, (lx, -0.45 + ly, (table_top - 0.04) / 2), wood,
+            f"TableLeg.{i}",
+            sl.box_mesh(f"TableLeg.{i}", (0.04, 0.04, table_top - 0.04)),
+            props,
+            (lx, -0.45 + ly, (table_top - 0.04) / 2),
+            wood,
         )
         leg.hide_select = True
 
@@ -349,7 +390,10 @@ def build_overhead_hold():
     sl.parent_to_bone(drill, arm, "DEF-hand.R", Matrix.Translation(tail_r))
     drill[sl.LOAD_PROP] = 1.8
     board = sl.mesh_object(
-        "CeilingBoard", sl.box_mesh("CeilingBoard", (1.2, 1.0, 0.02)), props, (0, -0.2, 2.12),
+        "CeilingBoard",
+        sl.box_mesh("CeilingBoard", (1.2, 1.0, 0.02)),
+        props,
+        (0, -0.2, 2.12),
         sl.material("Plaster", (0.80, 0.80, 0.78)),
     )
     board.hide_select = True

@@ -85,9 +85,7 @@ def sphere_mesh(name="HJ_Sphere", segments=16, rings=8):
     """Unit-radius UV sphere, shared by every body part (an ellipsoid by object scale)."""
     return _mesh_from_bmesh(
         name,
-        lambda bm: bmesh.ops.create_uvsphere(
-            bm, u_segments=segments, v_segments=rings, radius=1.0
-        ),
+        lambda bm: bmesh.ops.create_uvsphere(bm, u_segments=segments, v_segments=rings, radius=1.0),
     )
 
 

@@ -29,7 +29,7 @@ CLI = os.path.join(ROOT, "scripts", "halfjoint")
 if SCENES_DIR not in sys.path:
     sys.path.insert(0, SCENES_DIR)
 
-import make_scenes  # noqa: E402
+import make_scenes  # noqa: E402, I001 - found through SCENES_DIR, put on sys.path above
 from halfjoint_fatigue import bake, render_arcs  # noqa: E402
 
 
@@ -250,7 +250,9 @@ def test_arc_pixels_are_arc_coloured_and_near_the_joints(tmp_path):
     diff = np.abs(after - before).max(axis=2) > 1.5 / 255
     ys, xs = np.nonzero(diff)
     assert len(xs) > 40, "the arcs should cover some pixels"
-    palette = np.array([[_srgb(c) for c in render_arcs.fatigue_color(v)] for v in ARM_FATIGUE.values()])
+    palette = np.array(
+        [[_srgb(c) for c in render_arcs.fatigue_color(v)] for v in ARM_FATIGUE.values()]
+    )
     got = after[ys, xs]
     dist = np.abs(got[:, None, :] - palette[None, :, :]).max(axis=2).min(axis=1)
     assert dist.max() < 0.02, "every changed pixel has an arc colour"
@@ -323,8 +325,9 @@ def test_render_without_bake_says_how():
 
 
 def test_render_without_bake_bakes_first(tmp_path):
-    import halfjoint
     import stand_in_simulation
+
+    import halfjoint
 
     if halfjoint.Simulation is stand_in_simulation.StandInSimulation:
         pytest.skip("the native Simulation binding is not built: the CLI cannot bake")
