@@ -19,7 +19,9 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "addon"))
-sys.path.insert(0, os.path.join(os.environ.get("HALFJOINT_BUILD", os.path.join(ROOT, "build")), "python"))
+sys.path.insert(
+    0, os.path.join(os.environ.get("HALFJOINT_BUILD", os.path.join(ROOT, "build")), "python")
+)
 
 import addon_utils  # noqa: E402
 import bpy  # noqa: E402
@@ -44,7 +46,12 @@ def humanoid():
         bones += [
             (f"shoulder.{side}", "spine.003", (0.02 * sx, 0, 1.42), (x, 0, 1.42)),
             (f"upper_arm.{side}", f"shoulder.{side}", (x, 0, 1.42), (x + 0.28 * sx, 0, 1.42)),
-            (f"forearm.{side}", f"upper_arm.{side}", (x + 0.28 * sx, 0, 1.42), (x + 0.55 * sx, 0, 1.42)),
+            (
+                f"forearm.{side}",
+                f"upper_arm.{side}",
+                (x + 0.28 * sx, 0, 1.42),
+                (x + 0.55 * sx, 0, 1.42),
+            ),
             (f"hand.{side}", f"forearm.{side}", (x + 0.55 * sx, 0, 1.42), (x + 0.64 * sx, 0, 1.42)),
         ]
         for k, f in enumerate(("thumb", "f_index", "f_middle", "f_ring", "f_pinky")):
@@ -105,17 +112,27 @@ def main():
     scene.frame_start, scene.frame_end = 1, args.frames
     obj, n_bones = humanoid()
     goals(obj, args.frames)
-    result = {"bones": n_bones, "goals": 4, "frames": args.frames,
-              "blender": bpy.app.version_string}
+    result = {
+        "bones": n_bones,
+        "goals": 4,
+        "frames": args.frames,
+        "blender": bpy.app.version_string,
+    }
 
     # Blender's way: IK constraints + Bake Action with visual keying.
     bpy.context.view_layer.objects.active = obj
     bpy.ops.object.mode_set(mode="POSE")
     bpy.ops.pose.select_all(action="SELECT")
     t0 = time.perf_counter()
-    bpy.ops.nla.bake(frame_start=1, frame_end=args.frames, only_selected=False,
-                     visual_keying=True, clear_constraints=False, use_current_action=False,
-                     bake_types={"POSE"})
+    bpy.ops.nla.bake(
+        frame_start=1,
+        frame_end=args.frames,
+        only_selected=False,
+        visual_keying=True,
+        clear_constraints=False,
+        use_current_action=False,
+        bake_types={"POSE"},
+    )
     t_blender = time.perf_counter() - t0
     bpy.ops.object.mode_set(mode="OBJECT")
     baked_by_blender = obj.animation_data.action
@@ -124,7 +141,9 @@ def main():
     result["blender_fps"] = args.frames / t_blender
     print(f"Blender IK + Bake Action: {t_blender:.2f} s, {args.frames / t_blender:.0f} fps")
 
-    addon_utils.enable("halfjoint_fatigue", default_set=True, handle_error=lambda e: (_ for _ in ()).throw(e))
+    addon_utils.enable(
+        "halfjoint_fatigue", default_set=True, handle_error=lambda e: (_ for _ in ()).throw(e)
+    )
     from halfjoint_fatigue import bake, native
 
     if native.load() is None:
@@ -147,9 +166,11 @@ def main():
             speedup=t_blender / t_hj,
             final_task_errors=[float(e) for e in job.outputs[-1].get("task_errors", [])],
         )
-        print(f"halfjoint bake: {t_hj:.2f} s, {args.frames / t_hj:.0f} fps, native {native_s:.2f} s, "
-              f"Python {t_hj - native_s:.2f} s (keys {job.timings['write_s']:.2f} s); "
-              f"{t_blender / t_hj:.1f}x Blender's")
+        print(
+            f"halfjoint bake: {t_hj:.2f} s, {args.frames / t_hj:.0f} fps, native {native_s:.2f} s, "
+            f"Python {t_hj - native_s:.2f} s (keys {job.timings['write_s']:.2f} s); "
+            f"{t_blender / t_hj:.1f}x Blender's"
+        )
     del baked_by_blender
     if args.json:
         with open(args.json, "w") as fh:

@@ -35,7 +35,10 @@ def pick_armature(scene, name):
 
 def main():
     job = json.loads(sys.argv[sys.argv.index("--") + 1])
-    for p in (os.path.join(ROOT, "addon"), os.path.join(os.environ.get("HALFJOINT_BUILD", os.path.join(ROOT, "build")), "python")):
+    for p in (
+        os.path.join(ROOT, "addon"),
+        os.path.join(os.environ.get("HALFJOINT_BUILD", os.path.join(ROOT, "build")), "python"),
+    ):
         if p not in sys.path:
             sys.path.insert(0, p)
     import addon_utils

@@ -18,9 +18,13 @@ def ensure_module() -> str:
     """The checkout's build/python, built with scripts/build.sh when the module is absent."""
     d = os.path.join(build_dir(), "python")
     if not glob.glob(os.path.join(d, "halfjoint*.so")):
-        print(f"halfjoint: no compiled module in {d}; building it (bash scripts/build.sh)", file=sys.stderr)
-        rc = subprocess.call(["bash", os.path.join(ROOT, "scripts", "build.sh"), build_dir()],
-                             stdout=sys.stderr)
+        print(
+            f"halfjoint: no compiled module in {d}; building it (bash scripts/build.sh)",
+            file=sys.stderr,
+        )
+        rc = subprocess.call(
+            ["bash", os.path.join(ROOT, "scripts", "build.sh"), build_dir()], stdout=sys.stderr
+        )
         if rc != 0 or not glob.glob(os.path.join(d, "halfjoint*.so")):
             raise RuntimeError(f"building the module failed (bash scripts/build.sh, exit {rc})")
     return d
@@ -37,7 +41,9 @@ def run_in_blender(script: str, script_args: list) -> int:
     # A pyenv interpreter running this launcher puts its own bin first on PATH, and Debian's
     # Blender then picks up the wrong Python home (no numpy): give Blender a clean PATH.
     env = {k: v for k, v in os.environ.items() if not k.startswith("PYENV")}
-    env["PATH"] = os.pathsep.join(p for p in env.get("PATH", "").split(os.pathsep) if ".pyenv" not in p)
+    env["PATH"] = os.pathsep.join(
+        p for p in env.get("PATH", "").split(os.pathsep) if ".pyenv" not in p
+    )
     env["HALFJOINT_ROOT"] = ROOT
     env["HALFJOINT_BUILD"] = build_dir()
     cmd = [

@@ -135,7 +135,9 @@ class BakeJob:
             while not self.done:
                 self.step(min(every, n - self.next_index))
                 if report:
-                    report(f"halfjoint bake: {self.next_index}/{n} frames ({100 * self.progress:.0f}%)")
+                    report(
+                        f"halfjoint bake: {self.next_index}/{n} frames ({100 * self.progress:.0f}%)"
+                    )
         except BaseException:
             self.cancel()
             raise
@@ -208,7 +210,10 @@ class BakeJob:
             "percentile": float(s.percentile),
             "n_dofs": self.rig.n_dofs,
             "n_tasks": len(self.rig.tasks),
-            "loads": [{"object": ld.name, "bone": self.rig.bones[ld.bone].name, "mass_kg": ld.mass_kg} for ld in self.rig.loads],
+            "loads": [
+                {"object": ld.name, "bone": self.rig.bones[ld.bone].name, "mass_kg": ld.mass_kg}
+                for ld in self.rig.loads
+            ],
             "unmapped_bones": self.rig.unmapped,
         }
         from .simulation_builder import sim_options
@@ -240,8 +245,14 @@ def _keys(fc, frames, values) -> None:
 
 def _snapshot_pose(obj) -> list:
     return [
-        (pb.name, tuple(pb.location), tuple(pb.rotation_quaternion), tuple(pb.rotation_euler),
-         tuple(pb.rotation_axis_angle), tuple(pb.scale))
+        (
+            pb.name,
+            tuple(pb.location),
+            tuple(pb.rotation_quaternion),
+            tuple(pb.rotation_euler),
+            tuple(pb.rotation_axis_angle),
+            tuple(pb.scale),
+        )
         for pb in obj.pose.bones
     ]
 

@@ -107,13 +107,17 @@ class RigEvaluator:
         prev = self.cache.get(frame - 1)
         g = rig_mapping.gravity(obj)
         if g != self._gravity:
-            loads = [(ld.bone, ld.rest_point, tuple(ld.mass_kg * c for c in g)) for ld in self.rig.loads]
+            loads = [
+                (ld.bone, ld.rest_point, tuple(ld.mass_kg * c for c in g)) for ld in self.rig.loads
+            ]
             self.sim.set_loads(loads=loads, gravity=g, supports=self.rig.supports)
             self._gravity = g
         if not self.drives_pose or prev is None:
             prev_q = prev[1]["angles"] if prev is not None else None
             self.sim.set_angles(rig_mapping.read_pose(obj, self.rig, prev_q))
-        for tid, target in zip(self.task_ids, rig_mapping.read_targets(obj, scene, self.rig), strict=True):
+        for tid, target in zip(
+            self.task_ids, rig_mapping.read_targets(obj, scene, self.rig), strict=True
+        ):
             if target is None:
                 self.sim.set_task_enabled(tid, False)
             else:
@@ -123,7 +127,9 @@ class RigEvaluator:
         out = self.sim.step(self.dt_anim, self.dt_sim)
         state = self.sim.save_state()
         self.native_time += time.perf_counter() - t0
-        out = {k: (np.array(v, copy=True) if isinstance(v, np.ndarray) else v) for k, v in out.items()}
+        out = {
+            k: (np.array(v, copy=True) if isinstance(v, np.ndarray) else v) for k, v in out.items()
+        }
         out["time_s"] = (frame - self.start + 1) * self.dt_sim
         self.cache[frame] = (state, out)
         return out

@@ -78,9 +78,13 @@ class HALFJOINT_PG_scene(bpy.types.PropertyGroup):
     w_load: FloatProperty(name="Window under load (s)", default=10.0, min=0.1, update=_invalidate)
     guards: BoolProperty(name="Fatigue guards", default=True, update=_invalidate)
     comfort: BoolProperty(name="Comfort", default=True, update=_invalidate)
-    f_guard: FloatProperty(name="Guard threshold", default=0.6, min=0.0, max=1.0, update=_invalidate)
+    f_guard: FloatProperty(
+        name="Guard threshold", default=0.6, min=0.0, max=1.0, update=_invalidate
+    )
     beta: FloatProperty(name="Guard gain", default=0.05, min=0.0, update=_invalidate)
-    comfort_k: FloatProperty(name="Comfort fatigue weight", default=4.0, min=0.0, update=_invalidate)
+    comfort_k: FloatProperty(
+        name="Comfort fatigue weight", default=4.0, min=0.0, update=_invalidate
+    )
     v_max: FloatProperty(
         name="Max joint speed",
         default=math.pi,
@@ -114,10 +118,16 @@ class HALFJOINT_PG_bone(bpy.types.PropertyGroup):
 
 class HALFJOINT_PG_object(bpy.types.PropertyGroup):
     load_kg: FloatProperty(
-        name="Load mass", default=0.0, min=0.0, unit="MASS", update=_invalidate,
+        name="Load mass",
+        default=0.0,
+        min=0.0,
+        unit="MASS",
+        update=_invalidate,
         description="Mass held by the bone this object is parented to",
     )
-    goal_bone: StringProperty(name="Goal bone", description="Bone whose tail reaches this object", update=_invalidate)
+    goal_bone: StringProperty(
+        name="Goal bone", description="Bone whose tail reaches this object", update=_invalidate
+    )
     goal_priority: IntProperty(name="Goal priority", default=1, min=0, update=_invalidate)
     goal_weight: FloatProperty(name="Goal weight", default=1.0, min=0.0, update=_invalidate)
 

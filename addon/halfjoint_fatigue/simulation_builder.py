@@ -85,7 +85,5 @@ def build(rig, settings):
     sim = hj.Simulation(sk, strength, **sim_options(settings, bool(rig.tasks)))
     task_ids = []
     for t in rig.tasks:
-        task_ids.append(
-            sim.add_position_task(t.bone, t.rest_point, t.priority, weight=t.weight)
-        )
+        task_ids.append(sim.add_position_task(t.bone, t.rest_point, t.priority, weight=t.weight))
     return sk, sim, task_ids

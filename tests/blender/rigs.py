@@ -49,7 +49,14 @@ def rigify_like():
     spine = [("spine", None, (0, 0, 0.95), (0, 0, 1.05))]
     z = [1.05, 1.2, 1.35, 1.45, 1.52, 1.58, 1.8]
     for i in range(1, 7):
-        spine.append((f"spine.{i:03d}", "spine" if i == 1 else f"spine.{i - 1:03d}", (0, 0, z[i - 1]), (0, 0, z[i])))
+        spine.append(
+            (
+                f"spine.{i:03d}",
+                "spine" if i == 1 else f"spine.{i - 1:03d}",
+                (0, 0, z[i - 1]),
+                (0, 0, z[i]),
+            )
+        )
     bones = list(spine)
     for side, sx in (("L", 1), ("R", -1)):
         names = {
@@ -66,8 +73,12 @@ def rigify_like():
             "toe": f"toe.{side}",
         }
         bones += _limb_bones(side, sx, names)
-        bones.append((f"heel.02.{side}", f"foot.{side}", (0.08 * sx, 0.03, 0.0), (0.12 * sx, 0.03, 0.0)))
-        bones.append((f"breast.{side}", "spine.003", (0.1 * sx, -0.1, 1.35), (0.1 * sx, -0.18, 1.35)))
+        bones.append(
+            (f"heel.02.{side}", f"foot.{side}", (0.08 * sx, 0.03, 0.0), (0.12 * sx, 0.03, 0.0))
+        )
+        bones.append(
+            (f"breast.{side}", "spine.003", (0.1 * sx, -0.1, 1.35), (0.1 * sx, -0.18, 1.35))
+        )
         bones.append((f"pelvis.{side}", "spine", (0, 0, 0.95), (0.12 * sx, 0, 1.05)))
     bones.append(("prop_socket", "spine.002", (0, -0.2, 1.3), (0, -0.3, 1.3)))
     return build(obj, bones)
@@ -100,7 +111,14 @@ def mixamo_like():
             "toe": f"{p}{side}ToeBase",
         }
         bones += _limb_bones(side, sx, names)
-        bones.append((f"{p}{side}Toe_End", f"{p}{side}ToeBase", (0.1 * sx, -0.22, 0.02), (0.1 * sx, -0.26, 0.02)))
+        bones.append(
+            (
+                f"{p}{side}Toe_End",
+                f"{p}{side}ToeBase",
+                (0.1 * sx, -0.22, 0.02),
+                (0.1 * sx, -0.26, 0.02),
+            )
+        )
     return build(obj, bones)
 
 
@@ -135,7 +153,12 @@ def loaded_arm(hold_frames=48, rest_frames=72, load_kg=2.0, time_scale=10.0):
     weight.location = (0, -0.045, 0)
     ua = obj.pose.bones["upper_arm.L"]
     end = hold_frames + rest_frames
-    for f, x in ((1, 0.0), (hold_frames, 0.0), (hold_frames + 6, -math.pi / 2), (end, -math.pi / 2)):
+    for f, x in (
+        (1, 0.0),
+        (hold_frames, 0.0),
+        (hold_frames + 6, -math.pi / 2),
+        (end, -math.pi / 2),
+    ):
         ua.rotation_euler = (x, 0.0, 0.0)
         ua.keyframe_insert("rotation_euler", frame=f)
     scene.frame_start, scene.frame_end = 1, end

@@ -35,12 +35,25 @@ def _snapshot():
             kp.foreach_get("co", co)
             hl = np.zeros(2 * len(kp), dtype=np.float32)
             kp.foreach_get("handle_left", hl)
-            out[(a.name, fc.data_path, fc.array_index)] = (co.tobytes(), hl.tobytes(), [k.interpolation for k in kp])
+            out[(a.name, fc.data_path, fc.array_index)] = (
+                co.tobytes(),
+                hl.tobytes(),
+                [k.interpolation for k in kp],
+            )
     for ob in bpy.data.objects:
-        out[ob.name] = (ob.animation_data.action.name if ob.animation_data and ob.animation_data.action else None)
+        out[ob.name] = (
+            ob.animation_data.action.name
+            if ob.animation_data and ob.animation_data.action
+            else None
+        )
         if ob.type == "ARMATURE":
             for pb in ob.pose.bones:
-                out[(ob.name, pb.name)] = (sorted(pb.keys()), tuple(pb.rotation_euler), tuple(pb.rotation_quaternion), [c.mute for c in pb.constraints])
+                out[(ob.name, pb.name)] = (
+                    sorted(pb.keys()),
+                    tuple(pb.rotation_euler),
+                    tuple(pb.rotation_quaternion),
+                    [c.mute for c in pb.constraints],
+                )
     out["frame"] = bpy.context.scene.frame_current
     return out
 

@@ -38,21 +38,44 @@ def _scene(tmp_path, with_armature=True):
 
 
 @pytest.mark.skipif(
-    not hasattr(halfjoint, "Simulation") or halfjoint.Simulation.__module__ == "stand_in_simulation",
+    not hasattr(halfjoint, "Simulation")
+    or halfjoint.Simulation.__module__ == "stand_in_simulation",
     reason="needs the compiled halfjoint.Simulation",
 )
 def test_bake_writes_csv_json_png_and_saves(tmp_path):
     path = _scene(tmp_path)
     out = os.path.join(tmp_path, "out")
     saved = os.path.join(tmp_path, "baked.blend")
-    r = _cli("bake", path, "--out", out, "--frames", "1:60", "--guards", "off",
-             "--time-scale", "10", "--save", saved)
+    r = _cli(
+        "bake",
+        path,
+        "--out",
+        out,
+        "--frames",
+        "1:60",
+        "--guards",
+        "off",
+        "--time-scale",
+        "10",
+        "--save",
+        saved,
+    )
     assert r.returncode == 0, r.stderr + r.stdout
     assert "halfjoint bake: 60/60 frames" in r.stdout
     with open(os.path.join(out, "fatigue.csv")) as fh:
         rows = list(csv.DictReader(fh))
-    assert list(rows[0]) == ["frame", "time_s", "bone", "dof", "side", "torque_nm",
-                             "strength_nm", "normalized_torque", "mht_s", "fatigue"]
+    assert list(rows[0]) == [
+        "frame",
+        "time_s",
+        "bone",
+        "dof",
+        "side",
+        "torque_nm",
+        "strength_nm",
+        "normalized_torque",
+        "mht_s",
+        "fatigue",
+    ]
     n_hj = len({(r["bone"], r["dof"], r["side"]) for r in rows})
     assert len(rows) == 60 * n_hj
     with open(os.path.join(out, "summary.json")) as fh:

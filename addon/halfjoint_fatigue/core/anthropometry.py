@@ -212,7 +212,7 @@ def map_masses(bones: list, body_mass: float, sex: str = "male") -> MassMapping:
         if bm.role == "primary":
             side = bm.side if bm.segment not in ("head", "trunk") else None
             groups.setdefault((bm.segment, side), []).append(i)
-    for (seg, side), idx in groups.items():
+    for (seg, _side), idx in groups.items():
         if seg == "trunk":
             _share_trunk(bones, out, idx, body_mass_pct * 100.0, col)
             continue

@@ -132,7 +132,14 @@ def write_all(rec: BakeRecord, out_dir: str) -> dict:
     return paths
 
 
-_COLOURS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75)]
+_COLOURS = [
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+]
 
 
 def _write_png_plain(rec: BakeRecord, path: str, top: int, w: int = 640, h: int = 360) -> None:
