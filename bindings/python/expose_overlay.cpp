@@ -60,9 +60,12 @@ py::dict fatigue_arc_batch(const py::handle& origins, const py::handle& axes,
   const DoubleArray r = rows3(ref_dirs, n, "ref_dirs");
   const DoubleArray rad = flat<DoubleArray>(radii, n, "radii");
   const DoubleArray f = flat<DoubleArray>(fatigue, 2 * n, "fatigue");
+  // A default-constructed array_t is an empty array, not a null handle: keep "absent"
+  // explicit rather than testing the array.
+  const bool has_flags = !flags.is_none(), has_mask = !mask.is_none();
   ByteArray fl, mk;
-  if (!flags.is_none()) fl = flat<ByteArray>(flags, 2 * n, "flags");
-  if (!mask.is_none()) mk = flat<ByteArray>(mask, n, "mask");
+  if (has_flags) fl = flat<ByteArray>(flags, 2 * n, "flags");
+  if (has_mask) mk = flat<ByteArray>(mask, n, "mask");
 
   FatigueArcInput in;
   in.dof_count = static_cast<std::size_t>(n);
@@ -71,8 +74,8 @@ py::dict fatigue_arc_batch(const py::handle& origins, const py::handle& axes,
   in.ref_dirs = reinterpret_cast<const glm::dvec3*>(r.data());
   in.radii = rad.data();
   in.fatigue = f.data();
-  in.flags = fl ? fl.data() : nullptr;
-  in.mask = mk ? mk.data() : nullptr;
+  in.flags = has_flags ? fl.data() : nullptr;
+  in.mask = has_mask ? mk.data() : nullptr;
 
   FatigueArcOptions options;
   options.guide = guide;
