@@ -111,9 +111,12 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
   int r = 0;
   for (int i = 0; i < mm; ++i) {
     const double s = sigma[i];
-    level.tmp[i] *= s > 0.0 ? s / (s * s + lambda2) : 0.0;  // damped inverse for the step
+    // Damped inverse for the step. Without damping, directions below the rank threshold
+    // are numerically in the null space of the levels above and are dropped.
+    const bool keep = s > threshold && s > 1e-300;
+    level.tmp[i] *= (keep || lambda2 > 0.0) && s > 0.0 ? s / (s * s + lambda2) : 0.0;
     // Exact rank-thresholded inverse for the projector: the direction joins B.
-    if (s > threshold && s > 1e-300 && basis_count_ < n_) {
+    if (keep && basis_count_ < n_) {
       auto b = basis_.col(basis_count_);
       b = U.col(i);
       for (int d = 0; d < n_; ++d) {

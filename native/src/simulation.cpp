@@ -49,6 +49,7 @@ void SimulationOptions::validate() const {
   require_positive(ik.comfort_max_step, "comfort_max_step");
   require_positive(max_position_error, "max_position_error");
   require_positive(max_orientation_error, "max_orientation_error");
+  require_positive(max_step, "max_step");
 }
 
 Simulation::Simulation(const Skeleton& model, std::optional<StrengthModel> strength,
@@ -436,6 +437,8 @@ double Simulation::ik_iteration(const Eigen::VectorXd& lower, const Eigen::Vecto
     }
   }
   ik_.solve(lower, upper, options_.ik, dq_, &report_);
+  const double biggest = dq_.cwiseAbs().maxCoeff();
+  if (biggest > options_.max_step) dq_ *= options_.max_step / biggest;
   q_ += dq_;
   return dq_.cwiseAbs().maxCoeff();
 }

@@ -25,7 +25,7 @@
 namespace halfjoint {
 
 struct PrioritizedIkOptions {
-  double damping = 0.01;         // lambda of the damped least-squares step
+  double damping = 0.05;         // lambda of the damped least-squares step
   double rank_tolerance = 1e-8;  // singular values <= this x the level's largest: rank loss
   // Comfort: gradient descent along s = -P grad C with the step length that minimizes the
   // Gauss-Newton model of C along s (C = |r|^2, grad C = 2 R^T r, R = comfort_jacobian),

@@ -57,6 +57,10 @@ struct SimulationOptions {
   // approached along straight lines instead of through the linearization's overshoot.
   double max_position_error = 0.2;
   double max_orientation_error = 0.5;
+  // Largest change of any dof in one IK step (rad); a longer step is scaled down as a
+  // whole, which keeps the priorities (every level's J dq scales alike). Near singular
+  // poses the damped inverse can amplify errors by up to 1 / (2 lambda).
+  double max_step = 0.05;
 
   // Throws Error naming the field.
   void validate() const;
