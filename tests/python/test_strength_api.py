@@ -10,10 +10,25 @@ import halfjoint
 DEG = math.pi / 180.0
 
 REQUIRED = [
-    "shoulder_flexion", "shoulder_extension", "shoulder_abduction", "shoulder_adduction",
-    "elbow_flexion", "elbow_extension", "wrist_flexion", "wrist_extension", "neck_flexion",
-    "neck_extension", "trunk_flexion", "trunk_extension", "hip_flexion", "hip_extension",
-    "knee_flexion", "knee_extension", "ankle_dorsiflexion", "ankle_plantarflexion", "generic",
+    "shoulder_flexion",
+    "shoulder_extension",
+    "shoulder_abduction",
+    "shoulder_adduction",
+    "elbow_flexion",
+    "elbow_extension",
+    "wrist_flexion",
+    "wrist_extension",
+    "neck_flexion",
+    "neck_extension",
+    "trunk_flexion",
+    "trunk_extension",
+    "hip_flexion",
+    "hip_extension",
+    "knee_flexion",
+    "knee_extension",
+    "ankle_dorsiflexion",
+    "ankle_plantarflexion",
+    "generic",
 ]
 
 
@@ -59,8 +74,12 @@ def test_strength_table_rows_have_all_columns():
 def test_chaffin_and_tsunoda_through_geometry():
     sk = arm()
     sm = arm_model(sk)
-    assert sm.actions == ["shoulder_flexion", "shoulder_extension", "elbow_flexion",
-                          "elbow_extension"]
+    assert sm.actions == [
+        "shoulder_flexion",
+        "shoulder_extension",
+        "elbow_flexion",
+        "elbow_extension",
+    ]
     assert sm.assignment(0)["bones"] == ("upper_arm", "forearm")
     assert sm.assignment(2)["bones"] == ("upper_arm", "forearm")
     # Arm horizontal forward, elbow straight: 84.0 (Chaffin check value).
@@ -102,10 +121,12 @@ def test_population_fatigue_and_percent_capable():
 def test_module_functions():
     assert halfjoint.percentile_scale(5.0) == pytest.approx(0.5444, abs=5e-4)
     assert halfjoint.percentile_scale(50.0) == 1.0
-    np.testing.assert_allclose(halfjoint.percentile_scale(np.array([5.0, 95.0])),
-                               [0.5444, 1.4556], atol=5e-4)
-    np.testing.assert_allclose(halfjoint.strength_decrement([0.0, 0.4, 1.0, 2.0]),
-                               [1.0, 1.0, 0.7, 0.7])
+    np.testing.assert_allclose(
+        halfjoint.percentile_scale(np.array([5.0, 95.0])), [0.5444, 1.4556], atol=5e-4
+    )
+    np.testing.assert_allclose(
+        halfjoint.strength_decrement([0.0, 0.4, 1.0, 2.0]), [1.0, 1.0, 0.7, 0.7]
+    )
     assert halfjoint.normal_quantile(0.975) == pytest.approx(1.959963984540054, rel=1e-13)
     assert halfjoint.normal_cdf(0.0) == 0.5
 
@@ -136,10 +157,12 @@ def test_constant_reset_and_hip_with_dof_offset():
 
 
 def test_user_table_file_and_text(tmp_path):
-    text = ("action,sex,model,p1,p2,p3,p4,source,assumed\n"
-            "generic,male,constant,10,,,,mine,1\n"
-            "generic,female,constant,8,,,,mine,1\n"
-            "grip,male,constant,40,,,,my lab,0\n")
+    text = (
+        "action,sex,model,p1,p2,p3,p4,source,assumed\n"
+        "generic,male,constant,10,,,,mine,1\n"
+        "generic,female,constant,8,,,,mine,1\n"
+        "grip,male,constant,40,,,,my lab,0\n"
+    )
     path = tmp_path / "mine.csv"
     path.write_text(text)
     sk = arm()
