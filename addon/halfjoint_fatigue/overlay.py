@@ -43,6 +43,8 @@ class _State:
         self.error = ""
         self.rebuild_seconds = 0.0  # Python time of the last rebuild
         self.draw_seconds = 0.0  # Python time of the last draw callback
+        self.draw_calls = 0  # totals for benchmarks/overlay_benchmark.py
+        self.draw_total = 0.0
 
 
 _state = _State()
@@ -267,6 +269,8 @@ def _draw() -> None:
     batch.draw(shader)
     gpu_compat.end_overlay_state(is_polyline)
     _state.draw_seconds = time.perf_counter() - t0
+    _state.draw_calls += 1
+    _state.draw_total += _state.draw_seconds
 
 
 # --------------------------------------------------------------------------- events
