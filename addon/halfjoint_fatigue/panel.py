@@ -125,7 +125,9 @@ class HALFJOINT_PT_fatigue(bpy.types.Panel):
             col.label(text=f"{obj.name}: not evaluated yet", icon="INFO")
         else:
             n_dofs = sum(len(b.axis_labels) for b in rig.bones)
-            col.label(text=f"Bones mapped: {len(rig.bones)} ({n_dofs} dofs, {2 * n_dofs} half-joints)")
+            col.label(
+                text=f"Bones mapped: {len(rig.bones)} ({n_dofs} dofs, {2 * n_dofs} half-joints)"
+            )
             if rig.unmapped:
                 sub = col.column(align=True)
                 sub.alert = True

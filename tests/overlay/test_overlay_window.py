@@ -66,6 +66,7 @@ def check(cond, message):
 # --------------------------------------------------------------------------- scene
 def enable_addon():
     import addon_utils
+
     import halfjoint
 
     if not hasattr(halfjoint, "Simulation"):
@@ -301,9 +302,13 @@ def step_finish():
     )
     for d in range(len(high["coverage"])):
         grow = high["coverage"][d] - low["coverage"][d]
-        expected = 180.0 * (float(np.sum(f_high[2 * d : 2 * d + 2])) - np.sum(f_low[2 * d : 2 * d + 2]))
+        expected = 180.0 * (
+            float(np.sum(f_high[2 * d : 2 * d + 2])) - np.sum(f_low[2 * d : 2 * d + 2])
+        )
         if expected > 15.0:
-            check(grow > 0.5 * expected, f"dof {d}: extent grows by {grow:.0f} deg (~{expected:.0f})")
+            check(
+                grow > 0.5 * expected, f"dof {d}: extent grows by {grow:.0f} deg (~{expected:.0f})"
+            )
         for name, r in (("low", low), ("high", high)):
             exp = 180.0 * float(np.sum(r["fatigue"][2 * d : 2 * d + 2]))
             check(
