@@ -41,7 +41,7 @@ as_root() {
   fi
 }
 
-APT_OPTS=(-y -q -o Acquire::Retries=3 -o DPkg::Lock::Timeout=600
+APT_OPTS=(-y -q -o Acquire::Retries=3 -o DPkg::Lock::Timeout=600 -o Dpkg::Options::=--force-unsafe-io
   -o Dpkg::Options::=--force-confdef -o Dpkg::Options::=--force-confold)
 
 missing_packages() {
