@@ -51,20 +51,24 @@ int PrioritizedIk::add_level(int rows) {
 Eigen::Ref<Eigen::MatrixXd> PrioritizedIk::jacobian(int level) { return levels_.at(level).J; }
 Eigen::Ref<Eigen::VectorXd> PrioritizedIk::error(int level) { return levels_.at(level).e; }
 
-void PrioritizedIk::add_guard_candidate(const Eigen::Ref<const Eigen::RowVectorXd>& g, double b) {
+void PrioritizedIk::add_guard_candidate(const Eigen::Ref<const Eigen::RowVectorXd>& g, double b,
+                                        double activation) {
   if (g.size() != n_) throw Error("PrioritizedIk: guard row has the wrong length");
   if (guard_count_ >= guard_rows_.rows()) {
     // Grows geometrically; the steady state reuses the capacity.
     const int capacity = std::max(2 * guard_count_, std::max(4, 2 * n_));
     Eigen::MatrixXd rows(capacity, n_);
-    Eigen::VectorXd rhs(capacity);
+    Eigen::VectorXd rhs(capacity), act(capacity);
     rows.topRows(guard_count_) = guard_rows_.topRows(guard_count_);
     rhs.head(guard_count_) = guard_rhs_.head(guard_count_);
+    act.head(guard_count_) = guard_activation_.head(guard_count_);
     guard_rows_.swap(rows);
     guard_rhs_.swap(rhs);
+    guard_activation_.swap(act);
   }
   guard_rows_.row(guard_count_) = g;
   guard_rhs_[guard_count_] = b;
+  guard_activation_[guard_count_] = activation;
   ++guard_count_;
 }
 
@@ -223,10 +227,11 @@ void PrioritizedIk::solve(const Eigen::Ref<const Eigen::VectorXd>& lower,
       }
     }
     if (!changed) {
-      // MODEL.md 5.2: a guard row is created when the step would raise its torque.
+      // MODEL.md 5.2: a guard row is created when the step would raise its torque (above
+      // its activation level).
       for (int c = 0; c < guard_count_; ++c) {
         if (guard_active_[c]) continue;
-        const double rise = guard_rows_.row(c).dot(dq);
+        const double rise = guard_rows_.row(c).dot(dq) - guard_activation_[c];
         if (rise > 1e-12 * (1.0 + guard_rows_.row(c).norm())) {
           guard_active_[c] = 1;
           changed = true;

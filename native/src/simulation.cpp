@@ -25,6 +25,12 @@ void clamp_norm(Eigen::Ref<Eigen::VectorXd> e, double limit) {
 
 }  // namespace
 
+GuardActivation parse_guard_activation(const std::string& name) {
+  if (name == "inequality") return GuardActivation::Inequality;
+  if (name == "raise") return GuardActivation::Raise;
+  throw Error("guard_activation: unknown value '" + name + "' (inequality, raise)");
+}
+
 void SimulationOptions::validate() const {
   fatigue.validate();
   if (!(std::isfinite(f_guard) && f_guard >= 0.0 && f_guard < 1.0)) {
@@ -72,6 +78,7 @@ Simulation::Simulation(const Skeleton& model, std::optional<StrengthModel> stren
   residual_.setZero(n, n);
   tau_m_.setZero(n);
   tau_h_.setZero(nh);
+  tau_h_start_.setZero(nh);
   st0_.setZero(nh);
   st_.setZero(nh);
   comfort_gradient_.setZero(n);
@@ -364,17 +371,10 @@ void Simulation::evaluate_pose(const Eigen::VectorXd& q) {
   }
 }
 
-Eigen::Vector2d Simulation::support_centre() const {
-  Eigen::Vector2d c = Eigen::Vector2d::Zero();
-  for (const Support& s : current_loads_.supports) c += s.point.head<2>();
-  return current_loads_.supports.empty() ? c : Eigen::Vector2d(c / current_loads_.supports.size());
-}
-
 double Simulation::ik_iteration(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
-                                bool* tasks_met) {
+                                bool first, bool* tasks_met) {
   const int n = model_.dof_count();
   evaluate_pose(q_);
-  const Eigen::Vector2d centre = support_centre();
   ik_.clear();
   bool met = true;
   for (size_t l = 0; l < level_tasks_.size(); ++l) {
@@ -392,8 +392,8 @@ double Simulation::ik_iteration(const Eigen::VectorXd& lower, const Eigen::Vecto
                     ": centre-of-mass task without a target needs supports (set_loads)");
       }
       const int m = t.rows();
-      evaluate_task(model_, ws_, t, centre, task_error_.head(m), task_jacobian_.topRows(m),
-                    scratch3_);
+      evaluate_task(model_, ws_, t, current_loads_.supports, task_error_.head(m),
+                    task_jacobian_.topRows(m), scratch3_);
       if (task_error_.head(m).norm() > t.tolerance) met = false;
       clamp_norm(task_error_.head(m), t.kind == TaskKind::Orientation
                                           ? options_.max_orientation_error
@@ -412,14 +412,22 @@ double Simulation::ik_iteration(const Eigen::VectorXd& lower, const Eigen::Vecto
     const std::vector<double>& f = bank_.fatigue();
     // Strength held constant over the step (not differentiated): MODEL.md 5.4.
     strength_.evaluate(model_, ws_, f.data(), st0_.data(), st_.data(), nullptr);
+    split_half_joints(tau_m_, tau_h_);
+    if (first) tau_h_start_ = tau_h_;
     for (int d = 0; d < n; ++d) {
       const int h = half_joint_of(d, tau_m_[d] >= 0.0);
       const double tau_h = std::abs(tau_m_[d]);
       const double sign = tau_m_[d] >= 0.0 ? 1.0 : -1.0;
       // MODEL.md 5.2: row d tau_h/dq . dq = -beta ((f_h - f_guard)/(1 - f_guard)) tau_h.
+      // That is the first IK step of the frame; later steps aim at the same per-frame
+      // target (1 - beta x) tau_h(q_start), Newton-corrected from the current pose, so the
+      // relief is beta x per frame however many iterations the frame takes.
       if (options_.guards && tau_h > 0.0 && f[h] >= options_.f_guard) {
         const double excess = (f[h] - options_.f_guard) / (1.0 - options_.f_guard);
-        ik_.add_guard_candidate(sign * dtau_.row(d), -options_.beta * excess * tau_h);
+        const double rhs = (1.0 - options_.beta * excess) * tau_h_start_[h] - tau_h;
+        const double activation =
+            options_.guard_activation == GuardActivation::Inequality ? rhs : 0.0;
+        ik_.add_guard_candidate(sign * dtau_.row(d), rhs, activation);
         guard_half_joint_.push_back(h);
       }
       // MODEL.md 5.4: C = sum_h (1 + k f_h)(tau_h / st_h)^2; the loaded half-joint of each
@@ -466,12 +474,12 @@ void Simulation::evaluate_outputs() {
   split_half_joints(frame_.muscle_torque, frame_.torque);
   strength_.evaluate(model_, ws_, nullptr, frame_.st0.data(), nullptr, nullptr);
   frame_.angles = q_;
-  const Eigen::Vector2d centre = support_centre();
   for (int id = 0; id < task_count(); ++id) {
     const Task& t = tasks_[id];
     const bool unset = t.kind == TaskKind::CenterOfMass && t.target_support_centre &&
                        current_loads_.supports.empty();
-    frame_.task_errors[id] = t.enabled && !unset ? task_error_norm(model_, ws_, t, centre) : 0.0;
+    frame_.task_errors[id] =
+        t.enabled && !unset ? task_error_norm(model_, ws_, t, current_loads_.supports) : 0.0;
   }
 }
 
@@ -500,7 +508,7 @@ const SimulationFrame& Simulation::step(double dt_anim, double dt_sim) {
         upper_[d] = hi - q_[d];
       }
       bool tasks_met = false;
-      const double moved = ik_iteration(lower_, upper_, &tasks_met);
+      const double moved = ik_iteration(lower_, upper_, it == 0, &tasks_met);
       ++frame_.iterations;
       if (tasks_met && moved <= options_.tolerance) {
         frame_.converged = true;

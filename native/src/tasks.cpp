@@ -18,6 +18,15 @@ Vec3 orientation_error(const Mat3& target, const Mat3& current) {
 
 }  // namespace
 
+Eigen::Vector2d support_centre(const std::vector<Support>& supports) {
+  if (supports.empty()) {
+    throw Error("centre-of-mass task without a target needs supports (set_loads)");
+  }
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (const Support& s : supports) c += s.point.head<2>();
+  return c / static_cast<double>(supports.size());
+}
+
 int Task::rows() const {
   switch (kind) {
     case TaskKind::Position:
@@ -59,7 +68,7 @@ void validate_task(const Skeleton& model, const Task& task, const std::string& w
 }
 
 void evaluate_task(const Skeleton& model, const Workspace& ws, const Task& task,
-                   const Eigen::Vector2d& support_centre, Eigen::Ref<Eigen::VectorXd> error,
+                   const std::vector<Support>& supports, Eigen::Ref<Eigen::VectorXd> error,
                    Eigen::Ref<Eigen::MatrixXd> jacobian, Eigen::Ref<Eigen::MatrixXd> scratch) {
   switch (task.kind) {
     case TaskKind::Position: {
@@ -78,17 +87,26 @@ void evaluate_task(const Skeleton& model, const Workspace& ws, const Task& task,
       orientation_jacobian(model, ws, task.bone, jacobian);
       break;
     case TaskKind::CenterOfMass: {
-      const Eigen::Vector2d target = task.target_support_centre ? support_centre : task.target_com;
+      const Eigen::Vector2d target =
+          task.target_support_centre ? support_centre(supports) : task.target_com;
       error = target - ws.center_of_mass.head<2>();
       center_of_mass_jacobian(model, ws, scratch);
       jacobian = scratch.topRows<2>();
+      if (task.target_support_centre) {
+        // The target moves with the support bones: the task is d(c - centre)/dq.
+        const double share = 1.0 / static_cast<double>(supports.size());
+        for (const Support& s : supports) {
+          point_jacobian(model, ws, s.bone, s.point, scratch);
+          jacobian -= share * scratch.topRows<2>();
+        }
+      }
       break;
     }
   }
 }
 
 double task_error_norm(const Skeleton&, const Workspace& ws, const Task& task,
-                       const Eigen::Vector2d& support_centre) {
+                       const std::vector<Support>& supports) {
   switch (task.kind) {
     case TaskKind::Position: {
       const Vec3 p = transform_point(ws, task.bone, task.point);
@@ -101,7 +119,8 @@ double task_error_norm(const Skeleton&, const Workspace& ws, const Task& task,
     case TaskKind::Orientation:
       return orientation_error(task.target_rotation, ws.rotation[task.bone]).norm();
     case TaskKind::CenterOfMass: {
-      const Eigen::Vector2d target = task.target_support_centre ? support_centre : task.target_com;
+      const Eigen::Vector2d target =
+          task.target_support_centre ? support_centre(supports) : task.target_com;
       return (target - ws.center_of_mass.head<2>()).norm();
     }
   }

@@ -179,8 +179,9 @@ TEST(PrioritizedIk, GuardRowIsCreatedOnlyWhenTheStepWouldRaiseItsTorque) {
   ik.add_level(1);
   ik.jacobian(0) << 1.0, 1.0;
   ik.error(0) << 1.0;
-  ik.add_guard_candidate(Eigen::RowVector2d(1.0, 0.0), -0.1);
-  ik.add_guard_candidate(Eigen::RowVector2d(0.0, -1.0), -0.1);  // lowered by the step: stays off
+  ik.add_guard_candidate(Eigen::RowVector2d(1.0, 0.0), -0.1, 0.0);
+  ik.add_guard_candidate(Eigen::RowVector2d(0.0, -1.0), -0.1,
+                         0.0);  // lowered by the step: stays off
   PrioritizedIkOptions opt;
   opt.damping = 0.0;
   Eigen::Vector2d dq;

@@ -58,9 +58,11 @@ class PrioritizedIk {
   Eigen::Ref<Eigen::MatrixXd> jacobian(int level);
   Eigen::Ref<Eigen::VectorXd> error(int level);
 
-  // Guard candidates: the row g (1 x n) and right-hand side b of an inequality that
-  // becomes the equality g dq = b on the guard level when the step would raise g dq.
-  void add_guard_candidate(const Eigen::Ref<const Eigen::RowVectorXd>& g, double b);
+  // Guard candidates: the row g (1 x n) and right-hand side b of a row that becomes the
+  // equality g dq = b on the guard level when a step gives g dq > activation (b: the
+  // inequality g dq <= b is violated; 0: the step would raise g dq).
+  void add_guard_candidate(const Eigen::Ref<const Eigen::RowVectorXd>& g, double b,
+                           double activation);
   int guard_candidate_count() const { return guard_count_; }
 
   // Comfort term: grad C (n) and R (rows x n) of the Gauss-Newton model, see options.
@@ -95,7 +97,7 @@ class PrioritizedIk {
   int level_count_ = 0;
   Level guard_level_;
   Eigen::MatrixXd guard_rows_;  // candidates x n (capacity grows)
-  Eigen::VectorXd guard_rhs_;
+  Eigen::VectorXd guard_rhs_, guard_activation_;
   int guard_count_ = 0;
   std::vector<char> guard_active_;
   bool comfort_ = false;

@@ -41,6 +41,10 @@ constexpr double kDefaultGuardBeta = 0.05;    // beta
 constexpr double kDefaultComfortK = 4.0;      // k of the comfort cost, MODEL.md 5.4
 constexpr double kDefaultMaxJointSpeed = 3.14159265358979323846;  // 180 deg/s, rad/s
 
+enum class GuardActivation { Inequality, Raise };
+// "inequality" | "raise"; Error naming "guard_activation" otherwise.
+GuardActivation parse_guard_activation(const std::string& name);
+
 struct SimulationOptions {
   FatigueParams fatigue;                  // MODEL.md 4 (factors, integrator, windows, curve, model)
   double f_guard = kDefaultFatigueGuard;  // in [0, 1)
@@ -48,10 +52,16 @@ struct SimulationOptions {
   double comfort_k = kDefaultComfortK;    // >= 0
   double v_max = kDefaultMaxJointSpeed;   // rad per second of animation time, > 0
   bool guards = true;                     // MODEL.md 5.2 switch
-  bool comfort = true;                    // MODEL.md 5.4 switch
-  int max_iterations = 10;                // IK steps per frame, >= 0
-  double tolerance = 1e-4;                // rad: "no dof moves more" for early convergence
-  PrioritizedIkOptions ik;                // damping lambda, rank tolerance, comfort step
+  // When a guard row is created. Inequality (default): the guard is the inequality
+  // d tau_h/dq . dq <= rhs and its row is added when a step violates it, so a tired
+  // half-joint is relieved also while the pose holds still (a static hold moves no dof,
+  // and "the step would raise the torque" would never fire). Raise: MODEL.md 5.2 read
+  // literally, the row is added only when the step would raise tau_h (d tau_h . dq > 0).
+  GuardActivation guard_activation = GuardActivation::Inequality;
+  bool comfort = true;      // MODEL.md 5.4 switch
+  int max_iterations = 10;  // IK steps per frame, >= 0
+  double tolerance = 1e-4;  // rad: "no dof moves more" for early convergence
+  PrioritizedIkOptions ik;  // damping lambda, rank tolerance, comfort step
   // The error of one task fed to one IK step is clamped to these norms (metres for
   // position and centre of mass, radians for orientation) so that far targets are
   // approached along straight lines instead of through the linearization's overshoot.
@@ -147,9 +157,9 @@ class Simulation {
   void rebuild_levels();
   // FK, CoM and the current-pose load case at q.
   void evaluate_pose(const Eigen::VectorXd& q);
-  Eigen::Vector2d support_centre() const;
   // One IK step from q_ (bounds lower/upper on the step); returns max |dq|.
-  double ik_iteration(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper, bool* tasks_met);
+  double ik_iteration(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper, bool first,
+                      bool* tasks_met);
   // Torques, split, strengths into frame_ and the torque inputs at the current pose.
   void evaluate_outputs();
   FatigueOutputs fatigue_outputs();
@@ -173,7 +183,7 @@ class Simulation {
   TorqueGradientScratch gradient_scratch_;
   Eigen::MatrixXd dtau_;      // n x n
   Eigen::MatrixXd residual_;  // comfort Gauss-Newton rows, n x n
-  Eigen::VectorXd tau_m_, tau_h_, st0_, st_, comfort_gradient_, weights_;
+  Eigen::VectorXd tau_m_, tau_h_, tau_h_start_, st0_, st_, comfort_gradient_, weights_;
   Eigen::VectorXd dq_, lower_, upper_, q_start_;
   Eigen::VectorXd task_error_;
   Eigen::MatrixXd task_jacobian_, scratch3_;

@@ -6,8 +6,10 @@
 #include <Eigen/Core>
 #include <array>
 #include <string>
+#include <vector>
 
 #include "halfjoint/skeleton.hpp"
+#include "halfjoint/static_torques.hpp"
 #include "halfjoint/workspace.hpp"
 
 namespace halfjoint {
@@ -43,14 +45,20 @@ void validate_task(const Skeleton& model, const Task& task, const std::string& w
 
 // Error (task.rows()) and Jacobian (task.rows() x n_dofs) at the pose of ws.
 // forward_kinematics() must have run; for CenterOfMass also center_of_mass().
-// support_centre: the floor target for a CoM task with target_support_centre (current
-// pose); ignored otherwise. `scratch` is 3 x n_dofs.
+// supports: the support points at the current pose. A CoM task with
+// target_support_centre aims at their centre (x, y); as the support points are fixed to
+// bones that the IK moves too, its Jacobian is J_com - mean of the support points'
+// Jacobians (floor rows), i.e. the task is the CoM relative to the supports. Without
+// supports such a task throws Error. `scratch` is 3 x n_dofs.
 void evaluate_task(const Skeleton& model, const Workspace& ws, const Task& task,
-                   const Eigen::Vector2d& support_centre, Eigen::Ref<Eigen::VectorXd> error,
+                   const std::vector<Support>& supports, Eigen::Ref<Eigen::VectorXd> error,
                    Eigen::Ref<Eigen::MatrixXd> jacobian, Eigen::Ref<Eigen::MatrixXd> scratch);
 
 // |e| of the task at the pose of ws (no Jacobian).
 double task_error_norm(const Skeleton& model, const Workspace& ws, const Task& task,
-                       const Eigen::Vector2d& support_centre);
+                       const std::vector<Support>& supports);
+
+// Centre of the support points in the floor plane; Error when there are none.
+Eigen::Vector2d support_centre(const std::vector<Support>& supports);
 
 }  // namespace halfjoint
