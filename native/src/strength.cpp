@@ -207,6 +207,13 @@ int StrengthModel::find_bone(const std::string& name) const {
   return -1;
 }
 
+int StrengthModel::find_dof(int bone, int axis) const {
+  for (int d = 0; d < dof_count(); ++d) {
+    if (dof_bone_[d] == bone && dof_axis_[d] == axis) return d;
+  }
+  return -1;
+}
+
 StrengthModel::Entry StrengthModel::compile(int h, const StrengthAssignment& a,
                                             const Population& p) const {
   const std::string who = describe(h);

@@ -135,6 +135,9 @@ class StrengthModel {
   std::string describe(int half_joint) const;
   // Bone index by name, -1 when absent.
   int find_bone(const std::string& name) const;
+  const std::string& bone_name(int bone) const { return bone_names_.at(bone); }
+  // Dof index of axis `axis` of `bone`, -1 when the bone has no such axis.
+  int find_dof(int bone, int axis) const;
 
   // Core loop (MODEL.md 3). Per half-joint h:
   //   mean[h] = st0 at the 50th percentile, fatigue decrement applied = the population
