@@ -158,6 +158,13 @@ inline std::size_t slot_of(const HistoryCursor& c, std::int64_t k, std::size_t c
   return static_cast<std::size_t>(s);
 }
 
+// Index of the grid sample at or before t: floor(t / h). The bin width is one of a few
+// values per bank, so the division is the only cost; both append and mean use this same
+// expression, so they agree on every boundary.
+inline std::int64_t grid_index(double t, double bin_width) {
+  return static_cast<std::int64_t>(std::floor(t / bin_width));
+}
+
 }  // namespace
 
 std::size_t history_capacity(double max_window, double bin_width) {
@@ -170,7 +177,7 @@ void history_append(HistoryCursor& c, double* ring, std::size_t capacity, double
   const double t0 = c.t_now;
   const double I0 = c.I_now;
   const double t1 = t0 + dt;
-  const auto k_end = static_cast<std::int64_t>(std::floor(t1 / bin_width));
+  const auto k_end = grid_index(t1, bin_width);
   std::int64_t k = c.k_last + 1;
   if (k_end - c.k_last > static_cast<std::int64_t>(capacity)) {
     // A step longer than the whole ring: only the last `capacity` samples survive.
@@ -203,8 +210,7 @@ double history_mean(const HistoryCursor& c, const double* ring, std::size_t capa
   if (s >= c.t_step) {
     return (c.I_now - c.I_step) / (c.t_now - c.t_step);
   }
-  std::int64_t k = static_cast<std::int64_t>(std::floor(s / bin_width));
-  k = std::min(k, c.k_last);
+  const std::int64_t k = std::min(grid_index(s, bin_width), c.k_last);
   tl = static_cast<double>(k) * bin_width;
   Il = ring[slot_of(c, k, capacity)];
   const double t_next = static_cast<double>(k + 1) * bin_width;
@@ -389,24 +395,67 @@ void FatigueBank::prefetch_history(std::size_t i, double T, double dt) const {
   __builtin_prefetch(ring + slot, 0);
 }
 
+// Checks a frame of inputs and computes the normalized torques T[i] (MODEL.md 4.1).
+void FatigueBank::check_frame(const double* torque, const double* st0, double* T) const {
+  for (std::size_t i = 0; i < size(); ++i) {
+    require_torque(torque[i], {"torque", i});
+    require_positive_finite(st0[i], {"st0", i});
+    T[i] = checked_normalized_torque(torque[i], st0[i], state_.fatigue[i], {"half-joint", i});
+  }
+}
+
 void FatigueBank::step(const double* torque, const double* st0, double dt,
                        const FatigueOutputs& out) {
   require_positive_finite(dt, "dt");
   const std::size_t n = size();
   scratch_T_.resize(n);
   // Pass 1: check everything before touching the state, so a bad frame leaves the bank as
-  // it was; compute the normalized torques and prefetch the histories on the way.
-  for (std::size_t i = 0; i < n; ++i) {
-    require_torque(torque[i], {"torque", i});
-    require_positive_finite(st0[i], {"st0", i});
-    scratch_T_[i] =
-        checked_normalized_torque(torque[i], st0[i], state_.fatigue[i], {"half-joint", i});
-    prefetch_history(i, scratch_T_[i], dt);
-  }
+  // it was; compute the normalized torques and prefetch the histories.
+  check_frame(torque, st0, scratch_T_.data());
+  for (std::size_t i = 0; i < n; ++i) prefetch_history(i, scratch_T_[i], dt);
   // Pass 2: the update.
   for (std::size_t i = 0; i < n; ++i) {
     write_result(out, i, advance(i, torque[i], st0[i], scratch_T_[i], dt));
   }
+}
+
+// What advance() would report for a step of vanishing length, MODEL.md 4.1-4.6.
+FatigueStepResult FatigueBank::evaluate_one(std::size_t i, double tau, double st0, double T) const {
+  const FatigueParams& p = params_[i];
+  const Layout& L = layout_[i];
+  const detail::HistoryCursor& h = state_.history[i];
+  FatigueStepResult r;
+  r.torque = tau;
+  r.max_strength = st0;
+  r.strength = st0 * strength_decrement(state_.fatigue[i]);
+  r.normalized_torque = T;
+  r.mht = max_holding_time(p.curve, T);
+  r.fatigue_factor = fatigue_factor(T, p.factors);
+  r.recovery_factor = recovery_factor(T, p.factors);
+  r.window = averaging_window(T, p.w_rest, p.w_load);
+  // A step of length 0 adds nothing to the history; with no history the mean is T.
+  r.mean_normalized_torque =
+      h.t_now > 0.0 ? detail::history_mean(h, state_.ring.data() + L.ring_offset, L.capacity,
+                                           p.bin_width, std::min(r.window, h.t_now))
+                    : T;
+  const double mht_mean = max_holding_time(p.curve, std::max(r.mean_normalized_torque, 0.0));
+  r.mdr = minimum_duration_of_recovery(mht_mean, state_.fatigue[i]);
+  r.fatigue = state_.fatigue[i];
+  if (p.model == FatigueModelKind::ThreeCompartment) {
+    // The three-compartment fatigue level depends on the target load at once (section 7).
+    r.fatigue = three_compartment_fatigue_level({state_.MA[i], state_.MF[i], state_.MR[i]}, T);
+  }
+  r.overloaded = T > 1.0;
+  r.exhausted = r.fatigue >= 1.0;
+  return r;
+}
+
+void FatigueBank::evaluate(const double* torque, const double* st0,
+                           const FatigueOutputs& out) const {
+  std::vector<double> T(size());
+  check_frame(torque, st0, T.data());
+  for (std::size_t i = 0; i < size(); ++i)
+    write_result(out, i, evaluate_one(i, torque[i], st0[i], T[i]));
 }
 
 FatigueStepResult FatigueBank::step_one(std::size_t i, double torque, double st0, double dt) {

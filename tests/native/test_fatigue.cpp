@@ -477,6 +477,52 @@ TEST(FatigueBankState, RestoreRejectsAnotherShape) {
   EXPECT_THROW(bank.restore(small.save()), Error);
 }
 
+TEST(FatigueBankState, EvaluateReportsWithoutChangingState) {
+  FatigueBank bank(mixed_params());
+  const std::size_t n = bank.size();
+  for (int k = 0; k < 2000; ++k) run_frame(bank, k);
+  const FatigueBank::State before = bank.save();
+  std::vector<double> tau(n, 12.0), st0(n, 55.0);
+  std::vector<double> f(n), T(n), Tbar(n), mdr(n), W(n);
+  FatigueOutputs out;
+  out.fatigue = f.data();
+  out.normalized_torque = T.data();
+  out.mean_normalized_torque = Tbar.data();
+  out.mdr = mdr.data();
+  out.window = W.data();
+  bank.evaluate(tau.data(), st0.data(), out);
+  EXPECT_EQ(bank.save().ring, before.ring);
+  EXPECT_EQ(bank.save().fatigue, before.fatigue);
+  // The same numbers as a step of vanishing length.
+  FatigueBank probe = bank;
+  std::vector<double> f2(n), T2(n), Tbar2(n), mdr2(n);
+  FatigueOutputs out2;
+  out2.fatigue = f2.data();
+  out2.normalized_torque = T2.data();
+  out2.mean_normalized_torque = Tbar2.data();
+  out2.mdr = mdr2.data();
+  probe.step(tau.data(), st0.data(), 1e-9, out2);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (bank.params(i).model == FatigueModelKind::Paper) {
+      EXPECT_EQ(f[i], before.fatigue[i]);
+    }
+    EXPECT_NEAR(f[i], f2[i], 1e-9);
+    EXPECT_DOUBLE_EQ(T[i], T2[i]);
+    EXPECT_NEAR(Tbar[i], Tbar2[i], 1e-6);
+    EXPECT_NEAR(mdr[i], mdr2[i], 1e-3);
+  }
+  // Empty history: the mean is the current T.
+  FatigueBank fresh(1, FatigueParams{});
+  const double t1 = 20.0, s1 = 50.0;
+  double tb = -1.0;
+  FatigueOutputs o;
+  o.mean_normalized_torque = &tb;
+  fresh.evaluate(&t1, &s1, o);
+  EXPECT_DOUBLE_EQ(tb, 0.4);
+  const double bad = -1.0;
+  expect_error_naming([&] { fresh.evaluate(&bad, &s1, o); }, {"torque[0]"});
+}
+
 TEST(FatigueBankState, ResetClearsFatigueAndHistory) {
   FatigueBank bank(2, FatigueParams{});
   const double tau[2] = {30.0, 0.0}, st0[2] = {50.0, 50.0};

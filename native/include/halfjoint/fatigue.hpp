@@ -230,6 +230,11 @@ class FatigueBank {
   // strength before the fatigue decrement), size() values each. All inputs are checked
   // before any state changes; a bad one throws Error naming it ("torque[3] ...").
   void step(const double* torque, const double* st0, double dt, const FatigueOutputs& out = {});
+  // The results a step of vanishing length would report, without changing any state:
+  // st, T, mht, F_f, R_F, W(T), Tbar over the existing history (T itself when there is
+  // none), mdr and the current fatigue. For showing the current frame, or probing a pose,
+  // without copying the bank. Same checks as step().
+  void evaluate(const double* torque, const double* st0, const FatigueOutputs& out) const;
   // One step of half-joint i alone (the others keep their state), with its full result.
   FatigueStepResult step_one(std::size_t i, double torque, double st0, double dt);
 
@@ -245,6 +250,8 @@ class FatigueBank {
     std::size_t capacity;
   };
   FatigueStepResult advance(std::size_t i, double torque, double st0, double T, double dt);
+  FatigueStepResult evaluate_one(std::size_t i, double torque, double st0, double T) const;
+  void check_frame(const double* torque, const double* st0, double* T) const;
   void prefetch_history(std::size_t i, double T, double dt) const;
   void check_index(std::size_t i, const char* what) const;
 
