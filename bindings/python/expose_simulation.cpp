@@ -1,5 +1,363 @@
+// Python surface of the fatigue-aware prioritized IK and the per-frame loop (MODEL.md 5;
+// simulation.hpp). Only conversions live here.
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include <optional>
+
+#include "convert.hpp"
 #include "expose.hpp"
+#include "halfjoint/kinematics.hpp"
+#include "halfjoint/simulation.hpp"
+#include "halfjoint/strength.hpp"
+#include "skeleton_handle.hpp"
 
 namespace halfjoint::python {
-void expose_simulation(pybind11::module_&) {}
+namespace {
+
+using RowMatrix3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+
+SimulationOptions parse_options(const py::kwargs& kw) {
+  SimulationOptions o;
+  std::string factors = "continuous", integrator = "exact", curve = "manenica", region = "general",
+              model = "paper", three_compartment = "general";
+  for (const auto& item : kw) {
+    const std::string key = item.first.cast<std::string>();
+    const py::handle v = item.second;
+    auto num = [&]() {
+      try {
+        return v.cast<double>();
+      } catch (const py::cast_error&) {
+        throw Error(key + ": expected a number");
+      }
+    };
+    auto str = [&]() {
+      if (!py::isinstance<py::str>(v)) throw Error(key + ": expected a string");
+      return v.cast<std::string>();
+    };
+    if (key == "factors")
+      factors = str();
+    else if (key == "integrator")
+      integrator = str();
+    else if (key == "curve")
+      curve = str();
+    else if (key == "region")
+      region = str();
+    else if (key == "model")
+      model = str();
+    else if (key == "three_compartment")
+      three_compartment = str();
+    else if (key == "w_rest")
+      o.fatigue.w_rest = num();
+    else if (key == "w_load")
+      o.fatigue.w_load = num();
+    else if (key == "bin_width")
+      o.fatigue.bin_width = num();
+    else if (key == "f_guard")
+      o.f_guard = num();
+    else if (key == "beta")
+      o.beta = num();
+    else if (key == "comfort_k")
+      o.comfort_k = num();
+    else if (key == "v_max")
+      o.v_max = num();
+    else if (key == "guards")
+      o.guards = v.cast<bool>();
+    else if (key == "comfort")
+      o.comfort = v.cast<bool>();
+    else if (key == "guard_activation")
+      o.guard_activation = parse_guard_activation(str());
+    else if (key == "max_iterations")
+      o.max_iterations = v.cast<int>();
+    else if (key == "tolerance")
+      o.tolerance = num();
+    else if (key == "damping")
+      o.ik.damping = num();
+    else if (key == "rank_tolerance")
+      o.ik.rank_tolerance = num();
+    else if (key == "comfort_gain")
+      o.ik.comfort_gain = num();
+    else if (key == "comfort_max_step")
+      o.ik.comfort_max_step = num();
+    else if (key == "max_step")
+      o.max_step = num();
+    else if (key == "max_position_error")
+      o.max_position_error = num();
+    else if (key == "max_orientation_error")
+      o.max_orientation_error = num();
+    else
+      throw Error("Simulation: unknown option '" + key + "'");
+  }
+  o.fatigue.factors = parse_factor_mode(factors);
+  o.fatigue.integrator = parse_integrator(integrator);
+  o.fatigue.curve = parse_endurance_curve(curve, region);
+  o.fatigue.model = parse_fatigue_model(model);
+  o.fatigue.three_compartment = three_compartment_params(three_compartment);
+  o.validate();
+  return o;
+}
+
+Mat3 to_rotation(const py::handle& value, const std::string& what) {
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(value);
+  if (!a || a.ndim() != 2 || a.shape(0) != 3 || a.shape(1) != 3) {
+    throw Error(what + ": expected a 3 x 3 rotation matrix");
+  }
+  Mat3 R = Eigen::Map<const RowMatrix3>(a.data());
+  if (!R.allFinite()) throw Error(what + " must be finite");
+  return R;
+}
+
+Eigen::Vector2d to_vec2(const py::handle& value, const std::string& what) {
+  const Eigen::VectorXd v = to_vector(value, 2, what);
+  return Eigen::Vector2d(v[0], v[1]);
+}
+
+std::vector<PointLoad> to_loads(const Skeleton& model, const py::handle& loads) {
+  std::vector<PointLoad> out;
+  size_t k = 0;
+  for (const py::handle& item : loads) {
+    const std::string who = "loads[" + std::to_string(k++) + "]";
+    auto t = py::reinterpret_borrow<py::sequence>(item);
+    if (t.size() != 3) throw Error(who + ": expected (bone, rest_point, force)");
+    out.push_back({to_bone_index(model, t[0], who), to_vec3(t[1], who + " point"),
+                   to_vec3(t[2], who + " force")});
+  }
+  return out;
+}
+
+std::vector<Support> to_supports(const Skeleton& model, const py::handle& supports) {
+  std::vector<Support> out;
+  size_t k = 0;
+  for (const py::handle& item : supports) {
+    const std::string who = "supports[" + std::to_string(k++) + "]";
+    auto t = py::reinterpret_borrow<py::sequence>(item);
+    if (t.size() != 2) throw Error(who + ": expected (bone, rest_point)");
+    out.push_back({to_bone_index(model, t[0], who), to_vec3(t[1], who + " point")});
+  }
+  return out;
+}
+
+py::array_t<bool> bools(const Eigen::Array<bool, Eigen::Dynamic, 1>& a) {
+  py::array_t<bool> out(a.size());
+  std::copy(a.data(), a.data() + a.size(), out.mutable_data());
+  return out;
+}
+
+py::dict frame_dict(const SimulationFrame& f) {
+  py::dict d;
+  d["angles"] = f.angles;
+  d["muscle_torque"] = f.muscle_torque;
+  d["torque"] = f.torque;
+  d["st0"] = f.st0;
+  d["strength"] = f.strength;
+  d["normalized_torque"] = f.normalized_torque;
+  d["mht"] = f.mht;
+  d["fatigue_factor"] = f.fatigue_factor;
+  d["recovery_factor"] = f.recovery_factor;
+  d["mean_normalized_torque"] = f.mean_normalized_torque;
+  d["window"] = f.window;
+  d["mdr"] = f.mdr;
+  d["fatigue"] = f.fatigue;
+  d["overloaded"] = bools(f.overloaded);
+  d["exhausted"] = bools(f.exhausted);
+  d["task_errors"] = f.task_errors;
+  d["iterations"] = f.iterations;
+  d["converged"] = f.converged;
+  d["time"] = f.time;
+  d["active_guards"] = py::array_t<int>(f.active_guards.size(), f.active_guards.data());
+  return d;
+}
+
+void set_target(Simulation& sim, int id, const py::object& target) {
+  const Task& t = sim.task(id);  // checks the id
+  const std::string who = "task " + std::to_string(id) + " target";
+  switch (t.kind) {
+    case TaskKind::Position:
+      if (target.is_none()) throw Error(who + ": a position task needs a target");
+      sim.set_position_target(id, to_vec3(target, who));
+      break;
+    case TaskKind::Orientation:
+      if (target.is_none()) throw Error(who + ": an orientation task needs a target");
+      sim.set_orientation_target(id, to_rotation(target, who));
+      break;
+    case TaskKind::CenterOfMass:
+      sim.set_com_target(id, target.is_none()
+                                 ? std::nullopt
+                                 : std::optional<Eigen::Vector2d>(to_vec2(target, who)));
+      break;
+  }
+}
+
+std::unique_ptr<Simulation> make_simulation(SkeletonHandle& skeleton, const py::object& strength,
+                                            const py::kwargs& kw) {
+  const SimulationOptions options = parse_options(kw);
+  std::optional<StrengthModel> sm;
+  if (!strength.is_none()) {
+    StrengthModel copy = strength.cast<const StrengthModel&>();
+    copy.sync(skeleton.model);
+    sm = std::move(copy);
+  }
+  return std::make_unique<Simulation>(skeleton.model, std::move(sm), options);
+}
+
+}  // namespace
+
+void expose_simulation(py::module_& m) {
+  py::class_<Simulation>(m, "Simulation",
+                         "Fatigue-aware prioritized IK and the per-frame fatigue loop "
+                         "(MODEL.md 5). Priority 0 is solved first; loads, supports and task "
+                         "points are in rest armature space, attached to their bones.")
+      .def(py::init(&make_simulation), py::arg("skeleton"), py::arg("strength") = py::none(),
+           "Simulation(skeleton, strength=None, **options). options: factors, integrator, "
+           "w_rest, w_load, curve, region, model, three_compartment, bin_width, f_guard, beta, "
+           "comfort_k, v_max (rad/s of animation time), guards, comfort, guard_activation "
+           "('inequality' or 'raise'), max_iterations, tolerance, damping, rank_tolerance, "
+           "comfort_gain, comfort_max_step, max_step, max_position_error, "
+           "max_orientation_error.")
+      .def(
+          "add_position_task",
+          [](Simulation& sim, const py::handle& bone, const py::handle& point, int priority,
+             const py::object& target, double weight, const py::handle& axes, double tolerance) {
+            const std::string who = "task " + std::to_string(sim.task_count());
+            Task t;
+            t.kind = TaskKind::Position;
+            t.bone = to_bone_index(sim.skeleton(), bone, who);
+            t.point = to_vec3(point, who + " point");
+            auto ax = py::reinterpret_borrow<py::sequence>(axes);
+            if (ax.size() != 3) throw Error(who + ": axes must be three booleans");
+            for (int k = 0; k < 3; ++k) t.axes[k] = ax[k].cast<bool>();
+            t.priority = priority;
+            t.weight = weight;
+            t.tolerance = tolerance;
+            if (target.is_none()) {
+              Workspace ws(sim.skeleton());
+              forward_kinematics(sim.skeleton(), sim.angles(), ws);
+              t.target_position = transform_point(ws, t.bone, t.point);
+            } else {
+              t.target_position = to_vec3(target, who + " target");
+            }
+            return sim.add_task(t);
+          },
+          py::arg("bone"), py::arg("point"), py::arg("priority"), py::arg("target") = py::none(),
+          py::arg("weight") = 1.0, py::arg("axes") = py::make_tuple(true, true, true),
+          py::arg("tolerance") = 1e-3,
+          "A point fixed to `bone` (rest armature space) reaches `target` (armature space; "
+          "None: where it is now) on the enabled axes. Returns the task id.")
+      .def(
+          "add_orientation_task",
+          [](Simulation& sim, const py::handle& bone, int priority, const py::object& target,
+             double weight, double tolerance) {
+            const std::string who = "task " + std::to_string(sim.task_count());
+            Task t;
+            t.kind = TaskKind::Orientation;
+            t.bone = to_bone_index(sim.skeleton(), bone, who);
+            t.priority = priority;
+            t.weight = weight;
+            t.tolerance = tolerance;
+            if (target.is_none()) {
+              Workspace ws(sim.skeleton());
+              forward_kinematics(sim.skeleton(), sim.angles(), ws);
+              t.target_rotation = ws.rotation[t.bone];
+            } else {
+              t.target_rotation = to_rotation(target, who + " target");
+            }
+            return sim.add_task(t);
+          },
+          py::arg("bone"), py::arg("priority"), py::arg("target") = py::none(),
+          py::arg("weight") = 1.0, py::arg("tolerance") = 1e-3,
+          "The bone's rotation from rest (armature space, identity = rest) reaches `target` "
+          "(3 x 3; None: as it is now). Returns the task id.")
+      .def(
+          "add_com_task",
+          [](Simulation& sim, int priority, const py::object& target, double weight,
+             double tolerance) {
+            const std::string who = "task " + std::to_string(sim.task_count());
+            Task t;
+            t.kind = TaskKind::CenterOfMass;
+            t.priority = priority;
+            t.weight = weight;
+            t.tolerance = tolerance;
+            t.target_support_centre = target.is_none();
+            if (!target.is_none()) t.target_com = to_vec2(target, who + " target");
+            return sim.add_task(t);
+          },
+          py::arg("priority"), py::arg("target") = py::none(), py::arg("weight") = 1.0,
+          py::arg("tolerance") = 1e-3,
+          "Centre of mass over (x, y) in the floor plane; None: the centre of the supports.")
+      .def("set_target", &set_target, py::arg("tid"), py::arg("target"))
+      .def("set_task_enabled", &Simulation::set_task_enabled, py::arg("tid"), py::arg("flag"))
+      .def_property_readonly("n_tasks", &Simulation::task_count)
+      .def(
+          "set_loads",
+          [](Simulation& sim, const py::object& loads, const py::handle& gravity,
+             const py::object& supports) {
+            LoadCase lc;
+            lc.gravity = to_vec3(gravity, "gravity");
+            if (!loads.is_none()) lc.loads = to_loads(sim.skeleton(), loads);
+            if (!supports.is_none()) lc.supports = to_supports(sim.skeleton(), supports);
+            sim.set_loads(lc);
+          },
+          py::arg("loads") = py::list(), py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81),
+          py::arg("supports") = py::list(),
+          "loads: [(bone, rest_point, force)], supports: [(bone, rest_point)] (at most 2), "
+          "points in rest armature space, attached to the bones.")
+      .def_property_readonly("angles", [](const Simulation& s) { return s.angles(); })
+      .def(
+          "set_angles",
+          [](Simulation& s, const py::handle& q) {
+            s.set_angles(to_vector(q, s.dof_count(), "angles"));
+          },
+          py::arg("q"))
+      .def_property_readonly(
+          "fatigue",
+          [](const Simulation& s) {
+            return Eigen::Map<const Eigen::VectorXd>(s.fatigue().data(), s.fatigue().size()).eval();
+          })
+      .def(
+          "set_fatigue",
+          [](Simulation& s, const py::handle& f) {
+            s.set_fatigue(to_vector(f, s.half_joint_count(), "fatigue"));
+          },
+          py::arg("f"))
+      .def_property_readonly("time", &Simulation::time)
+      .def_property_readonly("n_dofs", &Simulation::dof_count)
+      .def_property_readonly("n_half_joints", &Simulation::half_joint_count)
+      .def(
+          "step",
+          [](Simulation& s, double dt_anim, double dt_sim, const py::object& goals,
+             const py::object& loads) {
+            if (!goals.is_none()) {
+              for (const auto& item : py::reinterpret_borrow<py::dict>(goals)) {
+                set_target(s, item.first.cast<int>(),
+                           py::reinterpret_borrow<py::object>(item.second));
+              }
+            }
+            if (!loads.is_none()) {
+              LoadCase lc = s.loads();
+              lc.loads = to_loads(s.skeleton(), loads);
+              s.set_loads(lc);
+            }
+            const SimulationFrame* f;
+            {
+              py::gil_scoped_release release;
+              f = &s.step(dt_anim, dt_sim);
+            }
+            return frame_dict(*f);
+          },
+          py::arg("dt_anim"), py::arg("dt_sim"), py::arg("goals") = py::none(),
+          py::arg("loads") = py::none(),
+          "One frame: IK (speed-limited by v_max dt_anim), torques, strengths, fatigue over "
+          "dt_sim seconds. goals: {tid: target}; loads: [(bone, rest_point, force)] or None "
+          "(keep). Returns a dict of numpy arrays.")
+      .def(
+          "evaluate", [](Simulation& s) { return frame_dict(s.evaluate()); },
+          "The outputs at the current pose, without IK or fatigue change.")
+      .def("save_state", [](const Simulation& s) { return py::bytes(s.serialize_state()); })
+      .def(
+          "restore_state",
+          [](Simulation& s, const py::bytes& state) { s.deserialize_state(std::string(state)); },
+          py::arg("state"));
+}
+
 }  // namespace halfjoint::python

@@ -532,13 +532,7 @@ const SimulationFrame& Simulation::step(double dt_anim, double dt_sim) {
 
 const SimulationFrame& Simulation::evaluate() {
   evaluate_outputs();
-  // A throw-away copy of the bank gives every MODEL.md 4.8 output without touching the
-  // state; its step is short enough to leave the levels unchanged to round-off.
-  FatigueBank probe = bank_;
-  probe.step(frame_.torque.data(), frame_.st0.data(), 1e-9, fatigue_outputs());
-  const std::vector<double>& f = bank_.fatigue();
-  std::copy(f.begin(), f.end(), frame_.fatigue.data());
-  for (int h = 0; h < half_joint_count(); ++h) frame_.exhausted[h] = f[h] >= 1.0;
+  bank_.evaluate(frame_.torque.data(), frame_.st0.data(), fatigue_outputs());
   frame_.iterations = 0;
   frame_.converged = false;
   frame_.active_guards.clear();

@@ -146,8 +146,7 @@ class Simulation {
   // One frame (see the file comment). dt_anim, dt_sim > 0 and finite, else Error.
   const SimulationFrame& step(double dt_anim, double dt_sim);
   // The outputs at the current pose and fatigue without any IK step or state change
-  // (fatigue = the current level; mean_normalized_torque includes the current pose
-  // with a weight of 1e-9 s).
+  // (FatigueBank::evaluate: fatigue = the current level).
   const SimulationFrame& evaluate();
   const SimulationFrame& last_frame() const { return frame_; }
 
