@@ -146,9 +146,10 @@ KDL::Wrench local_wrench(const KDL::Frame& frame, const Vec3& p, const Vec3& f) 
   return frame.Inverse() * KDL::Wrench(kdl(f), kdl(p.cross(f)));
 }
 
-// Tip frame of a tree segment at pose q, from the segments' own poses. (KDL 1.5.1's
-// TreeFkSolverPos_recursive disagrees with this walk and with ChainFkSolverPos_recursive
-// on the same tree once some branches have several joints, so it is not used.)
+// Tip frame of a tree segment at pose q, from the segments' own poses walked up to the
+// root. KDL 1.5.1's TreeFkSolverPos_recursive disagreed with this walk (and with
+// ChainFkSolverPos_recursive on getChain() of the same tree, same q_nr) for many bones of
+// the random trees below; not investigated further, so it is not used.
 KDL::Frame tree_frame(const KDL::Tree& tree, const KDL::JntArray& q, const std::string& name) {
   KDL::Frame frame = KDL::Frame::Identity();
   for (auto it = tree.getSegment(name); it != tree.getRootSegment(); it = it->second.parent) {
