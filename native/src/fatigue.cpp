@@ -121,7 +121,7 @@ double update_fatigue_level(double f, double dt, double Ff, double Rf, double mh
     // f - dt RF f / mdr = f - dt RF / mht(Tbar), so a full rest clears f in exactly mdr.
     if (Ff > 0.0) {
       f += dt * Ff / mht;
-    } else if (Rf > 0.0) {
+    } else if (Rf > 0.0 && f > 0.0) {
       f -= dt * Rf / mht_mean;
     }
   } else {
@@ -151,33 +151,38 @@ namespace detail {
 
 namespace {
 
-// Ring slot of grid sample k (k_last - k < capacity guaranteed by history_capacity).
-inline std::size_t slot_of(const HistoryCursor& c, std::int64_t k, std::size_t capacity) {
+// Ring slot of grid sample k (k_last - k < capacity guaranteed by make_history_grid).
+inline std::size_t slot_of(const HistoryCursor& c, std::int64_t k, const HistoryGrid& g) {
   std::int64_t s = c.head - (c.k_last - k);
-  if (s < 0) s += static_cast<std::int64_t>(capacity);
+  if (s < 0) s += static_cast<std::int64_t>(g.capacity);
   return static_cast<std::size_t>(s);
 }
 
-// Index of the grid sample at or before t: floor(t / h). The bin width is one of a few
-// values per bank, so the division is the only cost; both append and mean use this same
+// Index of the grid sample at or before t >= 0: floor(t / h), by truncation (t is never
+// negative here, and a cast avoids a libm call per step). Append and mean use this same
 // expression, so they agree on every boundary.
-inline std::int64_t grid_index(double t, double bin_width) {
-  return static_cast<std::int64_t>(std::floor(t / bin_width));
+inline std::int64_t grid_index(double t, const HistoryGrid& g) {
+  return static_cast<std::int64_t>(t * g.inv_bin_width);
 }
 
 }  // namespace
 
-std::size_t history_capacity(double max_window, double bin_width) {
+HistoryGrid make_history_grid(double max_window, double bin_width) {
+  HistoryGrid g;
+  g.bin_width = bin_width;
+  g.inv_bin_width = 1.0 / bin_width;
   // now - W falls at most max_window / h + 1 grid samples back; +2 for round-off.
-  return static_cast<std::size_t>(std::ceil(max_window / bin_width)) + 3;
+  g.capacity = static_cast<std::size_t>(std::ceil(max_window / bin_width)) + 3;
+  return g;
 }
 
-void history_append(HistoryCursor& c, double* ring, std::size_t capacity, double bin_width,
-                    double T, double dt) {
+void history_append(HistoryCursor& c, double* ring, const HistoryGrid& g, double T, double dt) {
+  const std::size_t capacity = g.capacity;
+  const double bin_width = g.bin_width;
   const double t0 = c.t_now;
   const double I0 = c.I_now;
   const double t1 = t0 + dt;
-  const auto k_end = grid_index(t1, bin_width);
+  const auto k_end = grid_index(t1, g);
   std::int64_t k = c.k_last + 1;
   if (k_end - c.k_last > static_cast<std::int64_t>(capacity)) {
     // A step longer than the whole ring: only the last `capacity` samples survive.
@@ -198,48 +203,49 @@ void history_append(HistoryCursor& c, double* ring, std::size_t capacity, double
   c.I_now = I0 + T * dt;
 }
 
-double history_mean(const HistoryCursor& c, const double* ring, std::size_t capacity,
-                    double bin_width, double W) {
+double history_mean(const HistoryCursor& c, const double* ring, const HistoryGrid& g, double W) {
+  const double bin_width = g.bin_width;
   if (c.t_now <= 0.0) return 0.0;
   // MODEL.md 4.5: only history that exists counts.
   if (W >= c.t_now) return c.I_now / c.t_now;
   const double s = c.t_now - W;
   // Knots bracketing s: the latest step (exact, T constant on it), else grid samples or
   // the grid sample before the latest step start.
-  double tl, Il, tr, Ir;
+  double tl, Il, Ir;
   if (s >= c.t_step) {
     return (c.I_now - c.I_step) / (c.t_now - c.t_step);
   }
-  const std::int64_t k = std::min(grid_index(s, bin_width), c.k_last);
+  const std::int64_t k = std::min(grid_index(s, g), c.k_last);
   tl = static_cast<double>(k) * bin_width;
-  Il = ring[slot_of(c, k, capacity)];
+  Il = ring[slot_of(c, k, g)];
   const double t_next = static_cast<double>(k + 1) * bin_width;
+  double weight;  // (s - tl) / (tr - tl)
   if (k + 1 <= c.k_last && t_next <= c.t_step) {
-    tr = t_next;
-    Ir = ring[slot_of(c, k + 1, capacity)];
+    Ir = ring[slot_of(c, k + 1, g)];
+    weight = (s - tl) * g.inv_bin_width;  // tr - tl = h
   } else {
-    tr = c.t_step;
     Ir = c.I_step;
+    weight = (s - tl) / (c.t_step - tl);
   }
-  const double I_s = Il + (Ir - Il) * ((s - tl) / (tr - tl));
+  const double I_s = Il + (Ir - Il) * weight;
   return (c.I_now - I_s) / W;
 }
 
 }  // namespace detail
 
-FloatingAverage::FloatingAverage(double max_window, double bin_width)
-    : max_window_(max_window), bin_width_(bin_width) {
+FloatingAverage::FloatingAverage(double max_window, double bin_width) : max_window_(max_window) {
   require_positive_finite(max_window, "max_window");
   if (!std::isfinite(bin_width) || bin_width <= 0.0 || bin_width > kMaxBinWidth) {
     throw Error("bin_width must be in (0, 0.05] s, got " + std::to_string(bin_width));
   }
-  ring_.assign(detail::history_capacity(max_window, bin_width), 0.0);
+  grid_ = detail::make_history_grid(max_window, bin_width);
+  ring_.assign(grid_.capacity, 0.0);
 }
 
 void FloatingAverage::append(double T, double dt) {
   require_finite(T, "T");
   require_positive_finite(dt, "dt");
-  detail::history_append(cursor_, ring_.data(), ring_.size(), bin_width_, T, dt);
+  detail::history_append(cursor_, ring_.data(), grid_, T, dt);
 }
 
 double FloatingAverage::mean(double window) const {
@@ -248,7 +254,7 @@ double FloatingAverage::mean(double window) const {
     throw Error("window must be <= max_window (" + std::to_string(max_window_) + " s), got " +
                 std::to_string(window));
   }
-  return detail::history_mean(cursor_, ring_.data(), ring_.size(), bin_width_, window);
+  return detail::history_mean(cursor_, ring_.data(), grid_, window);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -265,8 +271,8 @@ FatigueBank::FatigueBank(std::vector<FatigueParams> params) : params_(std::move(
   for (std::size_t i = 0; i < n; ++i) {
     params_[i].validate();
     const double max_window = std::max(params_[i].w_rest, params_[i].w_load);
-    layout_[i] = {offset, detail::history_capacity(max_window, params_[i].bin_width)};
-    offset += layout_[i].capacity;
+    layout_[i] = {offset, detail::make_history_grid(max_window, params_[i].bin_width)};
+    offset += layout_[i].grid.capacity;
   }
   state_.ring.assign(offset, 0.0);
   reset();
@@ -352,10 +358,12 @@ FatigueStepResult FatigueBank::advance(std::size_t i, double tau, double st0, do
   double* ring = state_.ring.data() + L.ring_offset;
   detail::HistoryCursor& h = state_.history[i];
   // The current step belongs to the average: append first, then take the mean.
-  detail::history_append(h, ring, L.capacity, p.bin_width, T, dt);
-  r.mean_normalized_torque = detail::history_mean(h, ring, L.capacity, p.bin_width, r.window);
-  // Tbar is a mean of T >= 0; max() only removes round-off below zero.
-  const double mht_mean = max_holding_time(p.curve, std::max(r.mean_normalized_torque, 0.0));
+  detail::history_append(h, ring, L.grid, T, dt);
+  r.mean_normalized_torque = detail::history_mean(h, ring, L.grid, r.window);
+  // Tbar is a mean of T >= 0; max() only removes round-off below zero. With nothing to
+  // recover (f = 0) mdr is 0 whatever mht(Tbar) is, and no update uses it: skip the exp.
+  const double mht_mean =
+      f0 > 0.0 ? max_holding_time(p.curve, std::max(r.mean_normalized_torque, 0.0)) : 0.0;
   r.mdr = minimum_duration_of_recovery(mht_mean, f0);  // 4.6
   if (p.model == FatigueModelKind::Paper) {
     r.fatigue = update_fatigue_level(f0, dt, r.fatigue_factor, r.recovery_factor, r.mht, mht_mean,
@@ -375,26 +383,6 @@ FatigueStepResult FatigueBank::advance(std::size_t i, double tau, double st0, do
   return r;
 }
 
-// Hints the cache about the two history samples half-joint i will touch this step: the
-// write at the ring head and the read at the window start now - W(T). With many
-// half-joints the rings (19 kB each) do not fit in cache, and the window start jumps
-// whenever W(T) changes, so without this the floating average waits on memory.
-void FatigueBank::prefetch_history(std::size_t i, double T, double dt) const {
-  const FatigueParams& p = params_[i];
-  const Layout& L = layout_[i];
-  const detail::HistoryCursor& c = state_.history[i];
-  const double* ring = state_.ring.data() + L.ring_offset;
-  const auto cap = static_cast<std::int64_t>(L.capacity);
-  const std::int64_t next = c.head + 1 == cap ? 0 : c.head + 1;
-  __builtin_prefetch(ring + next, 1);
-  const double start = c.t_now + dt - averaging_window(T, p.w_rest, p.w_load);
-  if (start <= 0.0) return;
-  const auto back = c.k_last - static_cast<std::int64_t>(start / p.bin_width);
-  if (back < 0 || back >= cap) return;
-  const std::int64_t slot = c.head - back < 0 ? c.head - back + cap : c.head - back;
-  __builtin_prefetch(ring + slot, 0);
-}
-
 // Checks a frame of inputs and computes the normalized torques T[i] (MODEL.md 4.1).
 void FatigueBank::check_frame(const double* torque, const double* st0, double* T) const {
   for (std::size_t i = 0; i < size(); ++i) {
@@ -410,9 +398,9 @@ void FatigueBank::step(const double* torque, const double* st0, double dt,
   const std::size_t n = size();
   scratch_T_.resize(n);
   // Pass 1: check everything before touching the state, so a bad frame leaves the bank as
-  // it was; compute the normalized torques and prefetch the histories.
+  // it was, computing the normalized torques on the way. (Software prefetching of the
+  // history samples was tried here and measured no faster.)
   check_frame(torque, st0, scratch_T_.data());
-  for (std::size_t i = 0; i < n; ++i) prefetch_history(i, scratch_T_[i], dt);
   // Pass 2: the update.
   for (std::size_t i = 0; i < n; ++i) {
     write_result(out, i, advance(i, torque[i], st0[i], scratch_T_[i], dt));
@@ -434,10 +422,10 @@ FatigueStepResult FatigueBank::evaluate_one(std::size_t i, double tau, double st
   r.recovery_factor = recovery_factor(T, p.factors);
   r.window = averaging_window(T, p.w_rest, p.w_load);
   // A step of length 0 adds nothing to the history; with no history the mean is T.
-  r.mean_normalized_torque =
-      h.t_now > 0.0 ? detail::history_mean(h, state_.ring.data() + L.ring_offset, L.capacity,
-                                           p.bin_width, std::min(r.window, h.t_now))
-                    : T;
+  r.mean_normalized_torque = h.t_now > 0.0
+                                 ? detail::history_mean(h, state_.ring.data() + L.ring_offset,
+                                                        L.grid, std::min(r.window, h.t_now))
+                                 : T;
   const double mht_mean = max_holding_time(p.curve, std::max(r.mean_normalized_torque, 0.0));
   r.mdr = minimum_duration_of_recovery(mht_mean, state_.fatigue[i]);
   r.fatigue = state_.fatigue[i];

@@ -62,7 +62,8 @@ inline double normalized_torque(double tau, double st) { return tau / st; }
 // it was meant to be.
 inline double fatigue_factor(double T, FactorMode mode) {
   if (mode == FactorMode::Continuous) {
-    return std::clamp((T - kFatigueOnset) / (kFatigueFull - kFatigueOnset), 0.0, 1.0);
+    constexpr double kInvRamp = 1.0 / (kFatigueFull - kFatigueOnset);
+    return std::clamp((T - kFatigueOnset) * kInvRamp, 0.0, 1.0);
   }
   if (T < kFatigueOnset) return 0.0;
   if (T <= kFatigueFull) return kPaperFactorSlope * T;
@@ -71,13 +72,13 @@ inline double fatigue_factor(double T, FactorMode mode) {
 // 4.4: recovery factor R_F(T): recovery only for small loads; the printed 1 - 6.6 T ends at
 // 0.01, not 0, at T = 0.15.
 inline double recovery_factor(double T, FactorMode mode) {
-  if (mode == FactorMode::Continuous) return std::clamp(1.0 - T / kRecoveryEnd, 0.0, 1.0);
+  if (mode == FactorMode::Continuous) return std::clamp(1.0 - T * (1.0 / kRecoveryEnd), 0.0, 1.0);
   return T <= kRecoveryEnd ? 1.0 - kPaperFactorSlope * T : 0.0;
 }
 // 4.5: floating-average window W(T) = W_rest + (W_load - W_rest) clamp(T / 0.15, 0, 1):
 // wide at rest (long memory for the recovery), narrow under load.
 inline double averaging_window(double T, double w_rest, double w_load) {
-  return w_rest + (w_load - w_rest) * std::clamp(T / kFatigueOnset, 0.0, 1.0);
+  return w_rest + (w_load - w_rest) * std::clamp(T * (1.0 / kFatigueOnset), 0.0, 1.0);
 }
 // 4.6: minimum duration of recovery mdr = mht(Tbar) f (Milner 1986).
 inline double minimum_duration_of_recovery(double mht_mean, double f) { return mht_mean * f; }
@@ -165,15 +166,20 @@ struct HistoryCursor {
   std::int64_t head = 0;    // ring slot of k_last
 };
 
-// Ring slots needed for windows up to max_window at bin width h.
-std::size_t history_capacity(double max_window, double bin_width);
+// The sampling grid of a history: bin width h (and 1/h, so the per-step indexing
+// multiplies) and the ring size.
+struct HistoryGrid {
+  double bin_width = kMaxBinWidth;
+  double inv_bin_width = 1.0 / kMaxBinWidth;
+  std::size_t capacity = 0;  // ring slots, enough for windows up to max_window
+};
+HistoryGrid make_history_grid(double max_window, double bin_width);
+
 // Appends a step of dt > 0 at constant T.
-void history_append(HistoryCursor& c, double* ring, std::size_t capacity, double bin_width,
-                    double T, double dt);
+void history_append(HistoryCursor& c, double* ring, const HistoryGrid& g, double T, double dt);
 // Time-weighted mean of T over the last W seconds (all of the history if it is shorter);
-// 0 for an empty history. W must not exceed the max_window the ring was sized for.
-double history_mean(const HistoryCursor& c, const double* ring, std::size_t capacity,
-                    double bin_width, double W);
+// 0 for an empty history. W must not exceed the max_window the grid was made for.
+double history_mean(const HistoryCursor& c, const double* ring, const HistoryGrid& g, double W);
 
 }  // namespace detail
 
@@ -188,7 +194,7 @@ class FloatingAverage {
 
  private:
   double max_window_;
-  double bin_width_;
+  detail::HistoryGrid grid_;
   detail::HistoryCursor cursor_;
   std::vector<double> ring_;
 };
@@ -247,12 +253,11 @@ class FatigueBank {
  private:
   struct Layout {
     std::size_t ring_offset;
-    std::size_t capacity;
+    detail::HistoryGrid grid;
   };
   FatigueStepResult advance(std::size_t i, double torque, double st0, double T, double dt);
   FatigueStepResult evaluate_one(std::size_t i, double torque, double st0, double T) const;
   void check_frame(const double* torque, const double* st0, double* T) const;
-  void prefetch_history(std::size_t i, double T, double dt) const;
   void check_index(std::size_t i, const char* what) const;
 
   std::vector<FatigueParams> params_;
