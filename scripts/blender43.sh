@@ -30,8 +30,11 @@ TRIXIE_BUILD=${HALFJOINT_TRIXIE_BUILD:-build-trixie}
 LOG_DIR=$(dirname "$CHROOT")
 LOCK_FILE="$CHROOT.lock"
 # What the chroot needs to build the module and run the add-on's tests in Blender 4.3.
-PACKAGES=(blender python3-pytest python3-numpy g++ cmake make pybind11-dev libeigen3-dev
-  libglm-dev python3-dev libgtest-dev libbenchmark-dev liborocos-kdl-dev)
+# Blender's package does not pull in an EGL implementation: without libegl1/libegl-mesa0 any
+# render or GPU call aborts ("Couldn't open libEGL.so.1"), so they are listed here.
+PACKAGES=(blender libegl1 libegl-mesa0 libgl1-mesa-dri python3-pytest python3-numpy
+  g++ cmake make pybind11-dev libeigen3-dev libglm-dev python3-dev
+  libgtest-dev libbenchmark-dev liborocos-kdl-dev)
 BOOTSTRAPPED="$CHROOT/.halfjoint-debootstrapped"
 READY="$CHROOT/.halfjoint-ready"
 INNER_PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin
@@ -196,11 +199,12 @@ prepare() {
     tail -n 30 "$log" >&2
     hj_die "blender43: apt-get inside the chroot failed (log: $log)"
   fi
-  if ! in_chroot -- sh -c 'cd /tmp && blender --background --factory-startup --python-exit-code 1 \
-        --python-expr "import bpy, sys; print(\"HALFJOINT_BPY_OK\", bpy.app.version_string)"' \
+  b43 "checking that Blender starts headless and renders in the chroot"
+  if ! in_chroot -- sh -c 'cd /tmp && exec blender --background --factory-startup \
+        --python-exit-code 1 --python-expr "$1"' sh "$HJ_BLENDER_CHECK_PY" \
     </dev/null >>"$log" 2>&1 || ! grep -q HALFJOINT_BPY_OK "$log"; then
     tail -n 30 "$log" >&2
-    hj_die "blender43: Blender does not start headless in the chroot (log: $log)"
+    hj_die "blender43: Blender does not start headless and render in the chroot (log: $log)"
   fi
   packages_stamp >"$READY"
   b43 "chroot ready: $(grep -m1 HALFJOINT_BPY_OK "$log" | sed 's/HALFJOINT_BPY_OK/Blender/') in $(hj_fmt_secs $(($(hj_now) - t0)))"

@@ -66,3 +66,21 @@ hj_has_tests() {
   [[ -d "$dir" ]] || return 1
   [[ -n "$(find "$dir" \( -name 'test_*.py' -o -name '*_test.py' \) -type f -print -quit)" ]]
 }
+
+# Python for `blender --background --python-expr`: imports bpy and renders a tiny Workbench
+# frame (which needs a working GL/EGL stack, e.g. Mesa's llvmpipe), then prints a marker.
+# shellcheck disable=SC2034
+HJ_BLENDER_CHECK_PY='
+import os, tempfile, bpy
+scene = bpy.context.scene
+scene.render.engine = "BLENDER_WORKBENCH"
+scene.render.resolution_x, scene.render.resolution_y = 32, 24
+scene.render.resolution_percentage = 100
+path = os.path.join(tempfile.mkdtemp(prefix="halfjoint-check-"), "frame.png")
+scene.render.filepath = path
+bpy.ops.render.render(write_still=True)
+assert os.path.getsize(path) > 0, "no image written"
+os.remove(path)
+os.rmdir(os.path.dirname(path))
+print("HALFJOINT_BPY_OK", bpy.app.version_string)
+'

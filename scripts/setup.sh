@@ -22,8 +22,9 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # Python side (Debian's Blender embeds this same system Python 3.11)
   python3 python3-dev python3-numpy python3-pytest python3-matplotlib
-  # Blender and a virtual display for the viewport-overlay tests
-  blender xvfb xauth
+  # Blender, the Mesa GL/EGL stack it draws and renders with (no GPU here: llvmpipe), and
+  # a virtual display for the viewport-overlay tests
+  blender libegl1 libegl-mesa0 libgl1-mesa-dri libglx-mesa0 xvfb xauth
   # formatting
   clang-format
   # the Debian 13 chroot for the Blender 4.3 tests (scripts/blender43.sh)
@@ -70,12 +71,12 @@ else
   [[ ${#STILL[@]} -eq 0 ]] || hj_die "setup: still not installed after apt-get: ${STILL[*]}"
 fi
 
-# Blender must start headless and import bpy; a broken --no-install-recommends install
-# would show here, and then gets its recommends.
+# Blender must start headless, import bpy and render a frame; a broken
+# --no-install-recommends install would show here, and then gets its recommends.
 blender_ok() {
   local out
   out=$(cd /tmp && timeout 120 blender --background --factory-startup --python-exit-code 1 \
-    --python-expr 'import bpy, sys; print("HALFJOINT_BPY_OK", bpy.app.version_string)' \
+    --python-expr "$HJ_BLENDER_CHECK_PY" \
     </dev/null 2>&1) || {
     printf '%s\n' "$out" | tail -n 20 >&2
     return 1
@@ -83,7 +84,7 @@ blender_ok() {
   grep -q HALFJOINT_BPY_OK <<<"$out" || return 1
   hj_log "setup: $(grep HALFJOINT_BPY_OK <<<"$out" | sed 's/HALFJOINT_BPY_OK/blender headless OK:/')"
 }
-hj_log "setup: checking blender --background runs"
+hj_log "setup: checking blender --background runs and renders"
 if ! blender_ok; then
   hj_log "setup: blender does not run headless; installing it with recommends"
   as_root apt-get install "${APT_OPTS[@]}" --install-recommends blender </dev/null
