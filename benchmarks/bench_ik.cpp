@@ -1,0 +1,165 @@
+// Prioritized IK and the per-frame loop (simulation.hpp): the 50-bone humanoid with 4
+// position tasks + CoM on 3 levels + comfort + guards, the paper's 2-dof arm, and scaling
+// with the number of dofs and tasks. Frames run their full iteration count (the early
+// convergence test is disabled) so the numbers are upper bounds per frame.
+#include <benchmark/benchmark.h>
+
+#include "../tests/native/test_support.hpp"
+#include "halfjoint/simulation.hpp"
+
+using namespace halfjoint;
+using namespace halfjoint::test;
+
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+SimulationOptions always_iterate(int iterations) {
+  SimulationOptions o;
+  o.max_iterations = iterations;
+  o.tolerance = 1e-300;  // never "converged": every frame does `iterations` IK steps
+  return o;
+}
+
+Task position_task(const Skeleton& sk, int bone, const Vec3& rest_point, const Vec3& offset,
+                   int priority) {
+  Task t;
+  t.bone = bone;
+  t.point = rest_point;
+  t.target_position = rest_point + offset;
+  t.priority = priority;
+  (void)sk;
+  return t;
+}
+
+// Humanoid on two feet: CoM over the feet (level 0), both hands (level 1), head and the
+// left elbow (level 2), comfort below; 30 kg in the left hand; some half-joints tired so
+// that guard candidates exist.
+Simulation humanoid_simulation(int iterations) {
+  Humanoid h = make_humanoid();
+  const Skeleton& sk = h.skeleton;
+  Simulation sim(sk, std::nullopt, always_iterate(iterations));
+  LoadCase loads;
+  loads.loads.push_back({h.hand_l, h.grip_l, Vec3(0, 0, -30)});
+  loads.supports.push_back({h.foot_l, h.sole_l});
+  loads.supports.push_back({h.foot_r, h.sole_r});
+  sim.set_loads(loads);
+  Task com;
+  com.kind = TaskKind::CenterOfMass;
+  com.priority = 0;
+  sim.add_task(com);
+  sim.add_task(position_task(sk, h.hand_l, h.grip_l, Vec3(-0.2, -0.3, -0.3), 1));
+  sim.add_task(position_task(sk, h.hand_r, h.grip_r, Vec3(0.2, -0.3, -0.2), 1));
+  sim.add_task(position_task(sk, h.head, sk.bone(h.head).tail, Vec3(0, -0.05, -0.02), 2));
+  const int forearm = sk.bone(h.hand_l).parent;
+  sim.add_task(position_task(sk, forearm, sk.bone(forearm).head, Vec3(0, -0.1, -0.2), 2));
+  Eigen::VectorXd f = Eigen::VectorXd::Zero(sk.half_joint_count());
+  for (int hj = 0; hj < f.size(); hj += 7) f[hj] = 0.8;
+  sim.set_fatigue(f);
+  for (int i = 0; i < 10; ++i) sim.step(1.0 / 24, 1.0 / 24);  // warm up, sizes settle
+  return sim;
+}
+
+void BM_HumanoidFrame(benchmark::State& state) {
+  Simulation sim = humanoid_simulation(static_cast<int>(state.range(0)));
+  const SimulationState start = sim.save_state();
+  int k = 0;
+  for (auto _ : state) {
+    if (++k % 200 == 0) sim.restore_state(start);  // stay near the same poses
+    benchmark::DoNotOptimize(sim.step(1.0 / 24, 1.0 / 24).angles.data());
+  }
+  state.counters["dofs"] = sim.dof_count();
+  state.counters["iterations"] = static_cast<double>(state.range(0));
+}
+// 1 iteration: one IK step (with the clamping loop) + torques, strengths and fatigue.
+// 10 iterations: the full frame of the budget.
+BENCHMARK(BM_HumanoidFrame)->Arg(1)->Arg(10)->Unit(benchmark::kMicrosecond);
+
+Skeleton make_arm() {
+  const double M = 73.0;
+  Skeleton sk;
+  const Vec3 flex(-1, 0, 0);
+  sk.add_bone({"upper_arm",
+               -1,
+               Vec3(0, 0, 0),
+               Vec3(0, 0, -0.2817),
+               {flex},
+               {{-60 * kDeg, 180 * kDeg}},
+               0.0271 * M,
+               0.5772});
+  sk.add_bone({"forearm",
+               0,
+               Vec3(0, 0, -0.2817),
+               Vec3(0, 0, -0.5506),
+               {flex},
+               {{0.0, 150 * kDeg}},
+               0.0162 * M,
+               0.4574});
+  sk.add_bone({"hand", 1, Vec3(0, 0, -0.5506), Vec3(0, 0, -0.6368), {}, {}, 0.0061 * M, 0.79});
+  return sk;
+}
+
+void BM_ArmFrame(benchmark::State& state) {
+  SimulationOptions o;
+  o.comfort = false;
+  Simulation sim(make_arm(), std::nullopt, o);
+  LoadCase loads;
+  loads.loads.push_back({2, Vec3(0, 0, -0.6187), Vec3(0, 0, -2 * 9.81)});
+  sim.set_loads(loads);
+  sim.set_angles(Eigen::Vector2d(41 * kDeg, 42.5 * kDeg));
+  Task reach;
+  reach.bone = 2;
+  reach.point = Vec3(0, 0, -0.6187);
+  reach.axes = {false, false, true};
+  reach.target_position = Vec3(0, 0, -0.25);
+  sim.add_task(reach);
+  Eigen::Vector4d f(0.7, 0.0, 0.2, 0.0);
+  sim.set_fatigue(f);
+  for (int i = 0; i < 48; ++i) sim.step(1.0 / 24, 1.0);
+  const SimulationState start = sim.save_state();
+  int k = 0;
+  for (auto _ : state) {
+    if (++k % 100 == 0) sim.restore_state(start);
+    benchmark::DoNotOptimize(sim.step(1.0 / 24, 1.0).angles.data());
+  }
+  state.counters["iterations"] = sim.last_frame().iterations;
+}
+BENCHMARK(BM_ArmFrame)->Unit(benchmark::kMicrosecond);
+
+// Random branched skeleton with ~n dofs (1-3 per bone), `tasks` position tasks spread
+// over 2 levels, comfort and guards on; one frame of 1 IK iteration.
+void BM_ScalingOneIteration(benchmark::State& state) {
+  const int n_target = static_cast<int>(state.range(0));
+  const int n_tasks = static_cast<int>(state.range(1));
+  Rng rng(42);
+  RandomSkeletonOptions opt;
+  opt.bones = n_target / 2;
+  opt.min_dofs = 1;
+  opt.max_dofs = 3;
+  const Skeleton sk = random_skeleton(rng, opt);
+  Simulation sim(sk, std::nullopt, always_iterate(1));
+  for (int t = 0; t < n_tasks; ++t) {
+    const int bone = sk.bone_count() - 1 - (t * sk.bone_count()) / (n_tasks + 1);
+    sim.add_task(
+        position_task(sk, bone, sk.bone(bone).tail, 0.05 * random_unit_vector(rng), t % 2));
+  }
+  Eigen::VectorXd f = Eigen::VectorXd::Zero(sk.half_joint_count());
+  for (int h = 0; h < f.size(); h += 5) f[h] = 0.8;
+  sim.set_fatigue(f);
+  for (int i = 0; i < 5; ++i) sim.step(1.0 / 24, 1.0 / 24);
+  const SimulationState start = sim.save_state();
+  int k = 0;
+  for (auto _ : state) {
+    if (++k % 200 == 0) sim.restore_state(start);
+    benchmark::DoNotOptimize(sim.step(1.0 / 24, 1.0 / 24).angles.data());
+  }
+  state.counters["dofs"] = sk.dof_count();
+  state.counters["tasks"] = n_tasks;
+}
+BENCHMARK(BM_ScalingOneIteration)
+    ->ArgsProduct({{10, 30, 100, 300}, {1, 4}})
+    ->Args({100, 8})
+    ->Args({100, 16})
+    ->Unit(benchmark::kMicrosecond);
+
+}  // namespace
