@@ -62,14 +62,24 @@ void load_torques(const Skeleton& model, Workspace& ws, const LoadCase& load_cas
       total_force += ws.subtree_force[b];
       total_moment += ws.subtree_moment[b];
     }
-    // Ground reaction (MODEL.md 2): R = -sum f_k, M_R = -sum (p_k - p_S) x f_k about the
-    // support point, shared between two supports. Applied to the support bone as a force
-    // at p_S plus a couple, it enters exactly the dofs whose subtree holds the support.
+    // Ground reaction (MODEL.md 2): R = -sum f_k and M_R = -sum (p_k - p_t) x f_k, shared
+    // by the supports' shares s_i. Support i takes the force s_i R at its own point p_Si
+    // and the couple s_i M_R, with M_R taken about p_t = sum s_i p_Si, the point where the
+    // centre of mass projects onto the support segment. (Taking each couple about its own
+    // p_Si would move every foot's force onto the centre-of-mass line, and a figure
+    // standing with straight legs under its hips would need hip abduction torque.) With
+    // one support p_t = p_S. Applied to the support bone, the reaction enters exactly the
+    // dofs whose subtree holds the support.
     const std::vector<double> shares = support_shares(ws, load_case);
+    Vec3 share_point = Vec3::Zero();
+    for (size_t i = 0; i < load_case.supports.size(); ++i) {
+      share_point += shares[i] * load_case.supports[i].point;
+    }
+    const Vec3 balancing_couple = -(total_moment - share_point.cross(total_force));
     for (size_t i = 0; i < load_case.supports.size(); ++i) {
       const Support& support = load_case.supports[i];
       const Vec3 reaction = -shares[i] * total_force;
-      const Vec3 couple = -shares[i] * (total_moment - support.point.cross(total_force));
+      const Vec3 couple = shares[i] * balancing_couple;
       ws.subtree_force[support.bone] += reaction;
       ws.subtree_moment[support.bone] += support.point.cross(reaction) + couple;
     }

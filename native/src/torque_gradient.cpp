@@ -139,6 +139,44 @@ void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const Lo
       }
     }
   }
+  // Two supports: each foot takes its share of the force at its own point and the couple
+  // about p_t (static_torques.cpp), which adds to the load torque of dof d
+  //   X_d = c_d t (1 - t) a_d . (Delta x R),  Delta = p_S1 - p_S0,  R = -F_tot,
+  // c_d = [S1 in subtree(d)] - [S0 in subtree(d)] (the extras cancel when both are in).
+  if (supports.size() == 2) {
+    const double t = shares[1];
+    const double tt = t * (1.0 - t);
+    const Vec3 delta = supports[1].point - supports[0].point;
+    const Vec3 reaction = -force_total;
+    const Vec3 lever = delta.cross(reaction);
+    for (int d = 0; d < nd; ++d) {
+      const int b = model.dof(d).bone;
+      const double c = (model.in_subtree(b, supports[1].bone) ? 1.0 : 0.0) -
+                       (model.in_subtree(b, supports[0].bone) ? 1.0 : 0.0);
+      if (c == 0.0) continue;
+      const Dof& dof = model.dof(d);
+      const Vec3& a_d = ws.axis[d];
+      if (tau_muscle) (*tau_muscle)[d] += c * tt * a_d.dot(lever);
+      for (int e = 0; e < nd; ++e) {
+        const Dof& de = model.dof(e);
+        const Vec3& a_e = ws.axis[e];
+        const Vec3& o_e = ws.origin[e];
+        Vec3 d_delta = Vec3::Zero();
+        if (model.in_subtree(de.bone, supports[1].bone)) {
+          d_delta += a_e.cross(supports[1].point - o_e);
+        }
+        if (model.in_subtree(de.bone, supports[0].bone)) {
+          d_delta -= a_e.cross(supports[0].point - o_e);
+        }
+        double dX = tt * a_d.dot(d_delta.cross(reaction));
+        const bool moves_axis = (de.bone == dof.bone && e < d) ||
+                                (de.bone != dof.bone && model.in_subtree(de.bone, dof.bone));
+        if (moves_axis) dX += tt * a_e.cross(a_d).dot(lever);
+        if (share_varies) dX += (1.0 - 2.0 * t) * s.dt[e] * a_d.dot(lever);
+        dtau_dq(d, e) += c * dX;
+      }
+    }
+  }
   // Ground reaction rows: - sigma_d dR_d - R_d dsigma_d, R_d = a_d . (M_tot - o_d x F_tot).
   if (!supports.empty()) {
     for (int d = 0; d < nd; ++d) {
