@@ -7,6 +7,7 @@ forward from the last cached frame before it, and an input change drops cached f
 the frame it affects.
 """
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -14,7 +15,7 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from . import pose_writer, rig_mapping, simulation_builder
+from . import compat, pose_writer, rig_mapping, simulation_builder
 
 # Per-half-joint output arrays the overlay, the bake and the reports use.
 HALF_JOINT_KEYS = (
@@ -71,6 +72,17 @@ def last_result(obj_or_name) -> FrameResult | None:
     return _results.get(name)
 
 
+def rig_model(obj_or_name):
+    """The RigModel the current evaluator of an armature uses, or None (not evaluated yet).
+
+    Read-only for panels and overlays: bones, dofs, masses, actions, unmapped bones,
+    ``strength_notes`` and ``limitations()``.
+    """
+    name = obj_or_name if isinstance(obj_or_name, str) else getattr(obj_or_name, "name", None)
+    ev = _evaluators.get(name) if name is not None else None
+    return ev.rig if ev is not None else None
+
+
 def invalidate_all() -> None:
     _evaluators.clear()
     _results.clear()
@@ -88,8 +100,13 @@ class RigEvaluator:
     def __init__(self, obj, scene, settings, start: int):
         self.obj_name = obj.name
         self.settings = settings
-        self.rig = rig_mapping.read_rig(obj, scene, settings.body_mass, settings.sex)
-        self.skeleton, self.sim, self.task_ids = simulation_builder.build(self.rig, settings)
+        com_priority = int(settings.com_priority) if getattr(settings, "com_task", False) else None
+        self.rig = rig_mapping.read_rig(
+            obj, scene, settings.body_mass, settings.sex, com_priority=com_priority
+        )
+        self.skeleton, self.sim, self.task_ids = simulation_builder.build(
+            self.rig, settings, gravity=rig_mapping.gravity(obj)
+        )
         self.start = int(start)
         fps = scene.render.fps / scene.render.fps_base
         self.dt_anim = 1.0 / fps
@@ -100,6 +117,7 @@ class RigEvaluator:
         self.native_time = 0.0
         self.converter = pose_writer.PoseConverter(self.rig, pose_writer.base_values(obj, self.rig))
         self._gravity = None
+        self.inputs = InputWatch(obj, scene, self.rig)
 
     # -- one frame -------------------------------------------------------------------
     def step(self, frame: int, obj, scene) -> dict:
@@ -118,6 +136,8 @@ class RigEvaluator:
         for tid, target in zip(
             self.task_ids, rig_mapping.read_targets(obj, scene, self.rig), strict=True
         ):
+            if isinstance(target, str):  # CoM over the supports: the core keeps the target
+                continue
             if target is None:
                 self.sim.set_task_enabled(tid, False)
             else:
@@ -202,6 +222,156 @@ class RigEvaluator:
         return res
 
 
+# -- input changes -> cache invalidation ------------------------------------------------
+def _action_of(ob):
+    adt = getattr(ob, "animation_data", None)
+    return adt.action if adt is not None else None
+
+
+def _key_fingerprint(action) -> dict:
+    """(data path, index) -> (frames, co, handles) of every F-curve of an action."""
+    out = {}
+    for fc in compat.fcurves_read(action):
+        kp = fc.keyframe_points
+        n = len(kp)
+        co = np.empty(2 * n)
+        kp.foreach_get("co", co)
+        hl = np.empty(2 * n)
+        kp.foreach_get("handle_left", hl)
+        hr = np.empty(2 * n)
+        kp.foreach_get("handle_right", hr)
+        ip = np.empty(n, dtype=np.int32)
+        kp.foreach_get("interpolation", ip)
+        out[(fc.data_path, fc.array_index)] = (co[0::2].copy(), np.concatenate((co, hl, hr)), ip)
+    return out
+
+
+def _first_changed_frame(old: dict, new: dict):
+    """Earliest animation frame whose value may differ between two fingerprints, or None.
+
+    A changed key changes the curve from the key before it on (interpolation and handles),
+    so the frame of the previous key is returned.
+    """
+    first = None
+    for k in set(old) | set(new):
+        a, b = old.get(k), new.get(k)
+        if a is not None and b is not None and len(a[0]) == len(b[0]):
+            if np.array_equal(a[1], b[1]) and np.array_equal(a[2], b[2]):
+                continue
+            n = len(a[0])
+            diff = np.nonzero(
+                (a[1].reshape(3, n, 2) != b[1].reshape(3, n, 2)).any(axis=(0, 2)) | (a[2] != b[2])
+            )[0]
+            i = int(diff[0]) if len(diff) else 0
+            frame = float(min(a[0][i], b[0][i]))
+            prev = min(float(a[0][i - 1]), float(b[0][i - 1])) if i > 0 else -math.inf
+        else:  # keys added or removed (or a curve): from the key before the first change
+            fa = a[0] if a is not None else np.empty(0)
+            fb = b[0] if b is not None else np.empty(0)
+            sa, sb = set(fa.tolist()), set(fb.tolist())
+            changed = sorted(sa ^ sb) or sorted(sa | sb)
+            frame = changed[0] if changed else -math.inf
+            before = [f for f in sorted(sa | sb) if f < frame]
+            prev = before[-1] if before else -math.inf
+        f = prev if prev > -math.inf else -math.inf
+        first = f if first is None else min(first, f)
+    return first
+
+
+class InputWatch:
+    """What a rig's evaluation read from the scene: actions (keys), goal and load objects.
+
+    ``changed_from(scene, updated_ids)`` returns the first frame an edit affects (None:
+    nothing relevant changed; -inf: everything).
+    """
+
+    def __init__(self, obj, scene, rig):
+        self.armature = obj.name
+        self.objects = {obj.name}
+        self.objects.update(t.target_object for t in rig.tasks if t.target_object)
+        self.objects.update(ld.name for ld in rig.loads)
+        self.matrices = {}
+        self.actions = {}
+        self.snapshot(scene)
+
+    def _objects(self, scene):
+        return [ob for name in self.objects if (ob := scene.objects.get(name)) is not None]
+
+    def snapshot(self, scene) -> None:
+        self.matrices = {ob.name: _matrix_key(ob) for ob in self._objects(scene)}
+        self.actions = {}
+        for ob in self._objects(scene):
+            act = _action_of(ob)
+            self.actions[ob.name] = (
+                act.name if act else None,
+                _key_fingerprint(act) if act else {},
+            )
+
+    def changed_from(self, scene, updated_ids, current: int):
+        first = None
+
+        def at(frame):
+            nonlocal first
+            first = frame if first is None else min(first, frame)
+
+        names = {getattr(i, "name", None) for i in updated_ids}
+        for ob in self._objects(scene):
+            act = _action_of(ob)
+            old_name, old_fp = self.actions.get(ob.name, (None, {}))
+            if (act.name if act else None) != old_name:
+                at(-math.inf)  # another action assigned (e.g. a bake or a switch back)
+            elif act is not None and (act.name in names or ob.name in names):
+                f = _first_changed_frame(old_fp, _key_fingerprint(act))
+                if f is not None:
+                    at(f)
+            if ob.name in names and _matrix_key(ob) != self.matrices.get(ob.name):
+                if ob.name == self.armature:
+                    at(-math.inf)  # scale and gravity of the whole model
+                else:  # a goal or load moved by hand: from here on (every frame if unkeyed)
+                    at(current if act is not None else -math.inf)
+        if first is not None:
+            self.snapshot(scene)
+        return first
+
+
+def _matrix_key(ob) -> tuple:
+    if ob.type == "ARMATURE":
+        return tuple(round(v, 9) for row in ob.matrix_world for v in row)
+    return tuple(round(v, 9) for row in ob.matrix_basis for v in row)
+
+
+def on_inputs_changed(scene, updated_ids) -> list:
+    """Drops cached frames an edit affects; returns [(armature, first frame)] invalidated."""
+    done = []
+    for name, ev in list(_evaluators.items()):
+        if scene.objects.get(name) is None:
+            continue
+        first = ev.inputs.changed_from(scene, updated_ids, scene.frame_current)
+        if first is None:
+            continue
+        frame = ev.start if first == -math.inf else max(ev.start, int(math.floor(first)))
+        ev.drop_from(frame)
+        res = _results.get(name)
+        if res is not None and res.frame >= frame:
+            del _results[name]
+        done.append((name, frame))
+        status["message"] = f"input changed: cache dropped from frame {frame}"
+    return done
+
+
+@persistent
+def on_depsgraph_update(scene, depsgraph=None):
+    if _busy or not _evaluators:
+        return
+    try:
+        ids = [u.id for u in depsgraph.updates] if depsgraph is not None else []
+        ids = [getattr(i, "original", i) for i in ids]
+        if any(isinstance(i, (bpy.types.Action, bpy.types.Object)) for i in ids):
+            on_inputs_changed(scene, ids)
+    except Exception as exc:  # a handler must not raise
+        print(f"halfjoint: cache invalidation failed: {exc}")
+
+
 def settings_of(scene):
     return scene.halfjoint
 
@@ -272,6 +442,8 @@ def register_handlers():
         bpy.app.handlers.frame_change_post.append(on_frame_change)
     if on_load not in bpy.app.handlers.load_post:
         bpy.app.handlers.load_post.append(on_load)
+    if on_depsgraph_update not in bpy.app.handlers.depsgraph_update_post:
+        bpy.app.handlers.depsgraph_update_post.append(on_depsgraph_update)
 
 
 def unregister_handlers():
@@ -279,4 +451,6 @@ def unregister_handlers():
         bpy.app.handlers.frame_change_post.remove(on_frame_change)
     if on_load in bpy.app.handlers.load_post:
         bpy.app.handlers.load_post.remove(on_load)
+    if on_depsgraph_update in bpy.app.handlers.depsgraph_update_post:
+        bpy.app.handlers.depsgraph_update_post.remove(on_depsgraph_update)
     invalidate_all()

@@ -93,6 +93,19 @@ class HALFJOINT_PG_scene(bpy.types.PropertyGroup):
         description="Per dof, per second of animation time",
         update=_invalidate,
     )
+    com_task: BoolProperty(
+        name="Balance (CoM task)",
+        description="Keep the centre of mass over the support bones (standing rigs)",
+        default=False,
+        update=_invalidate,
+    )
+    com_priority: IntProperty(
+        name="Balance priority",
+        description="Priority level of the CoM task (0 is solved first)",
+        default=0,
+        min=0,
+        update=_invalidate,
+    )
     bake_torque: BoolProperty(name="Bake torque", default=False)
     bake_strength: BoolProperty(name="Bake strength", default=False)
     bake_normalized_torque: BoolProperty(name="Bake normalized torque", default=False)

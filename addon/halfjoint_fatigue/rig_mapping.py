@@ -93,8 +93,12 @@ def _parse_actions(text: str) -> dict:
     return out
 
 
-def read_rig(obj, scene, body_mass=75.0, sex="male") -> RigModel:
-    """Rest model of armature object ``obj`` (at the current frame for load positions)."""
+def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigModel:
+    """Rest model of armature object ``obj`` (at the current frame for load positions).
+
+    ``com_priority``: an int adds a centre-of-mass task (CoM over the supports) at that
+    priority level when the rig has supports; None: no CoM task.
+    """
     if obj is None or obj.type != "ARMATURE":
         raise ValueError(f"{getattr(obj, 'name', obj)!r} is not an armature")
     arm = obj.data
@@ -155,7 +159,20 @@ def read_rig(obj, scene, body_mass=75.0, sex="male") -> RigModel:
     )
     rig.loads = _loads(obj, scene, index, s)
     rig.supports = _supports(obj, bones, s)
-    rig.tasks = _tasks(obj, scene, index, s)
+    rig.tasks = _tasks(obj, scene, index, s, bones)
+    if com_priority is not None and rig.supports:
+        rig.tasks.append(
+            TaskSpec(
+                name="centre_of_mass",
+                bone=-1,
+                rest_point=(0.0, 0.0, 0.0),
+                priority=int(com_priority),
+                weight=1.0,
+                target_object="",
+                source="com",
+                kind="com",
+            )
+        )
     return rig
 
 
@@ -202,7 +219,18 @@ def _supports(obj, bones, s):
     return out
 
 
-def _tasks(obj, scene, index, s):
+def _chain(bones, index, name, chain_count) -> list:
+    """Model bone indices an IK constraint on ``name`` moves: the bone and its parents,
+    ``chain_count`` bones in all (0: up to the root)."""
+    out = []
+    b = bones[index[name]]
+    while b is not None and (chain_count <= 0 or len(out) < chain_count):
+        out.append(index[b.name])
+        b = b.parent
+    return out
+
+
+def _tasks(obj, scene, index, s, bones):
     out = []
     for pb in obj.pose.bones:
         for c in pb.constraints:
@@ -221,6 +249,8 @@ def _tasks(obj, scene, index, s):
                     target_bone=c.subtarget if c.target.type == "ARMATURE" else "",
                     source="ik",
                     constraint=c.name,
+                    chain_count=int(c.chain_count),
+                    chain=_chain(bones, index, pb.name, int(c.chain_count)),
                 )
             )
     for ob in scene.objects:
@@ -248,6 +278,9 @@ def read_targets(obj, scene, rig: RigModel) -> list:
     inv = obj.matrix_world.inverted()
     out = []
     for t in rig.tasks:
+        if t.kind == "com":
+            out.append("supports")  # the centre of the support points, kept by the core
+            continue
         ob = scene.objects.get(t.target_object)
         if ob is None:
             out.append(None)

@@ -1,8 +1,13 @@
 """RigModel + settings -> native Skeleton, StrengthModel and Simulation (no bpy).
 
 Settings is any object with the attributes of ``scene.halfjoint`` (properties.py); the CLI
-and the tests pass a plain namespace.
+and the tests pass a plain namespace. The native API is bindings/python/expose_*.cpp;
+strength angle conventions are docs/STRENGTH.md section 4.
 """
+
+import math
+
+import numpy as np
 
 from . import native
 
@@ -18,6 +23,21 @@ OPTION_NAMES = (
     "guards",
     "comfort",
 )
+
+# Actions whose angle is Chaffin's (upper arm, forearm) pair: bones = (the bone, its child).
+CHAFFIN_ACTIONS = ("shoulder_flexion", "shoulder_extension")
+# Actions whose angle is the included angle (parent, bone) minus an offset (STRENGTH.md 4).
+INCLUDED_ANGLE_OFFSET = {
+    "elbow_flexion": 0.0,
+    "elbow_extension": 0.0,
+    "knee_flexion": 0.0,
+    "knee_extension": 0.0,
+    "ankle_dorsiflexion": -90.0,
+    "ankle_plantarflexion": -90.0,
+}
+# Actions read as a signed angle about the dof (zero = the rest pose), with the action
+# whose direction is the positive angle: hip flexion is + in Anderson's convention.
+SIGNED_ACTIONS = {"hip_flexion": "hip_flexion", "hip_extension": "hip_flexion"}
 
 
 def sim_options(settings, has_tasks: bool) -> dict:
@@ -48,42 +68,123 @@ def build_skeleton(hj, rig):
     return sk
 
 
-def build_strength(hj, sk, rig, settings):
-    """StrengthModel with the population and one action per half-joint, or None."""
-    cls = getattr(hj, "StrengthModel", None)
-    if cls is None:
+def _direction(b) -> np.ndarray:
+    d = np.asarray(b.tail, dtype=float) - np.asarray(b.head, dtype=float)
+    n = np.linalg.norm(d)
+    return d / n if n > 0 else d
+
+
+def _signed_rest_angle(rig, b, k) -> float | None:
+    """Signed angle (deg) from the parent's direction to the bone's about dof k, at rest."""
+    if b.parent < 0:
         return None
-    strength = cls(sk)
-    population = {
-        "sex": getattr(settings, "sex", "male"),
-        "percentile": float(getattr(settings, "percentile", 50.0)),
-        "multiplier": float(getattr(settings, "strength_multiplier", 1.0)),
-    }
-    for name in ("set_population",):
-        if hasattr(strength, name):
-            getattr(strength, name)(**population)
-    for k, v in population.items():
-        if not hasattr(strength, "set_population") and hasattr(type(strength), k):
-            try:
-                setattr(strength, k, v)
-            except AttributeError:
-                pass
-    actions = [a for b in rig.bones for pair in b.actions for a in pair]
-    if hasattr(strength, "set_actions"):
-        strength.set_actions(actions)
-    elif hasattr(strength, "set_action"):
-        for h, a in enumerate(actions):
-            strength.set_action(h, a)
+    a = np.asarray(b.axes[k], dtype=float)
+    p, d = _direction(rig.bones[b.parent]), _direction(b)
+    p, d = p - a * (a @ p), d - a * (a @ d)
+    if np.linalg.norm(p) < 1e-9 or np.linalg.norm(d) < 1e-9:
+        return None
+    return math.degrees(math.atan2(a @ np.cross(p, d), p @ d))
+
+
+def _chaffin_child(rig, i) -> int | None:
+    children = [j for j, c in enumerate(rig.bones) if c.parent == i]
+    elbows = [j for j in children if rig.bones[j].joint == "elbow"]
+    if len(elbows) == 1:
+        return elbows[0]
+    return children[0] if len(children) == 1 else None
+
+
+def strength_assignments(rig) -> list:
+    """[(half-joint (bone, axis index, side), action, kwargs)] for StrengthModel.assign.
+
+    "generic" half-joints are left out (the model's default). Which side is flexion comes
+    from the rig's action table (core/strength_map.py: + local X is flexion) or the bone's
+    override.
+    """
+    out = []
+    for i, b in enumerate(rig.bones):
+        for k, pair in enumerate(b.actions):
+            for side, action in zip(("+", "-"), pair, strict=True):
+                if action == "generic":
+                    continue
+                kw = {}
+                if action in CHAFFIN_ACTIONS:
+                    child = _chaffin_child(rig, i)
+                    if child is not None:
+                        kw["bones"] = (b.name, rig.bones[child].name)
+                elif action in INCLUDED_ANGLE_OFFSET:
+                    kw["offset_deg"] = INCLUDED_ANGLE_OFFSET[action]
+                elif action in SIGNED_ACTIONS:
+                    rest = _signed_rest_angle(rig, b, k)
+                    if rest is not None:
+                        # + side is the positive direction of the dof; the angle fed is
+                        # always the positive action's (hip flexion), zero at rest.
+                        positive = (side == "+") == (action == SIGNED_ACTIONS[action])
+                        sign = 1.0 if positive else -1.0
+                        kw = {"dof": (b.name, k), "sign": sign, "offset_deg": -sign * rest}
+                out.append(((b.name, k, side), action, kw))
+    return out
+
+
+def build_strength(hj, sk, rig, settings, gravity=None):
+    """StrengthModel with the population and one action per half-joint.
+
+    Assignments the native model rejects (e.g. a shoulder without a single child bone) keep
+    the generic row; they are listed in ``rig.strength_notes``.
+    """
+    strength = hj.StrengthModel(sk)
+    strength.set_population(
+        sex=str(getattr(settings, "sex", "male")),
+        percentile=float(getattr(settings, "percentile", 50.0)),
+        scale=float(getattr(settings, "strength_multiplier", 1.0)),
+        body_mass=float(getattr(settings, "body_mass", 75.0)),
+    )
+    if gravity is not None and any(gravity):
+        strength.set_gravity(tuple(float(c) for c in gravity))
+    notes = []
+    for h, action, kw in strength_assignments(rig):
+        try:
+            strength.assign(h, action, **kw)
+        except (RuntimeError, ValueError) as exc:
+            notes.append(f"{h[0]} {h[1]}{h[2]} {action}: {exc} (generic used)")
+    rig.strength_notes = notes
     return strength
 
 
-def build(rig, settings):
+def task_axes(rig, task) -> tuple:
+    """Position rows a goal can use: a planar chain (every dof moving the effector turns
+    about one axis n) cannot move along n, so the coordinate axis closest to n is dropped
+    (the native solver refuses a level with more rows than dofs)."""
+    ancestors = set()
+    i = task.bone
+    while i >= 0:
+        ancestors.add(i)
+        i = rig.bones[i].parent
+    axes = [np.asarray(a, dtype=float) for j in sorted(ancestors) for a in rig.bones[j].axes]
+    if not axes or len(axes) >= 3:
+        return (True, True, True)
+    n = axes[0] / np.linalg.norm(axes[0])
+    if all(abs(abs(float(n @ (a / np.linalg.norm(a)))) - 1.0) < 1e-6 for a in axes):
+        k = int(np.argmax(np.abs(n)))
+        if abs(n[k]) > 0.99:
+            return tuple(j != k for j in range(3))
+    return (True, True, True)
+
+
+def build(rig, settings, gravity=None):
     """(skeleton, simulation, task ids) for a rig."""
     hj = native.require()
     sk = build_skeleton(hj, rig)
-    strength = build_strength(hj, sk, rig, settings)
+    strength = build_strength(hj, sk, rig, settings, gravity)
     sim = hj.Simulation(sk, strength, **sim_options(settings, bool(rig.tasks)))
     task_ids = []
     for t in rig.tasks:
-        task_ids.append(sim.add_position_task(t.bone, t.rest_point, t.priority, weight=t.weight))
+        if t.kind == "com":
+            task_ids.append(sim.add_com_task(t.priority, weight=t.weight))
+        else:
+            task_ids.append(
+                sim.add_position_task(
+                    t.bone, t.rest_point, t.priority, weight=t.weight, axes=task_axes(rig, t)
+                )
+            )
     return sk, sim, task_ids

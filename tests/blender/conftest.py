@@ -21,14 +21,21 @@ def _raise(exc):
 
 
 def _enable():
-    import halfjoint
-
-    if not hasattr(halfjoint, "Simulation"):
-        # The native Simulation binding is not built yet: a test-only stand-in keeps the
-        # bpy side testable. It is never shipped and is skipped once the real one exists.
-        import stand_in_simulation
-
-        stand_in_simulation.install(halfjoint)
+    # The tests run against the real compiled module: without it they fail (not skip).
+    build = os.environ.get("HALFJOINT_BUILD", os.path.join(ROOT, "build"))
+    try:
+        import halfjoint
+    except ImportError as exc:
+        raise RuntimeError(
+            f"the compiled module 'halfjoint' is not importable ({exc}) from {build}/python: "
+            "build it with `bash scripts/build.sh` (or set HALFJOINT_BUILD to a build dir)"
+        ) from exc
+    missing = [n for n in ("Skeleton", "StrengthModel", "Simulation") if not hasattr(halfjoint, n)]
+    if missing:
+        raise RuntimeError(
+            f"halfjoint at {halfjoint.__file__} lacks {', '.join(missing)}: it is out of date, "
+            "rebuild it with `bash scripts/build.sh`"
+        )
     addon_utils.enable(ADDON, default_set=True, handle_error=_raise)
 
 

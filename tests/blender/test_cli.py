@@ -6,8 +6,6 @@ import os
 import subprocess
 
 import bpy
-import halfjoint
-import pytest
 import rigs
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -37,11 +35,6 @@ def _scene(tmp_path, with_armature=True):
     return path
 
 
-@pytest.mark.skipif(
-    not hasattr(halfjoint, "Simulation")
-    or halfjoint.Simulation.__module__ == "stand_in_simulation",
-    reason="needs the compiled halfjoint.Simulation",
-)
 def test_bake_writes_csv_json_png_and_saves(tmp_path):
     path = _scene(tmp_path)
     out = os.path.join(tmp_path, "out")

@@ -46,6 +46,9 @@ class TaskSpec:
     target_bone: str = ""  # subtarget (a bone of target_object) or ""
     source: str = "goal"  # "ik" (the rig's IK constraint) or "goal" (add-on goal empty)
     constraint: str = ""  # the IK constraint's name when source == "ik"
+    kind: str = "position"  # "position" or "com" (centre of mass over the supports)
+    chain_count: int = 0  # IK constraint's chain length (0: to the root)
+    chain: list = field(default_factory=list)  # model bone indices the IK chain moves
 
 
 @dataclass
@@ -59,6 +62,7 @@ class RigModel:
     unmapped: list = field(default_factory=list)
     missing_segments: list = field(default_factory=list)
     body_mass: float = 0.0
+    strength_notes: list = field(default_factory=list)  # assignments left generic, and why
 
     @property
     def dof_bone(self) -> list:
@@ -76,6 +80,27 @@ class RigModel:
     def half_joint_labels(self) -> list:
         """(bone, axis, side) per half-joint: h = 2d is d+, 2d+1 is d-."""
         return [(b, a, s) for b, a in self.dof_labels for s in ("+", "-")]
+
+    def limitations(self) -> list:
+        """Known differences from what the rig asks for, for the panel and the summary."""
+        out = []
+        bounded = [t for t in self.tasks if t.kind == "position" and t.chain_count > 0]
+        if bounded:
+            chained = {d for t in bounded for d in self.chain_dofs(t)}
+            n_out = self.n_dofs - len(chained)
+            if n_out > 0:
+                out.append(
+                    f"IK chain_count: the native solver has no per-task dof mask, so "
+                    f"{n_out} dof(s) outside the IK chains also move for the goals"
+                )
+        return out
+
+    def chain_dofs(self, task) -> list:
+        """Model dofs of the bones in ``task.chain`` (all dofs when the chain is empty)."""
+        if not task.chain:
+            return list(range(self.n_dofs))
+        bones = set(task.chain)
+        return [d for d, b in enumerate(self.dof_bone) if b in bones]
 
     @property
     def total_mass(self) -> float:
