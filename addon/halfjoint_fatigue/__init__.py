@@ -9,7 +9,7 @@ bl_info = {
     "author": "halfjoint developers",
     "version": (0, 1, 0),
     "blender": (3, 4, 0),
-    "location": "View3D > Sidebar > Halfjoint",
+    "location": "View3D > Sidebar > Fatigue",
     "description": "Joint-level muscle fatigue and fatigue-aware IK, baked to keyframes",
     "category": "Animation",
 }
@@ -20,41 +20,25 @@ except ImportError:  # core/ used without Blender (host-side tests, reports)
     bpy = None
 
 if bpy is not None:
-    from . import evaluation, native, operators, properties
-
-    try:  # issue 5's sidebar panel, when it exists; else the minimal status panel
-        from . import panel as _panel
-    except ImportError:
-        from . import status_panel as _panel
-
-_overlay = None
+    from . import evaluation, native, operators, overlay, panel, properties, render_arcs
 
 
 def _classes():
-    return (*properties.CLASSES, *operators.CLASSES, *getattr(_panel, "CLASSES", ()))
+    return (*properties.CLASSES, *operators.CLASSES, *render_arcs.classes, *panel.CLASSES)
 
 
 def register():
-    global _overlay
     for cls in _classes():
         bpy.utils.register_class(cls)
     properties.register_props()
     evaluation.register_handlers()
-    try:
-        from . import overlay as _overlay_mod
-
-        _overlay = _overlay_mod
-        if hasattr(_overlay, "register"):
-            _overlay.register()
-    except ImportError:
-        _overlay = None
+    overlay.register()  # its settings (overlay_props), draw handler and handlers
     if native.load() is None:
         print(f"halfjoint_fatigue: {native.error}")
 
 
 def unregister():
-    if _overlay is not None and hasattr(_overlay, "unregister"):
-        _overlay.unregister()
+    overlay.unregister()
     evaluation.unregister_handlers()
     properties.unregister_props()
     for cls in reversed(_classes()):

@@ -16,6 +16,7 @@ from .core.reports import BakeRecord
 
 SOURCE_KEY = "hj_source_action"  # on the baked action: the original action's name
 MUTED_KEY = "hj_muted_ik"  # on the baked action: "bone|constraint;..." muted by the bake
+last_records: dict = {}  # armature name -> BakeRecord of its last finished bake (export)
 LINEAR = 1  # index of 'LINEAR' in Keyframe.interpolation's items
 
 # Output array -> custom property prefix, and the setting that asks for it.
@@ -125,6 +126,9 @@ class BakeJob:
         self.timings["write_s"] = time.perf_counter() - t0
         self.timings["total_s"] = time.perf_counter() - self.t_start
         self.timings["native_s"] = self.evaluator.native_time
+        rec = self.record()
+        rec.settings["timings_s"] = dict(self.timings)
+        last_records[self.obj.name] = rec
         return self.action
 
     def run(self, report=print, every: int = 50):
@@ -215,6 +219,16 @@ class BakeJob:
                 for ld in self.rig.loads
             ],
             "unmapped_bones": self.rig.unmapped,
+            "strength_actions": {
+                f"{b}:{a}{side}": act
+                for (b, a, side), act in zip(
+                    self.rig.half_joint_labels(),
+                    [x for bone in self.rig.bones for pair in bone.actions for x in pair],
+                    strict=True,
+                )
+            },
+            "strength_notes": list(self.rig.strength_notes),
+            "limitations": self.rig.limitations(),
         }
         from .simulation_builder import sim_options
 

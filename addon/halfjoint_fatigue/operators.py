@@ -145,9 +145,50 @@ class HALFJOINT_OT_use_original_action(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class HALFJOINT_OT_export_report(bpy.types.Operator):
+    """Write fatigue.csv, summary.json and fatigue.png of the last bake to a folder"""
+
+    bl_idname = "halfjoint.export_report"
+    bl_label = "Export Report"
+
+    directory: bpy.props.StringProperty(name="Folder", subtype="DIR_PATH")
+
+    @classmethod
+    def poll(cls, context):
+        obj = _armature(context)
+        return obj is not None and obj.name in bake.last_records
+
+    def invoke(self, context, event):
+        if bpy.app.background:
+            return self.execute(context)
+        context.window_manager.fileselect_add(self)
+        return {"RUNNING_MODAL"}
+
+    def execute(self, context):
+        from .core import reports
+
+        obj = _armature(context)
+        rec = bake.last_records.get(obj.name) if obj is not None else None
+        if rec is None:
+            self.report({"ERROR"}, "no bake to export: bake first")
+            return {"CANCELLED"}
+        if not self.directory:
+            self.report({"ERROR"}, "choose a folder")
+            return {"CANCELLED"}
+        out = bpy.path.abspath(self.directory)
+        try:
+            paths = reports.write_all(rec, out)
+        except OSError as exc:
+            self.report({"ERROR"}, f"cannot write the report: {exc}")
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"wrote {', '.join(sorted(paths.values()))}")
+        return {"FINISHED"}
+
+
 CLASSES = (
     HALFJOINT_OT_evaluate,
     HALFJOINT_OT_invalidate,
     HALFJOINT_OT_bake,
     HALFJOINT_OT_use_original_action,
+    HALFJOINT_OT_export_report,
 )

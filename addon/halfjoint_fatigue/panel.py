@@ -12,8 +12,7 @@ from . import native, overlay, overlay_props
 CATEGORY = "Fatigue"
 BAR_CELLS = 20  # text bar resolution on Blender < 4.0 (no layout.progress)
 
-# Operators drawn when registered: (idname, label). The export ones belong to the add-on
-# engineer and may not exist yet; a missing one is simply left out.
+# Operators drawn when registered: (idname, label); a missing one is simply left out.
 BAKE_OPERATORS = (
     ("halfjoint.evaluate", None),
     ("halfjoint.bake", None),
@@ -22,8 +21,6 @@ BAKE_OPERATORS = (
 )
 EXPORT_OPERATORS = (
     ("halfjoint.export_report", None),
-    ("halfjoint.export_csv", None),
-    ("halfjoint.export_json", None),
     ("halfjoint.make_render_arcs", None),
     ("halfjoint.remove_render_arcs", None),
 )
@@ -43,8 +40,7 @@ def rig_model_of(obj):
     """The add-on's RigModel of ``obj`` (from its evaluator), or None before evaluation."""
     from . import evaluation
 
-    ev = getattr(evaluation, "_evaluators", {}).get(obj.name) if obj is not None else None
-    return getattr(ev, "rig", None)
+    return evaluation.rig_model(obj) if obj is not None else None
 
 
 # --------------------------------------------------------------------------- helpers
@@ -148,6 +144,10 @@ class HALFJOINT_PT_fatigue(bpy.types.Panel):
                     icon="QUESTION",
                 )
             col.label(text="X+ taken as flexion (bone roll)", icon="INFO")
+            for note in [*rig.limitations(), *rig.strength_notes]:
+                sub = col.column(align=True)
+                for i, line in enumerate(_wrap(note, 40)):
+                    sub.label(text=line, icon="ERROR" if i == 0 else "BLANK1")
         res = overlay.result_for(obj)
         if res is not None:
             stale = res.frame != context.scene.frame_current
@@ -196,6 +196,8 @@ class HALFJOINT_PT_fatigue_settings(bpy.types.Panel):
             "comfort",
             "comfort_k",
             "v_max",
+            "com_task",
+            "com_priority",
         ):
             if hasattr(s, name):
                 layout.prop(s, name)
