@@ -28,16 +28,9 @@ SKIN_DARK = (0.30, 0.36, 0.48)
 # --------------------------------------------------------------------------- arm_lift
 
 
-def _arm_point(shoulder, lengths, s_deg, e_deg):
-    """Hand-tail position of the sagittal arm for shoulder/elbow flexion angles (degrees).
-
-    Flexion is a positive rotation about the bones' local X, which points to world -X.
-    """
-    axis = Vector((-1.0, 0.0, 0.0))
-    down = Vector((0.0, 0.0, -1.0))
-    r1 = Matrix.Rotation(math.radians(s_deg), 3, axis)
-    r2 = Matrix.Rotation(math.radians(s_deg + e_deg), 3, axis)
-    return Vector(shoulder) + lengths[0] * (r1 @ down) + (lengths[1] + lengths[2]) * (r2 @ down)
+ARM_HOLD = (40.0, 50.0)  # shoulder, elbow flexion (degrees) while holding
+# (frame, holding?): rest, lift, hold, lower, rest.
+ARM_KEYS = ((1, False), (24, False), (60, True), (204, True), (228, False), (360, False))
 
 
 def build_arm_lift():
@@ -62,15 +55,12 @@ def build_arm_lift():
     sl.set_dofs(pb["DEF-forearm.R"], free="X", limits={"X": (0, 150)})
     sl.set_dofs(pb["DEF-hand.R"], free="")
 
-    goal = sl.empty("Goal.hand.R", props, hand_tip, display="SPHERE", size=0.04)
-    sl.ik(pb["DEF-hand.R"], goal, chain_count=3, name="Reach")
-    # Rest (arm hanging), lift to a curl hold, hold, lower, rest: fatigue rises while
-    # holding and recovers afterwards.
-    hold = tuple(_arm_point(shoulder, lengths, 35.0, 75.0))
-    start = tuple(_arm_point(shoulder, lengths, 2.0, 2.0))  # off-singular hanging pose
-    sl.key_locations(goal, [(1, start), (24, start), (60, hold), (204, hold), (240, start)])
-    goal.keyframe_insert("location", frame=300)
-
+    # FK, as in the paper: the shoulder and elbow flexion angles are keyed (two dofs, no
+    # reach goal; a 3-d position goal would over-determine a 2-dof arm). Rest (arm hanging),
+    # lift to a curl hold, hold, lower, rest: fatigue rises while holding and recovers after.
+    for bone, hold_deg in (("DEF-upper_arm.R", ARM_HOLD[0]), ("DEF-forearm.R", ARM_HOLD[1])):
+        keys = [(f, (hold_deg if held else 0.0, 0.0, 0.0)) for f, held in ARM_KEYS]
+        sl.key_rotations(pb[bone], keys)
     skin = sl.material("Skin", SKIN)
     sl.body_shapes(
         arm,
@@ -99,8 +89,8 @@ def build_arm_lift():
     )
     floor.hide_select = True
     sl.camera_and_light(scene, props, (-2.6, -0.9, 1.15), (-0.18, -0.2, 1.1), lens=55)
-    sl.render_defaults(scene, frame_end=300)
-    sl.set_addon_settings(scene, arm, time_scale=15.0)
+    sl.render_defaults(scene, frame_end=ARM_KEYS[-1][0])
+    sl.set_addon_settings(scene, arm, time_scale=20.0)
     return scene
 
 
@@ -219,19 +209,20 @@ def _humanoid_dofs(arm):
         sl.set_dofs(pb, free="")  # fingers, toes, pelvis and clavicles are rigid here
     pbs = arm.pose.bones
     sl.set_dofs(pbs["DEF-spine"], free="")  # the root, held by the world
+    # Per vertebra group: a few degrees each add up along the spine (lumbar to thoracic).
     for name in ("DEF-spine.001", "DEF-spine.002", "DEF-spine.003"):
-        sl.set_dofs(pbs[name], "XYZ", {"X": (-20, 40), "Y": (-20, 20), "Z": (-15, 15)})
-    sl.set_dofs(pbs["DEF-spine.004"], "X", {"X": (-30, 40)})
-    sl.set_dofs(pbs["DEF-spine.006"], "X", {"X": (-40, 40)})
+        sl.set_dofs(pbs[name], "XYZ", {"X": (-6, 25), "Y": (-3, 3), "Z": (-2, 2)})
+    # The neck stays rigid: free, the whole-body solver would drop the head for the goals.
     for s, sign in (("L", 1.0), ("R", -1.0)):
         # Local Z points forward on both arms: +Z abducts the left arm, adducts the right.
-        abd = (-30, 170) if sign > 0 else (-170, 30)
-        sl.set_dofs(pbs["DEF-upper_arm." + s], "XYZ", {"X": (-60, 180), "Y": (-80, 80), "Z": abd})
-        sl.set_dofs(pbs["DEF-forearm." + s], "X", {"X": (0, 150)})
-        sl.set_dofs(pbs["DEF-hand." + s], "XZ", {"X": (-60, 60), "Z": (-25, 25)})
-        sl.set_dofs(pbs["DEF-thigh." + s], "XZ", {"X": (-20, 120), "Z": (-30, 30)})
-        sl.set_dofs(pbs["DEF-shin." + s], "X", {"X": (0, 150)})
-        sl.set_dofs(pbs["DEF-foot." + s], "X", {"X": (-45, 25)})
+        abd = (-10, 35) if sign > 0 else (-35, 10)
+        sl.set_dofs(pbs["DEF-upper_arm." + s], "XYZ", {"X": (-40, 150), "Y": (-25, 25), "Z": abd})
+        sl.set_dofs(pbs["DEF-forearm." + s], "X", {"X": (0, 145)})
+        sl.set_dofs(pbs["DEF-hand." + s], "XZ", {"X": (-45, 45), "Z": (-20, 20)})
+        # Standing: the legs keep nearly straight (a little hip and knee give); the feet are
+        # the supports, flat on the floor (ankles rigid).
+        sl.set_dofs(pbs["DEF-thigh." + s], "XZ", {"X": (-5, 15), "Z": (-4, 4)})
+        sl.set_dofs(pbs["DEF-shin." + s], "X", {"X": (0, 12)})
         pbs["DEF-foot." + s][sl.SUPPORT_PROP] = 1
 
 
@@ -305,6 +296,11 @@ def _hand_load(arm, props, side, kg):
 # --------------------------------------------------------------------------- box_lift
 
 
+# Box lift timing (frames at 24 fps): reach the box, grasp, lifted to the chest, end of hold.
+BOX_KEYS = {"reach": 20, "grasp": 26, "lifted": 56, "end": 240}
+BOX_TIME_SCALE = 12.0
+
+
 def build_box_lift():
     """Standing on both feet, lift a 10 kg box from a table and hold it at chest height."""
     scene = sl.reset_file()
@@ -335,34 +331,43 @@ def build_box_lift():
         )
         leg.hide_select = True
 
-    # Two reach goals, one per hand, animated: grip at the table, lift, hold at the chest.
+    # Two reach goals, one per hand, animated: from the hanging arms to the box's sides on
+    # the table (reach), grasp, lift to chest height, hold to the end.
     grips = {"L": 0.19, "R": -0.19}
     for s, gx in grips.items():
-        goal = sl.empty(f"Goal.hand.{s}", props, (gx, box_y, grip_z), size=0.04)
+        rest = tuple(arm.matrix_world @ arm.data.bones["DEF-hand." + s].tail_local)
+        grip = (gx, box_y, grip_z)
+        goal = sl.empty(f"Goal.hand.{s}", props, rest, size=0.04)
         sl.ik(pbs["DEF-hand." + s], goal, chain_count=3, name="Reach")
         lift = (gx, -0.30, 1.18)
-        sl.key_locations(
-            goal, [(1, (gx, box_y, grip_z)), (16, (gx, box_y, grip_z)), (52, lift), (192, lift)]
-        )
+        keys = [(1, rest), (BOX_KEYS["reach"], grip), (BOX_KEYS["grasp"], grip)]
+        keys += [(BOX_KEYS["lifted"], lift), (BOX_KEYS["end"], lift)]
+        sl.key_locations(goal, keys)
         # 5 kg at each palm: the 10 kg box shared by the two hands.
         _hand_load(arm, props, s, 5.0)
 
     cardboard = sl.material("Cardboard", (0.62, 0.45, 0.26))
     box = sl.mesh_object("Box", sl.box_mesh("Box", box_size), props, (0, box_y, grip_z), cardboard)
-    # The box follows the midpoint of the two palms (no parent: its mass is on the loads).
+    # Once grasped the box follows the midpoint of the two palms (no parent: its mass is on
+    # the loads); before that it stays on the table (constraint influences keyed 0 -> 1).
     for s, infl in (("L", 1.0), ("R", 0.5)):
         con = box.constraints.new("COPY_LOCATION")
         con.name = f"Hand.{s}"
         con.target = arm
         con.subtarget = "DEF-hand." + s
         con.head_tail = 1.0
-        con.influence = infl
+        for frame, value in ((BOX_KEYS["grasp"] - 4, 0.0), (BOX_KEYS["grasp"], infl)):
+            con.influence = value
+            box.keyframe_insert(f'constraints["{con.name}"].influence', frame=frame)
     box["halfjoint_note"] = "10 kg, carried by Load.L and Load.R"
 
     _floor(props)
-    sl.camera_and_light(scene, props, (2.4, -2.6, 1.55), (0.0, -0.15, 0.95), lens=35)
-    sl.render_defaults(scene, frame_end=192)
-    sl.set_addon_settings(scene, arm, time_scale=8.0)
+    sl.camera_and_light(scene, props, (2.3, -2.5, 1.6), (0.0, -0.15, 1.0), lens=42)
+    sl.render_defaults(scene, frame_end=BOX_KEYS["end"])
+    # Balance: the centre of mass over the feet, solved before the reach goals.
+    sl.set_addon_settings(
+        scene, arm, time_scale=BOX_TIME_SCALE, com_task=True, com_priority=0
+    )
     return scene
 
 
@@ -377,7 +382,9 @@ def build_overhead_hold():
     arm = _humanoid(scene, col, "Humanoid")
     pbs = arm.pose.bones
 
-    targets = {"L": (0.12, -0.22, 1.90), "R": (-0.14, -0.20, 1.92)}
+    # Hands up and forward at the ceiling board: upper arms well raised but not vertical, so
+    # the shoulder flexors carry the arms and the drill (a vertical arm would rest on bone).
+    targets = {"L": (0.16, -0.44, 1.80), "R": (-0.16, -0.46, 1.82)}
     for s, top in targets.items():
         rest = arm.matrix_world @ arm.data.bones["DEF-hand." + s].tail_local
         goal = sl.empty(f"Goal.hand.{s}", props, tuple(rest), size=0.04)
@@ -388,20 +395,20 @@ def build_overhead_hold():
     tail_r = arm.matrix_world @ arm.data.bones["DEF-hand.R"].tail_local
     drill = sl.mesh_object("Drill", sl.box_mesh("Drill", (0.07, 0.22, 0.10)), props, mat=steel)
     sl.parent_to_bone(drill, arm, "DEF-hand.R", Matrix.Translation(tail_r))
-    drill[sl.LOAD_PROP] = 1.8
+    drill[sl.LOAD_PROP] = 2.5  # a cordless hammer drill
     board = sl.mesh_object(
         "CeilingBoard",
         sl.box_mesh("CeilingBoard", (1.2, 1.0, 0.02)),
         props,
-        (0, -0.2, 2.12),
+        (0, -0.45, 1.99),
         sl.material("Plaster", (0.80, 0.80, 0.78)),
     )
     board.hide_select = True
 
     _floor(props)
-    sl.camera_and_light(scene, props, (2.5, -2.8, 1.7), (0.0, -0.1, 1.25), lens=32)
+    sl.camera_and_light(scene, props, (2.9, -3.3, 1.45), (0.0, -0.2, 1.05), lens=32)
     sl.render_defaults(scene, frame_end=240)
-    sl.set_addon_settings(scene, arm, time_scale=30.0)
+    sl.set_addon_settings(scene, arm, time_scale=60.0, com_task=True, com_priority=0)
     return scene
 
 

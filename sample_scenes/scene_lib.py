@@ -33,15 +33,19 @@ def reset_file():
     return scene
 
 
-def set_addon_settings(scene, armature, time_scale):
-    """scene.halfjoint.armature and .time_scale, with or without the add-on registered."""
+def set_addon_settings(scene, armature, time_scale, **extra):
+    """scene.halfjoint.armature, .time_scale and ``extra`` settings (e.g. com_task=True),
+    with or without the add-on registered."""
     scene[TIME_SCALE_PROP] = float(time_scale)
+    values = {"time_scale": float(time_scale), **extra}
     try:
         group = scene.halfjoint  # the add-on is registered: set it through RNA
-        group.time_scale = float(time_scale)
+        for key, value in values.items():
+            setattr(group, key, value)
         group.armature = armature
     except AttributeError:
-        scene["halfjoint"] = {"time_scale": float(time_scale), "armature": armature}
+        plain = {k: int(v) if isinstance(v, bool) else v for k, v in values.items()}
+        scene["halfjoint"] = {**plain, "armature": armature}
 
 
 def material(name, rgb, roughness=0.6):
@@ -252,6 +256,19 @@ def key_locations(obj, keys, interpolation="BEZIER"):
     ad = obj.animation_data
     if ad and ad.action:
         for fc in _fcurves(ad.action):
+            for kp in fc.keyframe_points:
+                kp.interpolation = interpolation
+
+
+def key_rotations(pbone, keys, interpolation="BEZIER"):
+    """keys: [(frame, (x, y, z) degrees)] on a pose bone's Euler rotation (FK animation)."""
+    for frame, deg in keys:
+        pbone.rotation_euler = tuple(math.radians(a) for a in deg)
+        pbone.keyframe_insert("rotation_euler", frame=frame)
+    obj = pbone.id_data
+    path = f'pose.bones["{pbone.name}"].rotation_euler'
+    for fc in _fcurves(obj.animation_data.action):
+        if fc.data_path == path:
             for kp in fc.keyframe_points:
                 kp.interpolation = interpolation
 

@@ -59,6 +59,7 @@ def _structure(scene):
     if props is not None:
         out["time_scale_rna"] = round(float(props.time_scale), 6)
         out["armature"] = props.armature.name if props.armature else None
+        out["balance"] = (bool(props.com_task), int(props.com_priority))
     out["camera"] = scene.camera.name if scene.camera else None
     out["lights"] = sorted(o.name for o in scene.objects if o.type == "LIGHT")
     for arm in (o for o in scene.objects if o.type == "ARMATURE"):
@@ -90,6 +91,11 @@ def _structure(scene):
                 )
             )
         out[("bones", arm.name)] = bones
+        act = arm.animation_data.action if arm.animation_data else None
+        out[("fk_keys", arm.name)] = sorted(
+            (fc.data_path, fc.array_index, [_r(k.co) for k in fc.keyframe_points])
+            for fc in render_arcs._action_fcurves(act)
+        )
     loads = []
     for ob in scene.objects:
         if "halfjoint_load_kg" in ob.keys():
@@ -165,7 +171,10 @@ def test_scene_script_rebuilds_committed_scene(name):
     committed = _structure(bpy.context.scene)
     assert built == committed
     arms = [k for k in committed if isinstance(k, tuple) and k[0] == "bones"]
-    assert len(arms) == 1 and committed["loads"] and committed["goals"]
+    assert len(arms) == 1 and committed["loads"]
+    # Reach goals drive the humanoids; arm_lift is keyed FK (two dofs, as in the paper).
+    fk = [k for k in committed if isinstance(k, tuple) and k[0] == "fk_keys"]
+    assert committed["goals"] or committed[fk[0]]
     assert committed["camera"] and committed["lights"]
 
 
@@ -193,7 +202,7 @@ def test_box_lift_is_a_standing_humanoid():
 
 
 def test_arcs_follow_the_add_on_bake():
-    """The real bake path (stand-in Simulation when the native one is not built)."""
+    """The real bake path (the compiled module; conftest fails the run without it)."""
     bpy.ops.wm.open_mainfile(filepath=os.path.join(SCENES_DIR, "arm_lift.blend"))
     scene = bpy.context.scene
     arm = scene.objects["ArmRig"]
@@ -324,16 +333,26 @@ def test_render_without_bake_says_how():
     assert "no baked fatigue" in res.stderr and "scripts/halfjoint bake" in res.stderr
 
 
-def test_render_without_bake_bakes_first(tmp_path):
-    import stand_in_simulation
+def _short_scene(tmp_path, name="arm_lift", frames=(1, 72)):
+    """A committed scene cut to a few frames: a fast bake for the CLI tests."""
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(SCENES_DIR, name + ".blend"))
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = frames
+    path = str(tmp_path / f"{name}_short.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    return path
 
+
+def test_render_without_bake_bakes_first(tmp_path):
+    # The real compiled module only (conftest fails the run without it): no skip here.
     import halfjoint
 
-    if halfjoint.Simulation is stand_in_simulation.StandInSimulation:
-        pytest.skip("the native Simulation binding is not built: the CLI cannot bake")
-    scene = os.path.join(SCENES_DIR, "arm_lift.blend")
+    assert hasattr(halfjoint, "Simulation"), (
+        f"{halfjoint.__file__} lacks Simulation: rebuild it with `bash scripts/build.sh`"
+    )
+    scene = _short_scene(tmp_path)
     out = tmp_path / "review"
-    res = _cli("render", scene, "--out", str(out), "--frame", "150", "--resolution", "160x120")
+    res = _cli("render", scene, "--out", str(out), "--frame", "70", "--resolution", "160x120")
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
     assert "baking" in res.stdout
     assert (out / "bake" / "fatigue.csv").is_file()
