@@ -64,10 +64,18 @@ class BakeJob:
         self._frame_before = self.scene.frame_current
         self._pose_before = _snapshot_pose(self.obj)
         self.evaluator = evaluation.RigEvaluator(
-            self.obj, self.scene, self.settings, self.frame_start
+            self.obj, self.scene, self.settings, self.frame_start, keep_states=False
         )
         self.rig = self.evaluator.rig
         evaluation._busy = True
+        # Blender's own IK would be solved on every frame_set for nothing: the goals are
+        # tasks now. Muted while computing, restored by cancel/finish.
+        self._ik_muted = []
+        for bone, con in rig_mapping.ik_constraints(self.obj, self.rig):
+            c = self.obj.pose.bones[bone].constraints[con]
+            if not c.mute:
+                c.mute = True
+                self._ik_muted.append(c)
 
     def step(self, n_frames: int = 1) -> bool:
         """Computes up to ``n_frames`` more frames; True when all are done."""
@@ -77,11 +85,14 @@ class BakeJob:
                 break
             f = self.frames[self.next_index]
             self.scene.frame_set(f)
-            self.outputs.append(ev.step(f, self.obj, self.scene))
+            self.outputs.append(ev.step(f, self.obj, self.scene, keep_state=False))
             self.next_index += 1
         return self.done
 
     def _restore_scene(self) -> None:
+        for c in getattr(self, "_ik_muted", ()):
+            c.mute = False
+        self._ik_muted = []
         self.scene.frame_set(self._frame_before)
         _restore_pose(self.obj, self._pose_before)
         evaluation._busy = False
@@ -164,16 +175,24 @@ class BakeJob:
         frames = np.array(self.frames, dtype=float)
         angles = np.array([o["angles"] for o in self.outputs])
         rig = self.rig
+        # The copy keeps the original's curves; the ones the bake writes are replaced (one
+        # pass over the curves, not one per written channel).
+        existing = {}
+        for fc in compat.fcurves_read(action):
+            existing.setdefault(fc.data_path, []).append(fc)
+
+        def replace(path):
+            for fc in existing.pop(path, ()):
+                compat.fcurves(action).remove(fc)
+
         if getattr(self.settings, "bake_pose", True):
             conv = pose_writer.PoseConverter(rig, pose_writer.base_values(self.obj, rig))
             values = conv.frames_values(angles)
-            fcs = compat.fcurves(action)
             for i, vals in values.items():
                 b = rig.bones[i]
                 attr, n = pose_writer.channel_of(b)
                 path = f'pose.bones["{bpy.utils.escape_identifier(b.name)}"].{attr}'
-                for fc in [fc for fc in fcs if fc.data_path == path]:
-                    fcs.remove(fc)
+                replace(path)
                 for k in range(n):
                     _keys(compat.new_fcurve(action, path, k, b.name), frames, vals[:, k])
         labels = rig.half_joint_labels()
@@ -188,9 +207,7 @@ class BakeJob:
                     rna_idprop_ui_create(pb, prop, default=0.0, description=f"halfjoint {key}")
                     created_props.append((bone, prop))
                 path = f'pose.bones["{bpy.utils.escape_identifier(bone)}"]["{prop}"]'
-                fcs = compat.fcurves(action)
-                for fc in [fc for fc in fcs if fc.data_path == path]:
-                    fcs.remove(fc)
+                replace(path)
                 _keys(compat.new_fcurve(action, path, 0, bone), frames, data[:, h])
         return action
 

@@ -61,6 +61,7 @@ class FrameResult:
         raise AttributeError(name)
 
 
+CHECKPOINT = 24  # live evaluation saves the simulation state every this many frames
 _results: dict = {}  # armature name -> FrameResult
 _evaluators: dict = {}  # armature name -> RigEvaluator
 _busy = False  # true while the add-on itself changes frames (bake, forward computation)
@@ -97,7 +98,7 @@ def invalidate_from(obj, frame: int) -> None:
 class RigEvaluator:
     """A rig's simulation with its per-frame state cache, starting at ``start`` (f = 0)."""
 
-    def __init__(self, obj, scene, settings, start: int):
+    def __init__(self, obj, scene, settings, start: int, keep_states: bool = True):
         self.obj_name = obj.name
         self.settings = settings
         com_priority = int(settings.com_priority) if getattr(settings, "com_task", False) else None
@@ -112,16 +113,23 @@ class RigEvaluator:
         self.dt_anim = 1.0 / fps
         self.dt_sim = float(settings.time_scale) * self.dt_anim
         self.drives_pose = bool(self.rig.tasks)
-        self.initial_state = self.sim.save_state()
-        self.cache: dict = {}  # frame -> (state, outputs)
+        # A bake (keep_states=False) never goes back: no saved states at all.
+        self.initial_state = self.sim.save_state() if keep_states else None
+        self.cache: dict = {}  # frame -> outputs
+        self.states: dict = {}  # frame -> saved simulation state (every CHECKPOINT frames)
+        self.sim_frame = self.start - 1  # the frame the simulation's state is at (None: unknown)
         self.native_time = 0.0
         self.converter = pose_writer.PoseConverter(self.rig, pose_writer.base_values(obj, self.rig))
         self._gravity = None
-        self.inputs = InputWatch(obj, scene, self.rig)
+        self.inputs = InputWatch(obj, scene, self.rig) if keep_states else None
 
     # -- one frame -------------------------------------------------------------------
-    def step(self, frame: int, obj, scene) -> dict:
-        """Steps the simulation over ``frame`` with the scene's inputs at that frame."""
+    def step(self, frame: int, obj, scene, keep_state: bool = True) -> dict:
+        """Steps the simulation over ``frame`` with the scene's inputs at that frame.
+
+        ``keep_state``: save a checkpoint every CHECKPOINT frames (live evaluation); a bake
+        computes straight through and keeps none (saving the fatigue history is costly).
+        """
         prev = self.cache.get(frame - 1)
         g = rig_mapping.gravity(obj)
         if g != self._gravity:
@@ -131,7 +139,7 @@ class RigEvaluator:
             self.sim.set_loads(loads=loads, gravity=g, supports=self.rig.supports)
             self._gravity = g
         if not self.drives_pose or prev is None:
-            prev_q = prev[1]["angles"] if prev is not None else None
+            prev_q = prev["angles"] if prev is not None else None
             self.sim.set_angles(rig_mapping.read_pose(obj, self.rig, prev_q))
         for tid, target in zip(
             self.task_ids, rig_mapping.read_targets(obj, scene, self.rig), strict=True
@@ -144,33 +152,46 @@ class RigEvaluator:
                 self.sim.set_task_enabled(tid, True)
                 self.sim.set_target(tid, target)
         t0 = time.perf_counter()
-        out = self.sim.step(self.dt_anim, self.dt_sim)
-        state = self.sim.save_state()
+        out = self.sim.step(self.dt_anim, self.dt_sim)  # fresh numpy arrays every call
+        if keep_state and (frame - self.start + 1) % CHECKPOINT == 0:
+            self.states[frame] = self.sim.save_state()
         self.native_time += time.perf_counter() - t0
-        out = {
-            k: (np.array(v, copy=True) if isinstance(v, np.ndarray) else v) for k, v in out.items()
-        }
+        self.sim_frame = frame
         out["time_s"] = (frame - self.start + 1) * self.dt_sim
-        self.cache[frame] = (state, out)
+        self.cache[frame] = out
         return out
 
     def drop_from(self, frame: int) -> None:
-        for f in [f for f in self.cache if f >= frame]:
-            del self.cache[f]
+        for d in (self.cache, self.states):
+            for f in [f for f in d if f >= frame]:
+                del d[f]
+        if self.sim_frame is not None and self.sim_frame >= frame:
+            self.sim_frame = None
 
     def resume_point(self, frame: int) -> int:
-        """The first frame to compute for ``frame``; restores the state before it."""
-        done = [f for f in self.cache if self.start <= f < frame]
-        # Only a contiguous run from start is valid history.
+        """The first frame to compute for ``frame``; restores the state before it.
+
+        Only a contiguous run of cached frames from ``start`` is valid history. When the
+        simulation is not already at its end (playback steps one frame at a time), the last
+        checkpoint inside it is restored and the frames after it are computed again.
+        """
         k = self.start - 1
         while k + 1 in self.cache and k + 1 < frame:
             k += 1
-        if k >= self.start and done:
-            self.sim.restore_state(self.cache[k][0])
+        if self.sim_frame == k:
+            return k + 1
+        checkpoints = [f for f in self.states if f <= k]
+        if checkpoints:
+            c = max(checkpoints)
+            self.sim.restore_state(self.states[c])
         else:
+            if self.initial_state is None:
+                raise RuntimeError("this evaluator keeps no states: it cannot go back")
+            c = self.start - 1
             self.sim.restore_state(self.initial_state)
-            self._gravity = None
-        return k + 1
+        self._gravity = None
+        self.sim_frame = c
+        return c + 1
 
     def compute(self, frame: int, obj, scene) -> dict | None:
         """Outputs of ``frame``, computing forward from the last cached frame before it."""
@@ -178,7 +199,7 @@ class RigEvaluator:
         if frame < self.start:
             return None
         if frame in self.cache:
-            return self.cache[frame][1]
+            return self.cache[frame]
         first = self.resume_point(frame)
         out = None
         was_busy = _busy
@@ -345,6 +366,8 @@ def on_inputs_changed(scene, updated_ids) -> list:
     done = []
     for name, ev in list(_evaluators.items()):
         if scene.objects.get(name) is None:
+            continue
+        if ev.inputs is None:
             continue
         first = ev.inputs.changed_from(scene, updated_ids, scene.frame_current)
         if first is None:

@@ -54,10 +54,20 @@ class PoseConverter:
     def frames_values(self, angles: np.ndarray) -> dict:
         """{bone index: (n_frames, n_channels) array} for bones with dofs."""
         out = {}
+        angles = np.asarray(angles, dtype=float).reshape(len(angles), -1)
         for i, b in enumerate(self.rig.bones):
             if not b.axis_labels:
                 continue
-            out[i] = np.array([self.bone_values(i, q) for q in angles], dtype=float)
+            if b.rotation_mode in CHANNEL:  # quaternion sign continuity: frame by frame
+                out[i] = np.array([self.bone_values(i, q) for q in angles], dtype=float)
+                continue
+            lo, _ = self.slices[i]
+            xyz = np.tile(
+                np.asarray(self.base[i] or (0.0, 0.0, 0.0), dtype=float), (len(angles), 1)
+            )
+            for k, a in enumerate(b.axis_labels):
+                xyz[:, euler.AXIS_INDEX[a]] = angles[:, lo + k]
+            out[i] = xyz
         return out
 
 
