@@ -3,6 +3,7 @@
 import os
 
 import bpy
+import numpy as np
 import rigs
 from halfjoint_fatigue import bake, evaluation, rig_mapping
 
@@ -111,3 +112,34 @@ def test_export_report_operator(tmp_path):
     assert bpy.ops.halfjoint.export_report(directory=out) == {"FINISHED"}
     for name in ("fatigue.csv", "summary.json", "fatigue.png"):
         assert os.path.getsize(os.path.join(out, name)) > 0
+
+
+def test_live_checkpoints_match_a_straight_bake():
+    obj = rigs.loaded_arm()
+    scene = bpy.context.scene
+    job = bake.BakeJob(scene, obj, 1, 70)
+    job.run(report=None)
+    straight = np.array([o["fatigue"] for o in job.outputs])
+    bake.switch_action(obj, use_baked=False)
+    evaluation.invalidate_all()
+    scene.halfjoint.live = True
+    scene.frame_set(60)
+    scene.frame_set(10)  # cached: the simulation stays at 60
+    evaluation.invalidate_from(obj, 40)  # back to the checkpoint at 24, then forward
+    scene.frame_set(55)
+    assert np.array_equal(evaluation.last_result(obj).fatigue, straight[54])
+    scene.frame_set(70)
+    assert np.array_equal(evaluation.last_result(obj).fatigue, straight[69])
+
+
+def test_depsgraph_update_fires_the_invalidation():
+    obj = rigs.loaded_arm()
+    ev = _live(obj, 60)
+    action = obj.animation_data.action
+    fc = next(fc for fc in action.fcurves if fc.data_path.endswith("rotation_euler"))
+    k = next(k for k in fc.keyframe_points if int(k.co[0]) == 54)
+    k.co[1] += 0.1
+    fc.update()
+    action.update_tag()
+    bpy.context.view_layer.update()  # Blender runs depsgraph_update_post here
+    assert max(ev.cache) == 47
