@@ -362,7 +362,7 @@ def build_box_lift():
     box["halfjoint_note"] = "10 kg, carried by Load.L and Load.R"
 
     _floor(props)
-    sl.camera_and_light(scene, props, (2.3, -2.5, 1.6), (0.0, -0.15, 1.0), lens=42)
+    sl.camera_and_light(scene, props, (2.4, -2.6, 1.5), (0.0, -0.15, 1.02), lens=36)
     sl.render_defaults(scene, frame_end=BOX_KEYS["end"])
     # Balance: the centre of mass over the feet, solved before the reach goals.
     sl.set_addon_settings(

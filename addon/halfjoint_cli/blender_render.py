@@ -265,7 +265,12 @@ def main():
 
     if job["arcs"]:
         objs = render_arcs.make_arcs(
-            scene, arm, guide=job.get("guide", False), min_peak=job.get("arc_min_peak", 0.01)
+            scene,
+            arm,
+            radius_scale=job.get("arc_radius_scale", 1.0),
+            thickness=job.get("arc_thickness", 0.012),
+            guide=job.get("guide", False),
+            min_peak=job.get("arc_min_peak", 0.01),
         )
         log(f"{len(objs)} arc objects in '{render_arcs.COLLECTION}'")
     setup_render(scene, job)

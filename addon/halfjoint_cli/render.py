@@ -35,6 +35,10 @@ def add_parser(sub):
     p.add_argument("--guide", action="store_true", help="faint full-circle guide per dof")
     p.add_argument("--arc-min-peak", type=float, default=0.01, metavar="F",
                    help="no arcs for dofs whose fatigue never exceeds F (default 0.01)")  # fmt: skip
+    p.add_argument("--arc-thickness", type=float, default=0.02, metavar="M",
+                   help="arc tube radius in metres (default 0.02: visible at 640x360)")  # fmt: skip
+    p.add_argument("--arc-radius-scale", type=float, default=1.25, metavar="S",
+                   help="arc radius relative to the add-on's default (default 1.25)")  # fmt: skip
     p.add_argument("--no-caption", action="store_true", help="no burnt-in caption")
     p.add_argument("--no-mp4", action="store_true", help="PNG frames only")
     p.add_argument("--no-bake", action="store_true",
@@ -85,6 +89,8 @@ def run(args) -> int:
         "arcs": not args.no_arcs,
         "guide": bool(args.guide),
         "arc_min_peak": args.arc_min_peak,
+        "arc_thickness": args.arc_thickness,
+        "arc_radius_scale": args.arc_radius_scale,
         "caption": not args.no_caption,
         "mp4": not args.no_mp4,
         "bake": not args.no_bake,
