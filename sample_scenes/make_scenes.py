@@ -365,9 +365,7 @@ def build_box_lift():
     sl.camera_and_light(scene, props, (2.4, -2.6, 1.5), (0.0, -0.15, 1.02), lens=36)
     sl.render_defaults(scene, frame_end=BOX_KEYS["end"])
     # Balance: the centre of mass over the feet, solved before the reach goals.
-    sl.set_addon_settings(
-        scene, arm, time_scale=BOX_TIME_SCALE, com_task=True, com_priority=0
-    )
+    sl.set_addon_settings(scene, arm, time_scale=BOX_TIME_SCALE, com_task=True, com_priority=0)
     return scene
 
 

@@ -36,7 +36,7 @@ def add_parser(sub):
     p.add_argument("--arc-min-peak", type=float, default=0.01, metavar="F",
                    help="no arcs for dofs whose fatigue never exceeds F (default 0.01)")  # fmt: skip
     p.add_argument("--arc-thickness", type=float, default=0.02, metavar="M",
-                   help="arc tube radius in metres (default 0.02: visible at 640x360)")  # fmt: skip
+                   help="arc tube radius in metres (default 0.02)")  # fmt: skip
     p.add_argument("--arc-radius-scale", type=float, default=1.25, metavar="S",
                    help="arc radius relative to the add-on's default (default 1.25)")  # fmt: skip
     p.add_argument("--no-caption", action="store_true", help="no burnt-in caption")
