@@ -16,6 +16,18 @@ Vec3 orientation_error(const Mat3& target, const Mat3& current) {
   return aa.angle() * aa.axis();
 }
 
+// Zeroes the Jacobian columns of the dofs above a task's chain (Task::chain_length).
+void restrict_to_chain(const Skeleton& model, const Task& task,
+                       Eigen::Ref<Eigen::MatrixXd> jacobian) {
+  if (task.chain_length <= 0) return;
+  int b = task.bone;
+  for (int k = 0; k < task.chain_length && b >= 0; ++k) b = model.bone(b).parent;
+  for (; b >= 0; b = model.bone(b).parent) {
+    const Bone& above = model.bone(b);
+    jacobian.middleCols(above.first_dof, above.dof_count).setZero();
+  }
+}
+
 }  // namespace
 
 Eigen::Vector2d support_centre(const std::vector<Support>& supports) {
@@ -43,6 +55,10 @@ void validate_task(const Skeleton& model, const Task& task, const std::string& w
   if (task.kind != TaskKind::CenterOfMass) model.check_bone_index(task.bone, who);
   if (!(std::isfinite(task.weight) && task.weight > 0.0)) {
     throw Error(who + ": weight must be finite and > 0, got " + std::to_string(task.weight));
+  }
+  if (task.chain_length < 0) {
+    throw Error(who + ": chain_length must be >= 0 (0 = whole chain), got " +
+                std::to_string(task.chain_length));
   }
   if (!(std::isfinite(task.tolerance) && task.tolerance > 0.0)) {
     throw Error(who + ": tolerance must be finite and > 0, got " + std::to_string(task.tolerance));
@@ -80,11 +96,13 @@ void evaluate_task(const Skeleton& model, const Workspace& ws, const Task& task,
         error[r] = task.target_position[k] - p[k];
         jacobian.row(r++) = scratch.row(k);
       }
+      restrict_to_chain(model, task, jacobian);
       break;
     }
     case TaskKind::Orientation:
       error = orientation_error(task.target_rotation, ws.rotation[task.bone]);
       orientation_jacobian(model, ws, task.bone, jacobian);
+      restrict_to_chain(model, task, jacobian);
       break;
     case TaskKind::CenterOfMass: {
       const Eigen::Vector2d target =

@@ -34,6 +34,11 @@ struct Task {
   double weight = 1.0;      // > 0; rows and error scaled by sqrt(weight) within the level
   double tolerance = 1e-3;  // > 0; converged when |e| <= tolerance (m or rad)
   bool enabled = true;
+  // Position, Orientation: how many bones, from `bone` up towards the root and `bone`
+  // itself included, the task may move (Blender's IK chain_count); 0 = the whole chain.
+  // The dofs above the chain get zero Jacobian columns: this task never asks them to
+  // move, while higher levels, lower levels and comfort still may.
+  int chain_length = 0;
 
   int rows() const;  // number of error rows: enabled axes, 3 or 2
 };
