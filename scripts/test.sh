@@ -103,7 +103,12 @@ ctest_in() {
 # --------------------------------------------------------------------------- stages
 st_setup() { bash scripts/setup.sh; }
 
-st_build() { bash scripts/build.sh "$BUILD_DIR"; }
+# Explicit options: the cache may hold others from scripts/main.sh (which builds the same
+# directory without tests), and the suite needs everything.
+st_build() {
+  bash scripts/build.sh "$BUILD_DIR" -DHALFJOINT_BUILD_TESTS=ON -DHALFJOINT_BUILD_BENCHMARKS=ON \
+    -DHALFJOINT_BUILD_PYTHON=ON -DHALFJOINT_SANITIZE=OFF
+}
 
 st_native() { ctest_in "$BUILD_DIR"; }
 
