@@ -112,3 +112,31 @@ def test_no_armature_exits_nonzero(tmp_path):
 def test_render_slot_and_help():
     r = _cli("--help")
     assert r.returncode == 0 and "bake" in r.stdout
+
+
+def test_addon_registers_without_the_module_and_says_why(tmp_path):
+    script = os.path.join(tmp_path, "enable.py")
+    with open(script, "w") as fh:
+        fh.write(
+            "import sys, addon_utils\n"
+            f"sys.path.insert(0, {os.path.join(ROOT, 'addon')!r})\n"
+            "def r(e):\n    raise e\n"
+            "addon_utils.enable('halfjoint_fatigue', default_set=True, handle_error=r)\n"
+            "import bpy\n"
+            "from halfjoint_fatigue import native\n"
+            "assert native.load() is None and hasattr(bpy.types, 'HALFJOINT_PT_fatigue')\n"
+            "print('REGISTERED WITHOUT MODULE')\n"
+        )
+    env = dict(os.environ, HALFJOINT_BUILD=os.path.join(tmp_path, "no-build"))
+    env.pop("PYTHONPATH", None)
+    r = subprocess.run(
+        [bpy.app.binary_path, "--background", "--factory-startup", "--python-exit-code", "1"]
+        + ["--python", script],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "REGISTERED WITHOUT MODULE" in r.stdout
+    assert "not importable" in r.stdout and "scripts/build.sh" in r.stdout
