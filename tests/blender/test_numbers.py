@@ -89,3 +89,26 @@ def test_sample_arm_strength_actions():
     h = rig.half_joint_labels().index((ua, "X", "+"))
     assert sm.assignment(h)["bones"] == (ua, fa)
     assert not sm.assumed[h]
+
+
+def _anderson(c1, c2, c3, theta, mass=75.0, height=1.75, floor=0.1):
+    return c1 * mass * 9.81 * height * max(math.cos(math.radians(c2 * (theta - c3))), floor)
+
+
+def test_hip_reads_zero_at_rest_and_plus_x_as_flexion():
+    obj = rigs.rigify_like()
+    for pb in obj.pose.bones:
+        pb.rotation_mode = "XYZ"
+    bpy.context.scene.halfjoint.armature = obj
+    rig, sk, sm = _strength_model(obj)
+    lab = rig.half_joint_labels()
+    hp, hm = lab.index(("thigh.L", "X", "+")), lab.index(("thigh.L", "X", "-"))
+    assert sm.actions[hp] == "hip_flexion" and sm.actions[hm] == "hip_extension"
+    d = rig.dof_labels.index(("thigh.L", "X"))
+    for theta in (0.0, 30.0, -10.0):
+        q = np.zeros(sk.n_dofs)
+        q[d] = math.radians(theta)
+        sk.set_angles(q)
+        st0 = sm.evaluate(sk)["st0"]
+        assert st0[hp] == pytest.approx(_anderson(0.113, 0.738, -12.2613, theta), rel=1e-6)
+        assert st0[hm] == pytest.approx(_anderson(0.161, 0.958, 53.3997, theta), rel=1e-6)
