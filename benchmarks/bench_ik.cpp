@@ -99,7 +99,8 @@ Skeleton make_arm() {
   return sk;
 }
 
-void BM_ArmFrame(benchmark::State& state) {
+// The paper's arm (comfort off), settled for 2 s with a tired shoulder flexor.
+Simulation arm_simulation() {
   SimulationOptions o;
   o.comfort = false;
   Simulation sim(make_arm(), std::nullopt, o);
@@ -116,6 +117,11 @@ void BM_ArmFrame(benchmark::State& state) {
   Eigen::Vector4d f(0.7, 0.0, 0.2, 0.0);
   sim.set_fatigue(f);
   for (int i = 0; i < 48; ++i) sim.step(1.0 / 24, 1.0);
+  return sim;
+}
+
+void BM_ArmFrame(benchmark::State& state) {
+  Simulation sim = arm_simulation();
   const SimulationState start = sim.save_state();
   int k = 0;
   for (auto _ : state) {
@@ -128,9 +134,7 @@ BENCHMARK(BM_ArmFrame)->Unit(benchmark::kMicrosecond);
 
 // Random branched skeleton with ~n dofs (1-3 per bone), `tasks` position tasks spread
 // over 2 levels, comfort and guards on; one frame of 1 IK iteration.
-void BM_ScalingOneIteration(benchmark::State& state) {
-  const int n_target = static_cast<int>(state.range(0));
-  const int n_tasks = static_cast<int>(state.range(1));
+Simulation scaling_simulation(int n_target, int n_tasks) {
   Rng rng(42);
   RandomSkeletonOptions opt;
   opt.bones = n_target / 2;
@@ -147,13 +151,19 @@ void BM_ScalingOneIteration(benchmark::State& state) {
   for (int h = 0; h < f.size(); h += 5) f[h] = 0.8;
   sim.set_fatigue(f);
   for (int i = 0; i < 5; ++i) sim.step(1.0 / 24, 1.0 / 24);
+  return sim;
+}
+
+void BM_ScalingOneIteration(benchmark::State& state) {
+  const int n_tasks = static_cast<int>(state.range(1));
+  Simulation sim = scaling_simulation(static_cast<int>(state.range(0)), n_tasks);
   const SimulationState start = sim.save_state();
   int k = 0;
   for (auto _ : state) {
     if (++k % 200 == 0) sim.restore_state(start);
     benchmark::DoNotOptimize(sim.step(1.0 / 24, 1.0 / 24).angles.data());
   }
-  state.counters["dofs"] = sk.dof_count();
+  state.counters["dofs"] = sim.dof_count();
   state.counters["tasks"] = n_tasks;
 }
 BENCHMARK(BM_ScalingOneIteration)

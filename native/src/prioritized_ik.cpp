@@ -12,6 +12,11 @@ namespace {
 constexpr unsigned kSvdOptions = Eigen::ComputeThinU | Eigen::ComputeThinV;
 // A step beyond a bound by less than this is not a violation (round-off of the solve).
 constexpr double kBoundSlack = 1e-12;
+// Eigenvalues of the level's Gram matrix below this x the largest are too inaccurate
+// for the rank decision (singular value ratio 1e-6; default rank tolerance 1e-8) ...
+constexpr double kGramSmall = 1e-12;
+// ... and the eigenvalues above those must be >= this x the largest (a clear gap).
+constexpr double kGramGap = 1e-8;
 
 void size_level_storage(Eigen::MatrixXd& J, Eigen::VectorXd& e, int rows, int n) {
   if (J.rows() != rows || J.cols() != n) J.resize(rows, n);
@@ -54,21 +59,24 @@ Eigen::Ref<Eigen::VectorXd> PrioritizedIk::error(int level) { return levels_.at(
 void PrioritizedIk::add_guard_candidate(const Eigen::Ref<const Eigen::RowVectorXd>& g, double b,
                                         double activation) {
   if (g.size() != n_) throw Error("PrioritizedIk: guard row has the wrong length");
-  if (guard_count_ >= guard_rows_.rows()) {
+  if (guard_count_ >= guard_rows_.cols() || guard_rows_.rows() != n_) {
     // Grows geometrically; the steady state reuses the capacity.
     const int capacity = std::max(2 * guard_count_, std::max(4, 2 * n_));
-    Eigen::MatrixXd rows(capacity, n_);
-    Eigen::VectorXd rhs(capacity), act(capacity);
-    rows.topRows(guard_count_) = guard_rows_.topRows(guard_count_);
+    Eigen::MatrixXd rows(n_, capacity);
+    Eigen::VectorXd rhs(capacity), act(capacity), norm(capacity);
+    rows.leftCols(guard_count_) = guard_rows_.leftCols(guard_count_);
     rhs.head(guard_count_) = guard_rhs_.head(guard_count_);
     act.head(guard_count_) = guard_activation_.head(guard_count_);
+    norm.head(guard_count_) = guard_norm_.head(guard_count_);
     guard_rows_.swap(rows);
     guard_rhs_.swap(rhs);
     guard_activation_.swap(act);
+    guard_norm_.swap(norm);
   }
-  guard_rows_.row(guard_count_) = g;
+  guard_rows_.col(guard_count_) = g.transpose();
   guard_rhs_[guard_count_] = b;
   guard_activation_[guard_count_] = activation;
+  guard_norm_[guard_count_] = g.norm();
   ++guard_count_;
 }
 
@@ -80,7 +88,37 @@ void PrioritizedIk::set_comfort(const Eigen::Ref<const Eigen::VectorXd>& gradien
   comfort_ = true;
   comfort_gradient_ = gradient;
   comfort_jacobian_ = residual_jacobian;
+  comfort_matrix_ = nullptr;
   if (Rs_.size() != residual_jacobian.rows()) Rs_.resize(residual_jacobian.rows());
+}
+
+void PrioritizedIk::set_comfort(const Eigen::Ref<const Eigen::VectorXd>& gradient,
+                                const Eigen::Ref<const Eigen::VectorXd>& row_weights,
+                                const Eigen::MatrixXd& matrix) {
+  if (gradient.size() != n_ || matrix.cols() != n_ || row_weights.size() != matrix.rows()) {
+    throw Error("PrioritizedIk: comfort gradient has the wrong length");
+  }
+  comfort_ = true;
+  comfort_gradient_ = gradient;
+  comfort_weights_ = row_weights;
+  comfort_matrix_ = &matrix;
+  if (Rs_.size() != matrix.rows()) Rs_.resize(matrix.rows());
+}
+
+bool PrioritizedIk::append_basis(Eigen::Ref<Eigen::VectorXd> b) {
+  for (int d = 0; d < n_; ++d) {
+    if (clamped_[d]) b[d] = 0.0;
+  }
+  // One Gram-Schmidt pass keeps B orthonormal against round-off.
+  if (basis_count_ > 0) {
+    t_.head(basis_count_).noalias() = basis_.leftCols(basis_count_).transpose() * b;
+    b.noalias() -= basis_.leftCols(basis_count_) * t_.head(basis_count_);
+  }
+  const double norm = b.norm();
+  if (!(norm > 0.5)) return false;
+  basis_.col(basis_count_) = b / norm;
+  ++basis_count_;
+  return true;
 }
 
 void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& options,
@@ -103,6 +141,83 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
   level.r = level.e;
   level.r.noalias() -= level.J * dq;
 
+  // (J P)(J P)^T = V S^2 V^T, eigenvalues ascending.
+  if (level.G.rows() != m) level.G.resize(m, m);
+  level.G.noalias() = level.At.transpose() * level.At;
+  if (!options.reference_svd && level.G.diagonal().maxCoeff() == 0.0) {
+    if (rank) *rank = 0;  // J P = 0 (e.g. every dof it moves is clamped): no step, no rank
+    return;
+  }
+  level.eig.compute(level.G, Eigen::ComputeEigenvectors);
+  const auto& ev = level.eig.eigenvalues();
+  const double lmax = level.eig.info() == Eigen::Success ? ev[m - 1] : 0.0;
+  const double tol2 = options.rank_tolerance * options.rank_tolerance;
+  // The eigenvalues carry an absolute error ~ m eps lmax. The p smallest (below
+  // kGramSmall lmax) are resolved by an SVD of (J P)^T V_small (n x p), which is as
+  // accurate as the SVD of the whole level; that needs a clear gap above them.
+  bool gram = !options.reference_svd && std::isfinite(lmax) && lmax > 1e-280;
+  int p = 0;
+  if (gram) {
+    while (p < m && ev[p] < kGramSmall * lmax) ++p;
+    if (p > 0 && ev[p] < kGramGap * lmax) gram = false;
+    for (int i = p; i < m && gram; ++i) {
+      if (std::abs(ev[i] - tol2 * lmax) <= 2e-3 * tol2 * lmax) gram = false;
+    }
+  }
+  if (!gram) {
+    solve_level_svd(level, options, dq, rank);
+    return;
+  }
+  const auto& V = level.eig.eigenvectors();
+  if (level.tmp.size() != m) level.tmp.resize(m);
+  level.tmp.noalias() = V.transpose() * level.r;
+  const double lambda2 = options.damping * options.damping;
+  const double smax = std::sqrt(lmax);
+  const double threshold = options.rank_tolerance * smax;
+  if (level.U.rows() != n_ || level.U.cols() != m) level.U.resize(n_, m);
+  level.U.noalias() = level.At * V;  // column i: s_i u_i
+  // Step along u_i with the damped coefficient s / (s^2 + lambda^2):
+  // (J P)^T v_i (v_i . r) / (s_i^2 + lambda^2).
+  for (int i = p; i < m; ++i) level.tmp[i] *= 1.0 / (ev[i] + lambda2);
+  dq.noalias() += level.U.rightCols(m - p) * level.tmp.tail(m - p);
+  int r = 0;
+  // Exact rank-thresholded inverse for the projector: the directions join B, largest
+  // singular value first (the SVD's order).
+  for (int i = m - 1; i >= p && basis_count_ < n_; --i) {
+    const double s = std::sqrt(ev[i]);
+    if (!(s > threshold)) continue;
+    auto u = level.U.col(i);
+    u /= s;
+    if (append_basis(u)) ++r;
+  }
+  if (p > 0) {
+    // The small singular values: (J P)^T V_small = Us S W^T.
+    level.svd.compute(level.U.leftCols(p), kSvdOptions);
+    const auto& sigma = level.svd.singularValues();
+    const auto& Us = level.svd.matrixU();
+    const auto& W = level.svd.matrixV();
+    const int pp = static_cast<int>(sigma.size());
+    if (level.y.size() != pp) level.y.resize(pp);
+    level.y.noalias() = W.transpose() * level.tmp.head(p);
+    for (int i = 0; i < pp; ++i) {
+      const double s = sigma[i];
+      const bool keep = s > threshold && s > 1e-300;
+      level.y[i] *= (keep || lambda2 > 0.0) && s > 0.0 ? s / (s * s + lambda2) : 0.0;
+    }
+    dq.noalias() += Us * level.y;
+    for (int i = 0; i < pp && basis_count_ < n_; ++i) {
+      const double s = sigma[i];
+      if (!(s > threshold && s > 1e-300)) continue;
+      auto b = basis_.col(basis_count_);
+      b = Us.col(i);
+      if (append_basis(b)) ++r;
+    }
+  }
+  if (rank) *rank = r;
+}
+
+void PrioritizedIk::solve_level_svd(Level& level, const PrioritizedIkOptions& options,
+                                    Eigen::Ref<Eigen::VectorXd> dq, int* rank) {
   level.svd.compute(level.At, kSvdOptions);
   const auto& sigma = level.svd.singularValues();
   const auto& U = level.svd.matrixU();  // n x m': right singular vectors of J P
@@ -123,20 +238,7 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
     if (keep && basis_count_ < n_) {
       auto b = basis_.col(basis_count_);
       b = U.col(i);
-      for (int d = 0; d < n_; ++d) {
-        if (clamped_[d]) b[d] = 0.0;
-      }
-      // One Gram-Schmidt pass keeps B orthonormal against round-off.
-      if (basis_count_ > 0) {
-        t_.head(basis_count_).noalias() = basis_.leftCols(basis_count_).transpose() * b;
-        b.noalias() -= basis_.leftCols(basis_count_) * t_.head(basis_count_);
-      }
-      const double norm = b.norm();
-      if (norm > 0.5) {
-        b /= norm;
-        ++basis_count_;
-        ++r;
-      }
+      if (append_basis(b)) ++r;
     }
   }
   dq.noalias() += U * level.tmp;
@@ -160,7 +262,7 @@ void PrioritizedIk::solve_levels(const PrioritizedIkOptions& options,
     int row = 0;
     for (int c = 0; c < guard_count_; ++c) {
       if (!guard_active_[c]) continue;
-      guard_level_.J.row(row) = guard_rows_.row(c);
+      guard_level_.J.row(row) = guard_rows_.col(c).transpose();
       guard_level_.e[row] = guard_rhs_[c];
       ++row;
     }
@@ -185,7 +287,12 @@ void PrioritizedIk::solve_levels(const PrioritizedIkOptions& options,
     }
     s_ = -s_;
     const double s2 = s_.squaredNorm();
-    Rs_.noalias() = comfort_jacobian_ * s_;
+    if (comfort_matrix_) {
+      Rs_.noalias() = *comfort_matrix_ * s_;
+      Rs_.array() *= comfort_weights_.array();
+    } else {
+      Rs_.noalias() = comfort_jacobian_ * s_;
+    }
     const double curvature = 2.0 * Rs_.squaredNorm();
     if (s2 > 0.0 && curvature > 0.0) {
       double alpha = options.comfort_gain * s2 / curvature;
@@ -231,8 +338,8 @@ void PrioritizedIk::solve(const Eigen::Ref<const Eigen::VectorXd>& lower,
       // its activation level).
       for (int c = 0; c < guard_count_; ++c) {
         if (guard_active_[c]) continue;
-        const double rise = guard_rows_.row(c).dot(dq) - guard_activation_[c];
-        if (rise > 1e-12 * (1.0 + guard_rows_.row(c).norm())) {
+        const double rise = guard_rows_.col(c).dot(dq) - guard_activation_[c];
+        if (rise > 1e-12 * (1.0 + guard_norm_[c])) {
           guard_active_[c] = 1;
           changed = true;
         }

@@ -75,7 +75,6 @@ Simulation::Simulation(const Skeleton& model, std::optional<StrengthModel> stren
   ik_.resize(n);
   gradient_scratch_.resize(model_);
   dtau_.setZero(n, n);
-  residual_.setZero(n, n);
   tau_m_.setZero(n);
   tau_h_.setZero(nh);
   tau_h_start_.setZero(nh);
@@ -438,10 +437,9 @@ double Simulation::ik_iteration(const Eigen::VectorXd& lower, const Eigen::Vecto
       weights_[d] = std::sqrt(c) / st_[h];
     }
     if (options_.comfort) {
-      // grad C = dtau^T c (into dq_ as scratch), R = diag(weights) dtau.
+      // grad C = dtau^T c (into dq_ as scratch), R = diag(weights) dtau (not formed).
       dq_.noalias() = dtau_.transpose() * comfort_gradient_;
-      residual_ = weights_.asDiagonal() * dtau_;
-      ik_.set_comfort(dq_, residual_);
+      ik_.set_comfort(dq_, weights_, dtau_);
     }
   }
   ik_.solve(lower, upper, options_.ik, dq_, &report_);

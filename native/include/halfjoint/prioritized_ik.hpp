@@ -9,8 +9,13 @@
 // the damped inverse for the step, the exact rank-thresholded inverse for the projector.
 // P is never formed: P = D - B B^T with D the diagonal of free (unclamped) dofs and B an
 // orthonormal basis of the row spaces of the levels solved so far, grown by the right
-// singular vectors of J_i P_{i-1} above the rank threshold. One SVD of the m x n level
-// matrix (m rows, usually <= 12) gives both inverses; nothing n x n is factorized.
+// singular vectors of J_i P_{i-1} above the rank threshold. Both inverses come from one
+// eigen-decomposition of the small m x m Gram matrix (J P)(J P)^T = V S^2 V^T (m rows,
+// usually <= 15): the right singular vectors are (J P)^T V S^-1. When the level is so
+// ill-conditioned that the squared singular values lose the accuracy the rank decision
+// needs (smallest / largest eigenvalue < 1e-12, or a singular value within 0.1 % of the
+// rank threshold), the level falls back to a JacobiSVD of the m x n matrix, so rank
+// decisions are those of the SVD. Nothing n x n is factorized or copied.
 //
 // Inequalities (MODEL.md 5.1, 5.2), the clamping loop: solve; every free dof whose step
 // leaves [lower, upper] is fixed at the bound (its column removed from every level, the
@@ -19,6 +24,7 @@
 // raise (g . dq > 0) becomes an active row of the guard level, which sits above all user
 // levels; re-solve until nothing new is violated. Sets only grow, so it terminates.
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <vector>
 
@@ -32,6 +38,9 @@ struct PrioritizedIkOptions {
   // alpha* = |s|^2 / (2 |R s|^2), times this gain in (0, 1] ...
   double comfort_gain = 0.5;
   double comfort_max_step = 0.05;  // ... and capped at this many radians per dof.
+  // Solve every level by a JacobiSVD of the m x n level matrix (the reference the Gram
+  // path is tested against; slower).
+  bool reference_svd = false;
 };
 
 struct PrioritizedIkReport {
@@ -68,6 +77,11 @@ class PrioritizedIk {
   // Comfort term: grad C (n) and R (rows x n) of the Gauss-Newton model, see options.
   void set_comfort(const Eigen::Ref<const Eigen::VectorXd>& gradient,
                    const Eigen::Ref<const Eigen::MatrixXd>& residual_jacobian);
+  // The same with R = diag(row_weights) M, without copying M: `matrix` (rows x n) must
+  // stay alive and unchanged until solve() returns.
+  void set_comfort(const Eigen::Ref<const Eigen::VectorXd>& gradient,
+                   const Eigen::Ref<const Eigen::VectorXd>& row_weights,
+                   const Eigen::MatrixXd& matrix);
 
   // One step: dq (n) with lower <= dq <= upper per dof (bounds on the step, e.g. joint
   // range minus the current angle; may be -inf/+inf). A bound pair that excludes 0 pulls
@@ -82,7 +96,10 @@ class PrioritizedIk {
     Eigen::VectorXd e;   // rows
     Eigen::MatrixXd At;  // n x rows, (J P)^T
     Eigen::MatrixXd JB;  // rows x basis
-    Eigen::VectorXd r, tmp;
+    Eigen::MatrixXd G;   // rows x rows, (J P)(J P)^T
+    Eigen::MatrixXd U;   // n x rows, (J P)^T V
+    Eigen::VectorXd r, tmp, y;
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
     Eigen::JacobiSVD<Eigen::MatrixXd> svd;
     int rows = 0;
   };
@@ -91,24 +108,33 @@ class PrioritizedIk {
                     PrioritizedIkReport* report);
   void solve_level(Level& level, const PrioritizedIkOptions& options,
                    Eigen::Ref<Eigen::VectorXd> dq, int* rank);
+  // The JacobiSVD path of solve_level (level.At and level.r already formed).
+  void solve_level_svd(Level& level, const PrioritizedIkOptions& options,
+                       Eigen::Ref<Eigen::VectorXd> dq, int* rank);
+  // Appends column b (zero at clamped dofs) to the basis after one Gram-Schmidt pass if
+  // its norm stays > 0.5; returns whether it did.
+  bool append_basis(Eigen::Ref<Eigen::VectorXd> b);
 
   int n_ = 0;
   std::vector<Level> levels_;
   int level_count_ = 0;
   Level guard_level_;
-  Eigen::MatrixXd guard_rows_;  // candidates x n (capacity grows)
-  Eigen::VectorXd guard_rhs_, guard_activation_;
+  Eigen::MatrixXd guard_rows_;  // n x candidates: row c of the guards is column c (capacity grows)
+  Eigen::VectorXd guard_rhs_, guard_activation_, guard_norm_;
   int guard_count_ = 0;
   std::vector<char> guard_active_;
   bool comfort_ = false;
   Eigen::VectorXd comfort_gradient_;
   Eigen::MatrixXd comfort_jacobian_;
+  const Eigen::MatrixXd* comfort_matrix_ = nullptr;  // set_comfort with row weights
+  Eigen::VectorXd comfort_weights_;
   // Active set and null-space basis.
   std::vector<char> clamped_;
   Eigen::VectorXd clamp_value_;
   Eigen::MatrixXd basis_;  // n x n capacity, first basis_count_ columns used
   int basis_count_ = 0;
   Eigen::VectorXd s_, t_, Rs_;
+  std::vector<int> free_;  // free (unclamped) dofs, ascending
 };
 
 }  // namespace halfjoint

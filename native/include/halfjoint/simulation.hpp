@@ -181,7 +181,6 @@ class Simulation {
   PrioritizedIkReport report_;
   TorqueGradientScratch gradient_scratch_;
   Eigen::MatrixXd dtau_;      // n x n
-  Eigen::MatrixXd residual_;  // comfort Gauss-Newton rows, n x n
   Eigen::VectorXd tau_m_, tau_h_, tau_h_start_, st0_, st_, comfort_gradient_, weights_;
   Eigen::VectorXd dq_, lower_, upper_, q_start_;
   Eigen::VectorXd task_error_;
