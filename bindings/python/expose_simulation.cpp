@@ -98,6 +98,106 @@ SimulationOptions parse_options(const py::kwargs& kw) {
   return o;
 }
 
+// sim.set_half_joint_fatigue(h, **kw): starts from half-joint h's current parameters.
+// region="elbow" alone selects that region's standard tables: the Frey-Law & Avin curve
+// and the Frey-Law 2012 three-compartment F, R (whichever `model` uses); curve=, model=,
+// three_compartment= (a table name or dict(F=, R=, r=, LD=, LR=)) override.
+FatigueParams parse_half_joint_fatigue(FatigueParams p, const py::kwargs& kw) {
+  std::optional<std::string> curve, region;
+  auto str = [](const std::string& key, const py::handle& v) {
+    if (!py::isinstance<py::str>(v)) throw Error(key + ": expected a string");
+    return v.cast<std::string>();
+  };
+  auto num = [](const std::string& key, const py::handle& v) {
+    try {
+      return v.cast<double>();
+    } catch (const py::cast_error&) {
+      throw Error(key + ": expected a number");
+    }
+  };
+  bool tc_given = false;
+  for (const auto& item : kw) {
+    const std::string key = item.first.cast<std::string>();
+    const py::handle v = item.second;
+    if (key == "factors")
+      p.factors = parse_factor_mode(str(key, v));
+    else if (key == "integrator")
+      p.integrator = parse_integrator(str(key, v));
+    else if (key == "curve")
+      curve = str(key, v);
+    else if (key == "region")
+      region = str(key, v);
+    else if (key == "model")
+      p.model = parse_fatigue_model(str(key, v));
+    else if (key == "w_rest")
+      p.w_rest = num(key, v);
+    else if (key == "w_load")
+      p.w_load = num(key, v);
+    else if (key == "bin_width")
+      p.bin_width = num(key, v);
+    else if (key == "three_compartment") {
+      tc_given = true;
+      if (py::isinstance<py::str>(v)) {
+        p.three_compartment = three_compartment_params(v.cast<std::string>());
+      } else if (py::isinstance<py::dict>(v)) {
+        for (const auto& kv : v.cast<py::dict>()) {
+          const std::string k = kv.first.cast<std::string>();
+          const double x = num("three_compartment." + k, kv.second);
+          if (k == "F")
+            p.three_compartment.F = x;
+          else if (k == "R")
+            p.three_compartment.R = x;
+          else if (k == "r")
+            p.three_compartment.r = x;
+          else if (k == "LD")
+            p.three_compartment.LD = x;
+          else if (k == "LR")
+            p.three_compartment.LR = x;
+          else
+            throw Error("three_compartment: unknown key '" + k + "' (F, R, r, LD, LR)");
+        }
+      } else {
+        throw Error("three_compartment: expected a table name or a dict(F=, R=, r=)");
+      }
+    } else {
+      throw Error("set_half_joint_fatigue: unknown option '" + key + "'");
+    }
+  }
+  if (curve || region) {
+    const std::string c = curve ? *curve : (region ? "frey_law" : to_string(p.curve.kind));
+    p.curve = parse_endurance_curve(c, region ? *region : to_string(p.curve.region));
+  }
+  if (region && !tc_given) {
+    const std::string r = *region == "general" || *region == "ankle" || *region == "trunk" ||
+                                  *region == "elbow" || *region == "hand" || *region == "grip" ||
+                                  *region == "knee" || *region == "shoulder"
+                              ? *region
+                              : "general";
+    p.three_compartment = three_compartment_params(r);
+  }
+  return p;
+}
+
+py::dict half_joint_fatigue_dict(const FatigueParams& p) {
+  py::dict d;
+  d["factors"] = to_string(p.factors);
+  d["integrator"] = to_string(p.integrator);
+  d["curve"] = to_string(p.curve.kind);
+  d["region"] = to_string(p.curve.region);
+  d["model"] = to_string(p.model);
+  d["w_rest"] = p.w_rest;
+  d["w_load"] = p.w_load;
+  d["bin_width"] = p.bin_width;
+  py::dict tc;
+  tc["F"] = p.three_compartment.F;
+  tc["R"] = p.three_compartment.R;
+  tc["r"] = p.three_compartment.r;
+  tc["LD"] = p.three_compartment.LD;
+  tc["LR"] = p.three_compartment.LR;
+  d["three_compartment"] = tc;
+  return d;
+}
+
 Mat3 to_rotation(const py::handle& value, const std::string& what) {
   auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(value);
   if (!a || a.ndim() != 2 || a.shape(0) != 3 || a.shape(1) != 3) {
@@ -320,6 +420,22 @@ void expose_simulation(py::module_& m) {
             s.set_fatigue(to_vector(f, s.half_joint_count(), "fatigue"));
           },
           py::arg("f"))
+      .def(
+          "set_half_joint_fatigue",
+          [](Simulation& s, int h, const py::kwargs& kw) {
+            s.set_half_joint_fatigue(h, parse_half_joint_fatigue(s.half_joint_fatigue(h), kw));
+          },
+          py::arg("h"),
+          "Fatigue model of half-joint h (2 d: d+, 2 d + 1: d-), from its current one: "
+          "factors, integrator, w_rest, w_load, bin_width, curve ('manenica', 'rohmert', "
+          "'frey_law', ...), region ('elbow', ...: alone it selects the region's Frey-Law "
+          "curve and three-compartment table), model ('paper', 'three_compartment'), "
+          "three_compartment (a table name or dict(F=, R=, r=, LD=, LR=)). Fatigue levels "
+          "are kept, histories restart.")
+      .def(
+          "half_joint_fatigue",
+          [](const Simulation& s, int h) { return half_joint_fatigue_dict(s.half_joint_fatigue(h)); },
+          py::arg("h"))
       .def_property_readonly("time", &Simulation::time)
       .def_property_readonly("n_dofs", &Simulation::dof_count)
       .def_property_readonly("n_half_joints", &Simulation::half_joint_count)

@@ -15,6 +15,9 @@ constexpr double kBoundSlack = 1e-12;
 // Eigenvalues of the level's Gram matrix below this x the largest are too inaccurate
 // for the rank decision (singular value ratio 1e-6; default rank tolerance 1e-8) ...
 constexpr double kGramSmall = 1e-12;
+// ... so are those with s^2 + lambda^2 below this x the largest (the step coefficient
+// 1 / (s^2 + lambda^2) would lose more than ~1e-10 relative; matters without damping) ...
+constexpr double kGramAccurate = 1e-6;
 // ... and the eigenvalues above those must be >= this x the largest (a clear gap).
 constexpr double kGramGap = 1e-8;
 
@@ -152,13 +155,14 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
   const auto& ev = level.eig.eigenvalues();
   const double lmax = level.eig.info() == Eigen::Success ? ev[m - 1] : 0.0;
   const double tol2 = options.rank_tolerance * options.rank_tolerance;
-  // The eigenvalues carry an absolute error ~ m eps lmax. The p smallest (below
-  // kGramSmall lmax) are resolved by an SVD of (J P)^T V_small (n x p), which is as
+  // The eigenvalues carry an absolute error ~ m eps lmax. The p smallest (see
+  // kGramSmall, kGramAccurate) are resolved by an SVD of (J P)^T V_small (n x p), which is as
   // accurate as the SVD of the whole level; that needs a clear gap above them.
   bool gram = !options.reference_svd && std::isfinite(lmax) && lmax > 1e-280;
   int p = 0;
   if (gram) {
-    while (p < m && ev[p] < kGramSmall * lmax) ++p;
+    const double lambda2 = options.damping * options.damping;
+    while (p < m && (ev[p] < kGramSmall * lmax || ev[p] + lambda2 < kGramAccurate * lmax)) ++p;
     if (p > 0 && ev[p] < kGramGap * lmax) gram = false;
     for (int i = p; i < m && gram; ++i) {
       if (std::abs(ev[i] - tol2 * lmax) <= 2e-3 * tol2 * lmax) gram = false;

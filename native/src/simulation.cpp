@@ -262,6 +262,32 @@ void Simulation::set_fatigue(const Eigen::VectorXd& f) {
   bank_.set_fatigue(std::vector<double>(f.data(), f.data() + nh));
 }
 
+const FatigueParams& Simulation::half_joint_fatigue(int h) const {
+  if (h < 0 || h >= half_joint_count()) {
+    throw Error("half-joint " + std::to_string(h) + " out of range (" +
+                std::to_string(half_joint_count()) + " half-joints)");
+  }
+  return bank_.params(static_cast<size_t>(h));
+}
+
+void Simulation::set_half_joint_fatigue(int h, const FatigueParams& params) {
+  half_joint_fatigue(h);  // range check
+  try {
+    params.validate();
+  } catch (const Error& e) {
+    throw Error("half_joint_fatigue[" + std::to_string(h) + "]: " + e.what());
+  }
+  const int nh = half_joint_count();
+  std::vector<FatigueParams> all;
+  all.reserve(nh);
+  for (int i = 0; i < nh; ++i) all.push_back(bank_.params(static_cast<size_t>(i)));
+  all[h] = params;
+  const std::vector<double> f = bank_.fatigue();
+  FatigueBank bank(std::move(all));
+  bank.set_fatigue(f);
+  bank_ = std::move(bank);
+}
+
 SimulationState Simulation::save_state() const {
   return SimulationState{q_, time_, frame_index_, bank_.save()};
 }

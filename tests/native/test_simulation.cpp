@@ -234,3 +234,76 @@ TEST(Simulation, HumanoidFrameOnTwoFeet) {
   EXPECT_LT(sim.last_frame().task_errors[1], 1e-2);  // CoM over the feet
   EXPECT_LT(sim.last_frame().task_errors[0], 1e-2);
 }
+
+// MODEL.md 7: per-half-joint fatigue models. The elbow half-joints (dof 1: 2 and 3) on the
+// 3CC-r elbow flexor fit fatigue differently from the default; save/restore stays exact.
+TEST(Simulation, PerHalfJointFatigueParameters) {
+  Simulation base = make_arm_simulation(false);
+  Simulation alt = make_arm_simulation(false);
+  FatigueParams p = alt.options().fatigue;
+  p.model = FatigueModelKind::ThreeCompartment;
+  p.three_compartment = three_compartment_params("rakshit_elbow_flexor_male");
+  alt.set_half_joint_fatigue(2, p);
+  alt.set_half_joint_fatigue(3, p);
+  EXPECT_EQ(alt.half_joint_fatigue(2).model, FatigueModelKind::ThreeCompartment);
+  EXPECT_EQ(alt.half_joint_fatigue(0).model, FatigueModelKind::Paper);
+  EXPECT_DOUBLE_EQ(alt.half_joint_fatigue(3).three_compartment.F, 0.01302);
+  for (int i = 0; i < 60; ++i) {
+    base.step(1.0 / 24, 1.0);
+    alt.step(1.0 / 24, 1.0);
+  }
+  const auto fb = base.fatigue(), fa = alt.fatigue();
+  EXPECT_DOUBLE_EQ(fa[0], fb[0]);  // the shoulder keeps the default model
+  EXPECT_GT(std::abs(fa[2] - fb[2]) + std::abs(fa[3] - fb[3]), 1e-3);
+  const SimulationState s = alt.save_state();
+  const std::string bytes = alt.serialize_state();
+  std::vector<Eigen::VectorXd> first;
+  for (int i = 0; i < 10; ++i) first.push_back(alt.step(1.0 / 24, 1.0).fatigue);
+  alt.restore_state(s);
+  for (int i = 0; i < 10; ++i) EXPECT_TRUE(same_bits(alt.step(1.0 / 24, 1.0).fatigue, first[i]));
+  alt.deserialize_state(bytes);
+  for (int i = 0; i < 10; ++i) EXPECT_TRUE(same_bits(alt.step(1.0 / 24, 1.0).fatigue, first[i]));
+  // Validation.
+  EXPECT_THROW(alt.set_half_joint_fatigue(4, p), Error);
+  EXPECT_THROW(alt.set_half_joint_fatigue(-1, p), Error);
+  FatigueParams bad = p;
+  bad.three_compartment.F = -1.0;
+  EXPECT_THROW(alt.set_half_joint_fatigue(2, bad), Error);
+}
+
+// The Gram-matrix path of the prioritized IK agrees with the JacobiSVD reference.
+TEST(PrioritizedIk, GramPathMatchesTheSvdReference) {
+  Rng rng(7);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int n = uniform_int(rng, 3, 20);
+    PrioritizedIk ik;
+    ik.resize(n);
+    const int levels = uniform_int(rng, 1, 4);
+    for (int l = 0; l < levels; ++l) {
+      const int m = uniform_int(rng, 1, std::min(n, 6));
+      const int lv = ik.add_level(m);
+      for (int i = 0; i < m; ++i)
+        for (int j = 0; j < n; ++j) ik.jacobian(lv)(i, j) = uniform(rng, -1, 1);
+      if (m > 1 && trial % 3 == 0) ik.jacobian(lv).row(m - 1) = ik.jacobian(lv).row(0);  // rank loss
+      for (int i = 0; i < m; ++i) ik.error(lv)[i] = uniform(rng, -1, 1);
+    }
+    for (int g = 0; g < 3; ++g) {
+      Eigen::RowVectorXd row(n);
+      for (int j = 0; j < n; ++j) row[j] = uniform(rng, -1, 1);
+      ik.add_guard_candidate(row, uniform(rng, -0.1, 0.1), 0.0);
+    }
+    const Eigen::VectorXd lo = Eigen::VectorXd::Constant(n, -0.5), hi = -lo;
+    PrioritizedIkOptions fast, ref;
+    ref.reference_svd = true;
+    // Damped (as the Simulation uses it). Undamped, steps along singular values near the
+    // rank threshold amplify round-off by up to 1e8 and both paths are equally arbitrary.
+    if (trial % 2) fast.damping = ref.damping = 0.01;
+    Eigen::VectorXd a(n), b(n);
+    PrioritizedIkReport ra, rb;
+    ik.solve(lo, hi, fast, a, &ra);
+    ik.solve(lo, hi, ref, b, &rb);
+    EXPECT_EQ(ra.passes, rb.passes) << trial;
+    EXPECT_EQ(ra.level_rank, rb.level_rank) << trial;
+    EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-9) << trial;
+  }
+}

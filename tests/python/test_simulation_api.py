@@ -168,3 +168,36 @@ def test_strength_model_is_used():
     sim.set_angles(np.radians([90.0, 0.0]))
     out = sim.evaluate()
     assert out["st0"][0] == pytest.approx(84.0, rel=0.02)  # Chaffin, arm horizontal, straight
+
+
+def test_per_half_joint_fatigue_parameters():
+    base, _ = make_sim()
+    alt, _ = make_sim()
+    # Elbow half-joints (dof 1): the 3CC-r elbow flexor fit of Rakshit et al. 2021.
+    for h in (2, 3):
+        alt.set_half_joint_fatigue(h, model="three_compartment",
+                                   three_compartment=dict(F=0.01302, R=0.00188, r=8.99))
+    assert alt.half_joint_fatigue(2)["model"] == "three_compartment"
+    assert alt.half_joint_fatigue(3)["three_compartment"]["F"] == 0.01302
+    assert alt.half_joint_fatigue(0)["model"] == "paper"
+    alt.set_half_joint_fatigue(0, region="shoulder")  # standard tables by region
+    p0 = alt.half_joint_fatigue(0)
+    assert p0["curve"] == "frey_law" and p0["region"] == "shoulder"
+    assert p0["three_compartment"]["F"] == 0.01820
+    for _ in range(60):
+        fb = base.step(1 / 24, 1.0)["fatigue"]
+        fa = alt.step(1 / 24, 1.0)["fatigue"]
+    assert abs(fa[2] - fb[2]) + abs(fa[3] - fb[3]) > 1e-3
+    saved = alt.save_state()
+    first = [alt.step(1 / 24, 1.0)["fatigue"].copy() for _ in range(5)]
+    alt.restore_state(saved)
+    for f in first:
+        assert np.array_equal(alt.step(1 / 24, 1.0)["fatigue"], f)
+    with pytest.raises(Exception, match="half-joint"):
+        alt.set_half_joint_fatigue(4, model="paper")
+    with pytest.raises(Exception, match="unknown option"):
+        alt.set_half_joint_fatigue(0, colour="red")
+    with pytest.raises(Exception, match="region"):
+        alt.set_half_joint_fatigue(0, region="tail")
+    with pytest.raises(Exception, match="half_joint_fatigue"):
+        alt.set_half_joint_fatigue(2, three_compartment=dict(F=-1.0))

@@ -136,6 +136,14 @@ class Simulation {
   const Eigen::VectorXd& angles() const { return q_; }
   void set_fatigue(const Eigen::VectorXd& f);  // 2 n_dofs values in [0, 1]
   const std::vector<double>& fatigue() const { return bank_.fatigue(); }
+  // Per-half-joint fatigue model (MODEL.md 7: endurance curve per region, three-compartment
+  // F, R, r per joint and direction). All half-joints start with options().fatigue.
+  const FatigueParams& half_joint_fatigue(int h) const;
+  // Validates (Error naming "half_joint_fatigue[h]"), then rebuilds the fatigue bank:
+  // every fatigue level is kept (three-compartment pools at rest with MF = f), the
+  // floating-average histories restart empty. Meant for rig setup; a state saved before
+  // the change may no longer fit (restore_state throws).
+  void set_half_joint_fatigue(int h, const FatigueParams& params);
   double time() const { return time_; }
   SimulationState save_state() const;
   void restore_state(const SimulationState& state);  // Error if the shapes differ
