@@ -48,10 +48,17 @@ void require_fatigue_level(double f, const ArgName& what) {
   }
 }
 
+// Section 3's fatigue decrement S(f) for the paper model. The three-compartment model
+// (section 7) carries its own loss of capacity (task failure when MA + MR < TL, with TL a
+// fraction of the fresh strength), so applying S(f) as well would count fatigue twice.
+double decrement_for(const FatigueParams& p, double f) {
+  return p.model == FatigueModelKind::ThreeCompartment ? 1.0 : strength_decrement(f);
+}
+
 // 4.1 with the strength of section 3: T = tau / (st0 S(f)), checked so that a huge torque
 // over a tiny strength cannot put an infinity into the history.
-double checked_normalized_torque(double tau, double st0, double f, const ArgName& what) {
-  const double T = normalized_torque(tau, st0 * strength_decrement(f));
+double checked_normalized_torque(double tau, double st0, double decrement, const ArgName& what) {
+  const double T = normalized_torque(tau, st0 * decrement);
   if (!std::isfinite(T)) {
     throw Error("normalized torque of " + what.str() +
                 " overflows (torque / strength = " + std::to_string(T) + ")");
@@ -349,7 +356,7 @@ FatigueStepResult FatigueBank::advance(std::size_t i, double tau, double st0, do
   FatigueStepResult r;
   r.torque = tau;
   r.max_strength = st0;
-  r.strength = st0 * strength_decrement(f0);  // section 3, f at the step start
+  r.strength = st0 * decrement_for(p, f0);  // section 3, f at the step start
   r.normalized_torque = T;               // 4.1, tau / st, computed by the caller while checking it
   r.mht = max_holding_time(p.curve, T);  // 4.2
   r.fatigue_factor = fatigue_factor(T, p.factors);     // 4.3
@@ -388,7 +395,8 @@ void FatigueBank::check_frame(const double* torque, const double* st0, double* T
   for (std::size_t i = 0; i < size(); ++i) {
     require_torque(torque[i], {"torque", i});
     require_positive_finite(st0[i], {"st0", i});
-    T[i] = checked_normalized_torque(torque[i], st0[i], state_.fatigue[i], {"half-joint", i});
+    T[i] = checked_normalized_torque(
+        torque[i], st0[i], decrement_for(params_[i], state_.fatigue[i]), {"half-joint", i});
   }
 }
 
@@ -415,7 +423,7 @@ FatigueStepResult FatigueBank::evaluate_one(std::size_t i, double tau, double st
   FatigueStepResult r;
   r.torque = tau;
   r.max_strength = st0;
-  r.strength = st0 * strength_decrement(state_.fatigue[i]);
+  r.strength = st0 * decrement_for(p, state_.fatigue[i]);
   r.normalized_torque = T;
   r.mht = max_holding_time(p.curve, T);
   r.fatigue_factor = fatigue_factor(T, p.factors);
@@ -451,7 +459,8 @@ FatigueStepResult FatigueBank::step_one(std::size_t i, double torque, double st0
   require_positive_finite(dt, "dt");
   require_torque(torque, "torque");
   require_positive_finite(st0, "st0");
-  const double T = checked_normalized_torque(torque, st0, state_.fatigue[i], "the half-joint");
+  const double T = checked_normalized_torque(
+      torque, st0, decrement_for(params_[i], state_.fatigue[i]), "the half-joint");
   return advance(i, torque, st0, T, dt);
 }
 

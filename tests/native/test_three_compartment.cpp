@@ -114,7 +114,8 @@ TEST(ThreeCompartment, FatigueLevelReachesOneAtTaskFailure) {
 
 TEST(ThreeCompartment, BankExhaustsAtClosedFormTime) {
   // Through the FatigueBank: the fatigue level hits 1 (exhausted) at the 3CC endurance
-  // time. The torque follows the strength decrement so that TL stays constant.
+  // time under a constant torque. The model carries its own capacity loss, so the bank
+  // applies no strength decrement S(f) on top of it: TL = tau / st0 stays constant.
   FatigueParams params;
   params.model = FatigueModelKind::ThreeCompartment;
   params.three_compartment = three_compartment_params("elbow");
@@ -124,11 +125,11 @@ TEST(ThreeCompartment, BankExhaustsAtClosedFormTime) {
   double t = 0.0;
   FatigueStepResult r;
   do {
-    r = joint.step(TL * st0 * (1.0 - 0.3 * std::clamp((joint.fatigue() - 0.4) / 0.6, 0.0, 1.0)),
-                   st0, dt);
+    r = joint.step(TL * st0, st0, dt);
     t += dt;
   } while (!r.exhausted && t < 2.0 * closed);
   EXPECT_TRUE(r.exhausted);
+  EXPECT_EQ(r.strength, st0);  // no S(f) although f passed 0.4
   EXPECT_NEAR(r.normalized_torque, TL, 1e-12);
   EXPECT_NEAR(t, closed, 0.02 * closed);
 }
