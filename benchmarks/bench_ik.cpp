@@ -60,7 +60,7 @@ Simulation humanoid_simulation(int iterations) {
   return sim;
 }
 
-void BM_HumanoidFrame(benchmark::State& state) {
+void BM_IkHumanoidFrame(benchmark::State& state) {
   Simulation sim = humanoid_simulation(static_cast<int>(state.range(0)));
   const SimulationState start = sim.save_state();
   int k = 0;
@@ -73,7 +73,7 @@ void BM_HumanoidFrame(benchmark::State& state) {
 }
 // 1 iteration: one IK step (with the clamping loop) + torques, strengths and fatigue.
 // 10 iterations: the full frame of the budget.
-BENCHMARK(BM_HumanoidFrame)->Arg(1)->Arg(10)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_IkHumanoidFrame)->Arg(1)->Arg(10)->Unit(benchmark::kMicrosecond);
 
 Skeleton make_arm() {
   const double M = 73.0;
@@ -120,7 +120,7 @@ Simulation arm_simulation() {
   return sim;
 }
 
-void BM_ArmFrame(benchmark::State& state) {
+void BM_IkArmFrame(benchmark::State& state) {
   Simulation sim = arm_simulation();
   const SimulationState start = sim.save_state();
   int k = 0;
@@ -130,7 +130,7 @@ void BM_ArmFrame(benchmark::State& state) {
   }
   state.counters["iterations"] = sim.last_frame().iterations;
 }
-BENCHMARK(BM_ArmFrame)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_IkArmFrame)->Unit(benchmark::kMicrosecond);
 
 // Random branched skeleton with ~n dofs (1-3 per bone), `tasks` position tasks spread
 // over 2 levels, comfort and guards on; one frame of 1 IK iteration.
@@ -154,7 +154,7 @@ Simulation scaling_simulation(int n_target, int n_tasks) {
   return sim;
 }
 
-void BM_ScalingOneIteration(benchmark::State& state) {
+void BM_IkScalingOneIteration(benchmark::State& state) {
   const int n_tasks = static_cast<int>(state.range(1));
   Simulation sim = scaling_simulation(static_cast<int>(state.range(0)), n_tasks);
   const SimulationState start = sim.save_state();
@@ -166,7 +166,7 @@ void BM_ScalingOneIteration(benchmark::State& state) {
   state.counters["dofs"] = sim.dof_count();
   state.counters["tasks"] = n_tasks;
 }
-BENCHMARK(BM_ScalingOneIteration)
+BENCHMARK(BM_IkScalingOneIteration)
     ->ArgsProduct({{10, 30, 100, 300}, {1, 4}})
     ->Args({100, 8})
     ->Args({100, 16})
