@@ -219,16 +219,16 @@ def test_frame_rate_independence():
 
 
 def test_three_compartment_model_matches_its_closed_form():
-    # Step by step through a FatigueBank of one, the torque following the strength
-    # decrement so that T = TL (the 3CC fatigue level depends on TL at once, so the
-    # whole-series fixed point used above does not converge here).
+    # A constant torque through a FatigueBank of one: the three-compartment model carries
+    # its own capacity loss, so no strength decrement applies and T stays TL.
     TL, st0, dt = 0.5, 40.0, 0.05
     closed = halfjoint.three_compartment_endurance_time(TL, "elbow")
     bank = halfjoint.FatigueBank(1, model="three_compartment", three_compartment="elbow")
     t = 0.0
     while t < 2.0 * closed:
-        out = bank.step([TL * st0 * strength_decrement(bank.fatigue[0])], st0, dt)
+        out = bank.step([TL * st0], st0, dt)
         assert out["normalized_torque"][0] == pytest.approx(TL)
+        assert out["strength"][0] == st0
         t += dt
         if out["exhausted"][0]:
             break
