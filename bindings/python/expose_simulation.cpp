@@ -318,10 +318,12 @@ void expose_simulation(py::module_& m) {
       .def(
           "add_position_task",
           [](Simulation& sim, const py::handle& bone, const py::handle& point, int priority,
-             const py::object& target, double weight, const py::handle& axes, double tolerance) {
+             const py::object& target, double weight, const py::handle& axes, double tolerance,
+             int chain_length) {
             const std::string who = "task " + std::to_string(sim.task_count());
             Task t;
             t.kind = TaskKind::Position;
+            t.chain_length = chain_length;
             t.bone = to_bone_index(sim.skeleton(), bone, who);
             t.point = to_vec3(point, who + " point");
             auto ax = py::reinterpret_borrow<py::sequence>(axes);
@@ -341,16 +343,18 @@ void expose_simulation(py::module_& m) {
           },
           py::arg("bone"), py::arg("point"), py::arg("priority"), py::arg("target") = py::none(),
           py::arg("weight") = 1.0, py::arg("axes") = py::make_tuple(true, true, true),
-          py::arg("tolerance") = 1e-3,
+          py::arg("tolerance") = 1e-3, py::arg("chain_length") = 0,
           "A point fixed to `bone` (rest armature space) reaches `target` (armature space; "
-          "None: where it is now) on the enabled axes. Returns the task id.")
+          "None: where it is now) on the enabled axes, moving only the `chain_length` bones "
+          "from `bone` up (0: the whole chain; Blender's IK chain_count). Returns the task id.")
       .def(
           "add_orientation_task",
           [](Simulation& sim, const py::handle& bone, int priority, const py::object& target,
-             double weight, double tolerance) {
+             double weight, double tolerance, int chain_length) {
             const std::string who = "task " + std::to_string(sim.task_count());
             Task t;
             t.kind = TaskKind::Orientation;
+            t.chain_length = chain_length;
             t.bone = to_bone_index(sim.skeleton(), bone, who);
             t.priority = priority;
             t.weight = weight;
@@ -365,7 +369,7 @@ void expose_simulation(py::module_& m) {
             return sim.add_task(t);
           },
           py::arg("bone"), py::arg("priority"), py::arg("target") = py::none(),
-          py::arg("weight") = 1.0, py::arg("tolerance") = 1e-3,
+          py::arg("weight") = 1.0, py::arg("tolerance") = 1e-3, py::arg("chain_length") = 0,
           "The bone's rotation from rest (armature space, identity = rest) reaches `target` "
           "(3 x 3; None: as it is now). Returns the task id.")
       .def(
@@ -434,7 +438,9 @@ void expose_simulation(py::module_& m) {
           "are kept, histories restart.")
       .def(
           "half_joint_fatigue",
-          [](const Simulation& s, int h) { return half_joint_fatigue_dict(s.half_joint_fatigue(h)); },
+          [](const Simulation& s, int h) {
+            return half_joint_fatigue_dict(s.half_joint_fatigue(h));
+          },
           py::arg("h"))
       .def_property_readonly("time", &Simulation::time)
       .def_property_readonly("n_dofs", &Simulation::dof_count)

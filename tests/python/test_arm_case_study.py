@@ -10,10 +10,7 @@ import pytest
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "..", "scripts"))
 
-hj = pytest.importorskip("halfjoint")
-if not hasattr(hj, "Simulation"):
-    pytest.skip("module built without the simulation", allow_module_level=True)
-arm = pytest.importorskip("arm_case_study")
+import arm_case_study as arm  # noqa: E402  (scripts/, on sys.path above)
 
 # Coarser than the documented run (5 s frames), same shape; a few hundred frames in total.
 COARSE = dict(minutes=15.0, dt_sim=10.0, beta=0.1)  # beta per frame, scaled with the frame
@@ -46,7 +43,8 @@ def test_reach_holds_while_feasible(runs):
 
 
 def test_script_writes_csv_and_png(tmp_path):
-    pytest.importorskip("matplotlib")
+    import matplotlib  # noqa: F401  (scripts/setup.sh installs it; the PNG needs it)
+
     arm.main(["--out", str(tmp_path), "--minutes", "2", "--dt", "10"])
     for name in ("arm_guards_off.csv", "arm_guards_on.csv", "arm_case_study.png"):
         assert (tmp_path / name).stat().st_size > 0

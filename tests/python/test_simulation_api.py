@@ -4,9 +4,7 @@ import math
 import numpy as np
 import pytest
 
-hj = pytest.importorskip("halfjoint")
-if not hasattr(hj, "Simulation"):
-    pytest.skip("module built without the simulation", allow_module_level=True)
+import halfjoint as hj  # conftest.py finds build/python or says how to build it
 
 DEG = math.pi / 180
 HAND = (0.0, 0.0, -0.59)
@@ -201,3 +199,20 @@ def test_per_half_joint_fatigue_parameters():
         alt.set_half_joint_fatigue(0, region="tail")
     with pytest.raises(Exception, match="half_joint_fatigue"):
         alt.set_half_joint_fatigue(2, three_compartment=dict(F=-1.0))
+
+
+def test_position_task_chain_length_moves_only_the_chain():
+    # Blender's IK chain_count: a chain of 1 on the forearm may move only the elbow.
+    sk = hj.Skeleton()
+    sk.add_bone("upper", -1, (0, 0, 0), (0.3, 0, 0), [(0, -1, 0)])
+    sk.add_bone("fore", 0, (0.3, 0, 0), (0.6, 0, 0), [(0, -1, 0)])
+    sim = hj.Simulation(sk, comfort=False)
+    sim.add_position_task(
+        "fore", (0.6, 0, 0), 0, target=(0.5, 0, 0.2), axes=(False, False, True), chain_length=1
+    )
+    for _ in range(48):
+        out = sim.step(1 / 24, 1 / 24)
+    assert out["angles"][0] == 0.0
+    assert abs(out["angles"][1]) > 0.1
+    with pytest.raises(ValueError, match="chain_length"):
+        sim.add_position_task("fore", (0.6, 0, 0), 1, axes=(True, False, False), chain_length=-1)
