@@ -425,7 +425,7 @@ def evaluate_current(scene) -> FrameResult | None:
     """Evaluates the scene's armature at the current frame and shows the result."""
     obj = armature_of(scene)
     if obj is None:
-        status["error"] = "no armature: set one in the Halfjoint panel"
+        status["error"] = "no armature: set one in the Fatigue sidebar tab"
         return None
     ev = evaluator(obj, scene)
     frame = scene.frame_current
