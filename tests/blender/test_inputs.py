@@ -5,7 +5,7 @@ import os
 import bpy
 import numpy as np
 import rigs
-from halfjoint_fatigue import bake, evaluation, rig_mapping
+from halfjoint_fatigue import bake, compat, evaluation, rig_mapping
 
 
 def _live(obj, frame=30):
@@ -27,7 +27,7 @@ def test_editing_a_key_drops_cache_from_the_key_before():
     assert max(ev.cache) == 60
     scene = bpy.context.scene
     action = obj.animation_data.action
-    fc = next(fc for fc in action.fcurves if fc.data_path.endswith("rotation_euler"))
+    fc = next(fc for fc in compat.fcurves_read(action) if fc.data_path.endswith("rotation_euler"))
     # Move the key at frame 54 (hold_frames + 6): frames after key 48 change.
     k = next(k for k in fc.keyframe_points if int(k.co[0]) == 54)
     k.co[1] += 0.1
@@ -136,7 +136,7 @@ def test_depsgraph_update_fires_the_invalidation():
     obj = rigs.loaded_arm()
     ev = _live(obj, 60)
     action = obj.animation_data.action
-    fc = next(fc for fc in action.fcurves if fc.data_path.endswith("rotation_euler"))
+    fc = next(fc for fc in compat.fcurves_read(action) if fc.data_path.endswith("rotation_euler"))
     k = next(k for k in fc.keyframe_points if int(k.co[0]) == 54)
     k.co[1] += 0.1
     fc.update()
