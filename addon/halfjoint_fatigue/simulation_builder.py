@@ -155,9 +155,10 @@ def task_axes(rig, task) -> tuple:
     """Position rows a goal can use: a planar chain (every dof moving the effector turns
     about one axis n) cannot move along n, so the coordinate axis closest to n is dropped
     (the native solver refuses a level with more rows than dofs)."""
-    ancestors = set()
+    # Only the bones of the IK chain move for the goal (chain_count; empty: to the root).
+    ancestors = set(task.chain)
     i = task.bone
-    while i >= 0:
+    while not ancestors and i >= 0:
         ancestors.add(i)
         i = rig.bones[i].parent
     axes = [np.asarray(a, dtype=float) for j in sorted(ancestors) for a in rig.bones[j].axes]
@@ -184,7 +185,12 @@ def build(rig, settings, gravity=None):
         else:
             task_ids.append(
                 sim.add_position_task(
-                    t.bone, t.rest_point, t.priority, weight=t.weight, axes=task_axes(rig, t)
+                    t.bone,
+                    t.rest_point,
+                    t.priority,
+                    weight=t.weight,
+                    axes=task_axes(rig, t),
+                    chain_length=max(int(t.chain_count), 0),
                 )
             )
     return sk, sim, task_ids

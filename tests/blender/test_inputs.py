@@ -5,7 +5,7 @@ import os
 import bpy
 import numpy as np
 import rigs
-from halfjoint_fatigue import bake, compat, evaluation, rig_mapping
+from halfjoint_fatigue import bake, compat, evaluation, rig_mapping, simulation_builder
 
 
 def _live(obj, frame=30):
@@ -63,7 +63,7 @@ def test_depsgraph_handler_is_registered():
     assert evaluation.on_depsgraph_update in bpy.app.handlers.depsgraph_update_post
 
 
-def test_ik_chain_count_is_read_and_reported():
+def test_ik_chain_count_is_read_and_honoured():
     obj = rigs.loaded_arm()
     scene = bpy.context.scene
     goal = bpy.data.objects.new("Goal", None)
@@ -77,7 +77,18 @@ def test_ik_chain_count_is_read_and_reported():
     assert task.chain_count == 1
     assert [rig.bones[i].name for i in task.chain] == ["forearm.L"]
     assert rig.chain_dofs(task) == [3, 4, 5]  # forearm.L Z, Y, X (spine is locked)
-    assert any("chain_count" in note for note in rig.limitations())
+    assert rig.limitations() == []
+    # The native task moves only the chain: a chain of 1 leaves the upper arm as it was.
+    settings = scene.halfjoint
+    settings.comfort = False  # comfort may move any dof in the null space; isolate the goal
+    _, sim, (tid,) = simulation_builder.build(rig, settings)
+    sim.set_target(tid, (0.3, -0.3, 1.0))
+    sim.set_loads(loads=[], supports=[])
+    for _ in range(24):
+        out = sim.step(1 / 24, 1 / 24)
+    moved = np.abs(out["angles"]) > 1e-9
+    assert moved.any()
+    assert set(np.flatnonzero(moved)) <= set(rig.chain_dofs(task))
     con.chain_count = 0
     rig = rig_mapping.read_rig(obj, scene)
     assert [rig.bones[i].name for i in rig.tasks[0].chain] == ["forearm.L", "upper_arm.L", "spine"]

@@ -82,18 +82,9 @@ class RigModel:
         return [(b, a, s) for b, a in self.dof_labels for s in ("+", "-")]
 
     def limitations(self) -> list:
-        """Known differences from what the rig asks for, for the panel and the summary."""
-        out = []
-        bounded = [t for t in self.tasks if t.kind == "position" and t.chain_count > 0]
-        if bounded:
-            chained = {d for t in bounded for d in self.chain_dofs(t)}
-            n_out = self.n_dofs - len(chained)
-            if n_out > 0:
-                out.append(
-                    f"IK chain_count: the native solver has no per-task dof mask, so "
-                    f"{n_out} dof(s) outside the IK chains also move for the goals"
-                )
-        return out
+        """Known differences from what the rig asks for, for the panel and the summary.
+        (IK chain_count is honoured: each goal moves only the dofs of its chain.)"""
+        return []
 
     def chain_dofs(self, task) -> list:
         """Model dofs of the bones in ``task.chain`` (all dofs when the chain is empty)."""
