@@ -316,7 +316,7 @@ case $cmd in
     ;;
   clean)
     remove_chroot
-    rm -f "$LOCK_FILE"
+    rm -f "$LOCK_FILE" "$LOG_DIR/$(basename "$CHROOT")-prepare.log"
     b43 "removed $CHROOT"
     ;;
   *)

@@ -197,11 +197,42 @@ st_overlay() {
   [[ $failed -eq 0 ]]
 }
 
+# The Debian 13 chroot is created (first run on a machine only) in the background while the
+# native code builds: it is mostly download and dpkg, the builds are mostly CPU.
+B43_PID=""
+B43_LOG="$ARTIFACTS/blender43-prepare.log"
+start_blender43_prepare() {
+  stage_wanted blender43 || return 0
+  bash scripts/blender43.sh wanted >/dev/null 2>&1 || return 0
+  mkdir -p "$ARTIFACTS"
+  hj_log "test: preparing the Debian 13 chroot in the background (log: $B43_LOG)"
+  bash scripts/blender43.sh prepare </dev/null >"$B43_LOG" 2>&1 &
+  B43_PID=$!
+}
+stop_blender43_prepare() {
+  if [[ -n "$B43_PID" ]] && kill -0 "$B43_PID" 2>/dev/null; then
+    kill "$B43_PID" 2>/dev/null
+    wait "$B43_PID" 2>/dev/null
+  fi
+}
+trap stop_blender43_prepare EXIT
+
 st_blender43() {
-  local why
+  local why rc
   if ! why=$(bash scripts/blender43.sh wanted 2>&1); then
     NOTE="$why"
     return "$SKIP"
+  fi
+  if [[ -n "$B43_PID" ]]; then
+    hj_log "blender43: waiting for the background chroot preparation"
+    wait "$B43_PID"
+    rc=$?
+    B43_PID=""
+    cat "$B43_LOG"
+    if [[ $rc -ne 0 ]]; then
+      NOTE="preparing the chroot failed (log: $B43_LOG)"
+      return 1
+    fi
   fi
   bash scripts/blender43.sh test -q -ra </dev/null
   pytest_rc $?
@@ -211,6 +242,7 @@ st_blender43() {
 T0=$(hj_now)
 hj_log "test: checkout $HALFJOINT_ROOT, build dirs $BUILD_DIR and $SAN_DIR, $JOBS jobs"
 run_stage setup st_setup
+start_blender43_prepare
 run_stage build st_build
 run_stage native st_native
 run_stage bench st_bench
