@@ -61,8 +61,8 @@ mounts_below() {
 }
 
 umount_all() {
-  local mp tries
-  for tries in 1 2 3; do
+  local mp _try mps
+  for _try in 1 2 3; do
     mapfile -t mps < <(mounts_below)
     [[ ${#mps[@]} -eq 0 ]] && return 0
     for mp in "${mps[@]}"; do
