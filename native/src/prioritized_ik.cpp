@@ -16,8 +16,8 @@ constexpr double kBoundSlack = 1e-12;
 // for the rank decision (singular value ratio 1e-6; default rank tolerance 1e-8) ...
 constexpr double kGramSmall = 1e-12;
 // ... so are those with s^2 + lambda^2 below this x the largest (the step coefficient
-// 1 / (s^2 + lambda^2) would lose more than ~1e-7 relative; matters without damping) ...
-constexpr double kGramAccurate = 1e-9;
+// 1 / (s^2 + lambda^2) would lose more than ~1e-10 relative; matters without damping) ...
+constexpr double kGramAccurate = 1e-6;
 // ... and the eigenvalues above those must be >= this x the largest (a clear gap).
 constexpr double kGramGap = 1e-8;
 
