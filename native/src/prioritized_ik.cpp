@@ -67,10 +67,14 @@ void PrioritizedIk::add_guard_candidate(const Eigen::Ref<const Eigen::RowVectorX
     const int capacity = std::max(2 * guard_count_, std::max(4, 2 * n_));
     Eigen::MatrixXd rows(n_, capacity);
     Eigen::VectorXd rhs(capacity), act(capacity), norm(capacity);
-    rows.leftCols(guard_count_) = guard_rows_.leftCols(guard_count_);
-    rhs.head(guard_count_) = guard_rhs_.head(guard_count_);
-    act.head(guard_count_) = guard_activation_.head(guard_count_);
-    norm.head(guard_count_) = guard_norm_.head(guard_count_);
+    // Keep the candidates so far (none after resize(), when the row length may change:
+    // a 0-column block of another height is still a shape mismatch for Eigen).
+    if (guard_count_ > 0) {
+      rows.leftCols(guard_count_) = guard_rows_.leftCols(guard_count_);
+      rhs.head(guard_count_) = guard_rhs_.head(guard_count_);
+      act.head(guard_count_) = guard_activation_.head(guard_count_);
+      norm.head(guard_count_) = guard_norm_.head(guard_count_);
+    }
     guard_rows_.swap(rows);
     guard_rhs_.swap(rhs);
     guard_activation_.swap(act);
