@@ -75,30 +75,6 @@ void BM_IkHumanoidFrame(benchmark::State& state) {
 // 10 iterations: the full frame of the budget.
 BENCHMARK(BM_IkHumanoidFrame)->Arg(1)->Arg(10)->Unit(benchmark::kMicrosecond);
 
-Skeleton make_arm() {
-  const double M = 73.0;
-  Skeleton sk;
-  const Vec3 flex(-1, 0, 0);
-  sk.add_bone({"upper_arm",
-               -1,
-               Vec3(0, 0, 0),
-               Vec3(0, 0, -0.2817),
-               {flex},
-               {{-60 * kDeg, 180 * kDeg}},
-               0.0271 * M,
-               0.5772});
-  sk.add_bone({"forearm",
-               0,
-               Vec3(0, 0, -0.2817),
-               Vec3(0, 0, -0.5506),
-               {flex},
-               {{0.0, 150 * kDeg}},
-               0.0162 * M,
-               0.4574});
-  sk.add_bone({"hand", 1, Vec3(0, 0, -0.5506), Vec3(0, 0, -0.6368), {}, {}, 0.0061 * M, 0.79});
-  return sk;
-}
-
 // The paper's arm (comfort off), settled for 2 s with a tired shoulder flexor.
 Simulation arm_simulation() {
   SimulationOptions o;

@@ -16,33 +16,6 @@ namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-// The paper's sagittal arm (MODEL.md / paper 5): shoulder and elbow flexion about -X (so
-// positive angles flex forward, towards -Y), 50th-percentile male de Leva segments of a
-// 73 kg body; the arm hangs along -Z at rest. Hand fixed to the forearm.
-Skeleton make_arm() {
-  const double M = 73.0;
-  Skeleton sk;
-  const Vec3 flex(-1, 0, 0);
-  sk.add_bone({"upper_arm",
-               -1,
-               Vec3(0, 0, 0),
-               Vec3(0, 0, -0.2817),
-               {flex},
-               {{-60 * kDeg, 180 * kDeg}},
-               0.0271 * M,
-               0.5772});
-  sk.add_bone({"forearm",
-               0,
-               Vec3(0, 0, -0.2817),
-               Vec3(0, 0, -0.5506),
-               {flex},
-               {{0.0, 150 * kDeg}},
-               0.0162 * M,
-               0.4574});
-  sk.add_bone({"hand", 1, Vec3(0, 0, -0.5506), Vec3(0, 0, -0.6368), {}, {}, 0.0061 * M, 0.79});
-  return sk;
-}
-
 // Hand height task (one row: z of the hand's centre), a 4 kg load in the hand.
 Simulation make_arm_simulation(bool guards, double target_z = -0.25) {
   SimulationOptions opt;
@@ -284,7 +257,8 @@ TEST(PrioritizedIk, GramPathMatchesTheSvdReference) {
       const int lv = ik.add_level(m);
       for (int i = 0; i < m; ++i)
         for (int j = 0; j < n; ++j) ik.jacobian(lv)(i, j) = uniform(rng, -1, 1);
-      if (m > 1 && trial % 3 == 0) ik.jacobian(lv).row(m - 1) = ik.jacobian(lv).row(0);  // rank loss
+      if (m > 1 && trial % 3 == 0)
+        ik.jacobian(lv).row(m - 1) = ik.jacobian(lv).row(0);  // rank loss
       for (int i = 0; i < m; ++i) ik.error(lv)[i] = uniform(rng, -1, 1);
     }
     for (int g = 0; g < 3; ++g) {

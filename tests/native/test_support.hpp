@@ -293,4 +293,33 @@ inline std::function<Mat3(const Eigen::VectorXd&)> rotation_of_pose(const Skelet
   };
 }
 
+// Shared by the simulation tests and the IK benchmarks.
+// The paper's sagittal arm (MODEL.md / paper 5): shoulder and elbow flexion about -X (so
+// positive angles flex forward, towards -Y), 50th-percentile male de Leva segments of a
+// 73 kg body; the arm hangs along -Z at rest. Hand fixed to the forearm.
+inline Skeleton make_arm() {
+  const double M = 73.0;
+  const double deg = 3.14159265358979323846 / 180.0;
+  Skeleton sk;
+  const Vec3 flex(-1, 0, 0);
+  sk.add_bone({"upper_arm",
+               -1,
+               Vec3(0, 0, 0),
+               Vec3(0, 0, -0.2817),
+               {flex},
+               {{-60 * deg, 180 * deg}},
+               0.0271 * M,
+               0.5772});
+  sk.add_bone({"forearm",
+               0,
+               Vec3(0, 0, -0.2817),
+               Vec3(0, 0, -0.5506),
+               {flex},
+               {{0.0, 150 * deg}},
+               0.0162 * M,
+               0.4574});
+  sk.add_bone({"hand", 1, Vec3(0, 0, -0.5506), Vec3(0, 0, -0.6368), {}, {}, 0.0061 * M, 0.79});
+  return sk;
+}
+
 }  // namespace halfjoint::test
