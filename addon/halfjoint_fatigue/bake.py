@@ -63,10 +63,16 @@ class BakeJob:
         self.t_start = time.perf_counter()
         self._frame_before = self.scene.frame_current
         self._pose_before = _snapshot_pose(self.obj)
+        # Live evaluation may have left a solved pose in un-keyed channels: the bake starts
+        # from the user's (cancel and finish put the snapshot back).
+        evaluation.restore_user_pose(self.obj)
         self.evaluator = evaluation.RigEvaluator(
             self.obj, self.scene, self.settings, self.frame_start, keep_states=False
         )
         self.rig = self.evaluator.rig
+        # The un-keyed channels the bake starts from, kept on the baked action: switching
+        # back to the original puts them back (the baked keys leave their last values there).
+        self._user_pose = rig_mapping.read_unkeyed_channels(self.obj, self.rig)
         evaluation._busy = True
         # Blender's own IK would be solved on every frame_set for nothing: the goals are
         # tasks now. Muted while computing, restored by cancel/finish.
@@ -95,6 +101,7 @@ class BakeJob:
         self._ik_muted = []
         self.scene.frame_set(self._frame_before)
         _restore_pose(self.obj, self._pose_before)
+        evaluation.note_pose(self.obj)  # the add-on's own write: no hand edit
         evaluation._busy = False
 
     def cancel(self) -> None:
@@ -169,6 +176,7 @@ class BakeJob:
         else:
             action = compat.new_action(name, self.obj)
         action[SOURCE_KEY] = original.name if original is not None else ""
+        action[rig_mapping.USER_POSE_KEY] = self._user_pose
         if original is not None:
             original.use_fake_user = True  # kept in the file while the baked one is assigned
         self.action = action
@@ -313,3 +321,8 @@ def switch_action(obj, use_baked: bool) -> None:
         if pb is not None and con in pb.constraints:
             pb.constraints[con].mute = False
     compat.assign_action(obj, bpy.data.actions.get(current[SOURCE_KEY]))
+    user = current.get(rig_mapping.USER_POSE_KEY)
+    if user is not None:
+        pose_writer.write_channels(obj, user.to_dict())
+        if rig_mapping.USER_POSE_KEY in obj.keys():
+            del obj[rig_mapping.USER_POSE_KEY]  # its "written" half is stale now

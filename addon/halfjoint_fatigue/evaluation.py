@@ -139,6 +139,8 @@ class RigEvaluator:
             self.sim.set_loads(loads=loads, gravity=g, supports=self.rig.supports)
             self._gravity = g
         if not self.drives_pose or prev is None:
+            if frame == self.start and self.inputs is not None:
+                self.inputs.restore_user_pose(obj)
             prev_q = prev["angles"] if prev is not None else None
             self.sim.set_angles(rig_mapping.read_pose(obj, self.rig, prev_q))
         for tid, target in zip(
@@ -308,6 +310,17 @@ class InputWatch:
 
     def __init__(self, obj, scene, rig):
         self.armature = obj.name
+        self.rig = rig
+        # Un-keyed rotation channels: what the user set (the start pose of the evaluation)
+        # and what the channels hold now as far as the add-on knows (its own live writes).
+        current = rig_mapping.read_unkeyed_channels(obj, rig)
+        stored = rig_mapping.read_stored_user_pose(obj)
+        if stored is not None and not _pose_differs(current, stored[1]):
+            # Still the add-on's last write (e.g. a reopened file): the user's is the stored.
+            self.user_pose = {k: stored[0].get(k, v) for k, v in current.items()}
+        else:
+            self.user_pose = current
+        self.pose = dict(current)
         self.objects = {obj.name}
         self.objects.update(t.target_object for t in rig.tasks if t.target_object)
         self.objects.update(ld.name for ld in rig.loads)
@@ -328,6 +341,36 @@ class InputWatch:
                 _key_fingerprint(act) if act else {},
             )
 
+    def restore_user_pose(self, obj) -> None:
+        """Puts the user's values back into the un-keyed channels the add-on wrote over."""
+        changed = {k: v for k, v in self.user_pose.items() if self.pose.get(k) != v}
+        if changed:
+            pose_writer.write_channels(obj, changed)
+            self.pose = rig_mapping.read_unkeyed_channels(obj, self.rig)
+
+    def note_written(self, obj) -> None:
+        """After the add-on wrote a solved pose: remember it (and keep it with the file)."""
+        self.pose = rig_mapping.read_unkeyed_channels(obj, self.rig)
+        if _pose_differs(self.pose, self.user_pose):
+            pose_writer.store_user_pose(obj, self.user_pose, self.pose, rig_mapping.USER_POSE_KEY)
+        elif rig_mapping.USER_POSE_KEY in obj.keys():
+            del obj[rig_mapping.USER_POSE_KEY]
+
+    def pose_edited(self, obj) -> bool:
+        """True when un-keyed channels differ from what the add-on left: a hand edit."""
+        current = rig_mapping.read_unkeyed_channels(obj, self.rig)
+        edited = False
+        user = {}
+        for k, v in current.items():
+            if k in self.pose and abs(v - self.pose[k]) > POSE_TOLERANCE:
+                edited = True
+                user[k] = v
+            else:  # unchanged, or newly un-keyed (its keys' change is seen by the actions)
+                user[k] = self.user_pose.get(k, v)
+        self.user_pose = user
+        self.pose = current
+        return edited
+
     def changed_from(self, scene, updated_ids, current: int):
         first = None
 
@@ -345,6 +388,8 @@ class InputWatch:
                 f = _first_changed_frame(old_fp, _key_fingerprint(act))
                 if f is not None:
                     at(f)
+            if ob.name == self.armature and ob.name in names and self.pose_edited(ob):
+                at(-math.inf)  # an un-keyed channel posed by hand holds on every frame
             if ob.name in names and _matrix_key(ob) != self.matrices.get(ob.name):
                 if ob.name == self.armature:
                     at(-math.inf)  # scale and gravity of the whole model
@@ -353,6 +398,13 @@ class InputWatch:
         if first is not None:
             self.snapshot(scene)
         return first
+
+
+POSE_TOLERANCE = 1e-6  # radians (channels are float32); the add-on reads back what it wrote
+
+
+def _pose_differs(a: dict, b: dict) -> bool:
+    return any(k in b and abs(v - b[k]) > POSE_TOLERANCE for k, v in a.items())
 
 
 def _matrix_key(ob) -> tuple:
@@ -393,6 +445,20 @@ def on_depsgraph_update(scene, depsgraph=None):
             on_inputs_changed(scene, ids)
     except Exception as exc:  # a handler must not raise
         print(f"halfjoint: cache invalidation failed: {exc}")
+
+
+def restore_user_pose(obj) -> None:
+    """Un-keyed channels back to the user's pose, if live evaluation wrote over them."""
+    ev = _evaluators.get(obj.name)
+    if ev is not None and ev.inputs is not None:
+        ev.inputs.restore_user_pose(obj)
+
+
+def note_pose(obj) -> None:
+    """After the add-on itself set the pose (a bake's restore): that is no hand edit."""
+    ev = _evaluators.get(obj.name)
+    if ev is not None and ev.inputs is not None:
+        ev.inputs.pose = rig_mapping.read_unkeyed_channels(obj, ev.rig)
 
 
 def settings_of(scene):
@@ -437,6 +503,8 @@ def evaluate_current(scene) -> FrameResult | None:
         _busy = True
         try:
             pose_writer.write_pose(obj, ev.rig, out["angles"], ev.converter)
+            if ev.inputs is not None:
+                ev.inputs.note_written(obj)
         finally:
             _busy = False
     status["error"] = ""

@@ -94,3 +94,25 @@ def base_values(obj, rig) -> list:
         else:
             out.append(tuple(pb.rotation_euler))
     return out
+
+
+def write_channels(obj, values: dict) -> None:
+    """Sets single channels, ``{"bone|attribute|index": value}`` (rig_mapping's keys)."""
+    for key, v in values.items():
+        bone, attr, k = key.split("|")
+        pb = obj.pose.bones.get(bone)
+        if pb is not None:
+            getattr(pb, attr)[int(k)] = v
+
+
+def store_user_pose(obj, user: dict, written: dict, key: str) -> None:
+    """Keeps the user's un-keyed channel values and the add-on's last write on the armature.
+
+    Only written when they change: an ID-property write is an edit Blender saves with the
+    file (and the reason this exists: reopening a file after live evaluation must not take
+    the last solved pose for the user's).
+    """
+    old = obj.get(key)
+    if hasattr(old, "to_dict") and old.to_dict() == {"user": user, "written": written}:
+        return
+    obj[key] = {"user": user, "written": written}

@@ -11,6 +11,7 @@ import math
 import numpy as np
 from mathutils import Euler, Matrix, Vector
 
+from . import compat
 from .core import anthropometry, euler, strength_map
 from .core.rig_model import LoadSpec, ModelBone, RigModel, TaskSpec
 
@@ -181,10 +182,17 @@ def _user_mass(obj, name) -> bool:
     return props is not None and props.mass_override
 
 
-def _rest_point(obj, bone_name, p_arm: Vector) -> Vector:
-    """A point given in the current pose (armature space) carried back to the bone's rest."""
-    pb = obj.pose.bones[bone_name]
-    return obj.data.bones[bone_name].matrix_local @ (pb.matrix.inverted() @ p_arm)
+def _rest_point(obj, ob) -> Vector:
+    """Where a bone-parented object sits when its bone is at rest (armature space).
+
+    Taken from the parent relation itself (bone tail, parent inverse, the object's own
+    transform), not by carrying the posed world position back through the posed bone:
+    that round trip through float32 matrices moves the point by ~1e-7 m with the pose on
+    show, and the evaluation must not depend on which frame it was started at.
+    """
+    bone = obj.data.bones[ob.parent_bone]
+    at_tail = Matrix.Translation((0.0, bone.length, 0.0))
+    return (bone.matrix_local @ at_tail @ ob.matrix_parent_inverse @ ob.matrix_basis).translation
 
 
 def load_mass(ob) -> float:
@@ -196,14 +204,13 @@ def load_mass(ob) -> float:
 
 def _loads(obj, scene, index, s):
     out = []
-    inv = obj.matrix_world.inverted()
     for ob in scene.objects:
         if ob.parent is not obj or ob.parent_type != "BONE" or ob.parent_bone not in index:
             continue
         m = load_mass(ob)
         if m <= 0.0:
             continue
-        p = _rest_point(obj, ob.parent_bone, inv @ ob.matrix_world.translation)
+        p = _rest_point(obj, ob)
         out.append(LoadSpec(ob.name, index[ob.parent_bone], tuple(s * v for v in p), m))
     return out
 
@@ -334,3 +341,71 @@ def _bone_xyz(q, rig, bone_index):
 def ik_constraints(obj, rig: RigModel) -> list:
     """(pose bone, constraint name) of the IK constraints that became tasks."""
     return [(rig.bones[t.bone].name, t.constraint) for t in rig.tasks if t.source == "ik"]
+
+
+USER_POSE_KEY = "hj_user_pose"  # on the armature object: see read_stored_user_pose
+
+
+def _channel_attr(bone) -> str:
+    if bone.rotation_mode == "QUATERNION":
+        return "rotation_quaternion"
+    if bone.rotation_mode == "AXIS_ANGLE":
+        return "rotation_axis_angle"
+    return "rotation_euler"
+
+
+def _animating_fcurves(obj) -> list:
+    """F-curves that set the object's channels on a frame change: action, NLA, drivers."""
+    adt = obj.animation_data
+    if adt is None:
+        return []
+    out = compat.fcurves_read(adt.action) + list(adt.drivers)
+    for track in adt.nla_tracks:
+        if not track.mute:
+            for strip in track.strips:
+                out += compat.fcurves_read(strip.action)
+    return out
+
+
+def read_unkeyed_channels(obj, rig: RigModel) -> dict:
+    """Rotation channels of the model bones that no F-curve animates: {key: value}.
+
+    Keys are ``"bone|attribute|index"``. A hand edit of such a channel holds on every frame
+    (no key overrides it on a frame change), so it changes the whole evaluation; the add-on's
+    own live pose writes land in the same channels, so the evaluator tells the two apart by
+    remembering what it wrote.
+    """
+    keyed = set()
+    for fc in _animating_fcurves(obj):
+        if not fc.mute:
+            keyed.add((fc.data_path, fc.array_index))
+    out = {}
+    for b in rig.bones:
+        if not b.axis_labels:
+            continue
+        pb = obj.pose.bones[b.name]
+        attr = _channel_attr(b)
+        path = pb.path_from_id(attr)
+        for k, v in enumerate(getattr(pb, attr)):
+            if (path, k) not in keyed:
+                out[f"{b.name}|{attr}|{k}"] = float(v)
+    return out
+
+
+def read_stored_user_pose(obj):
+    """(user pose, pose last written by the add-on) stored on the armature, or None.
+
+    Live evaluation of a rig with goals writes solved rotations into un-keyed channels; the
+    file then holds those, not the user's. The add-on stores both sets next to them so that
+    after saving and reopening the evaluation still starts from the user's pose.
+    """
+    data = obj.get(USER_POSE_KEY)
+    if data is None:
+        return None
+    try:
+        return (
+            {k: float(v) for k, v in data["user"].items()},
+            {k: float(v) for k, v in data["written"].items()},
+        )
+    except (KeyError, TypeError, AttributeError, ValueError):
+        return None

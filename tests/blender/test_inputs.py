@@ -154,3 +154,99 @@ def test_depsgraph_update_fires_the_invalidation():
     action.update_tag()
     bpy.context.view_layer.update()  # Blender runs depsgraph_update_post here
     assert max(ev.cache) == 47
+
+
+def test_hand_posing_an_unkeyed_bone_drops_the_whole_cache():
+    obj = rigs.loaded_arm()
+    ev = _live(obj, 40)
+    scene = bpy.context.scene
+    assert max(ev.cache) == 40
+    assert np.all(np.abs(ev.cache[1]["angles"] - 0.3) > 1e-3)
+    # forearm.L has no keys: a hand edit holds on every frame, so every frame changes.
+    obj.pose.bones["forearm.L"].rotation_euler.x = 0.3
+    _edit_signal(scene, [obj])
+    assert not ev.cache
+    scene.frame_set(40)
+    assert np.any(np.abs(ev.cache[1]["angles"] - 0.3) < 1e-6)  # the new pose is read
+    # A hand edit of a keyed channel is undone by the next frame change: nothing dropped.
+    obj.pose.bones["upper_arm.L"].rotation_euler.x = 0.2
+    _edit_signal(scene, [obj])
+    assert max(ev.cache) == 40
+
+
+def _arm_with_goal(user_elbow=0.1):
+    obj = rigs.loaded_arm()
+    scene = bpy.context.scene
+    goal = bpy.data.objects.new("Goal", None)
+    scene.collection.objects.link(goal)
+    goal.location = (0.2, 0.45, 1.2)
+    con = obj.pose.bones["forearm.L"].constraints.new("IK")
+    con.target = goal
+    con.chain_count = 2
+    obj.pose.bones["forearm.L"].rotation_euler = (user_elbow, 0.0, 0.0)  # un-keyed
+    return obj
+
+
+def test_live_solved_pose_is_no_edit_and_the_user_pose_is_kept():
+    obj = _arm_with_goal(0.1)
+    scene = bpy.context.scene
+    forearm = obj.pose.bones["forearm.L"]
+    ev = _live(obj, 30)
+    assert ev.drives_pose
+    assert abs(forearm.rotation_euler.x - 0.1) > 1e-3  # the solved pose is shown
+    _edit_signal(scene, [obj])
+    assert max(ev.cache) == 30  # the add-on's own write is not a hand edit
+    first = ev.cache[1]["angles"].copy()
+    # Computing again from the start reads the user's pose, not the solved one on show.
+    evaluation.invalidate_from(obj, 1)
+    scene.frame_set(30)
+    np.testing.assert_array_equal(ev.cache[1]["angles"], first)
+    # The file keeps the user's pose next to the solved one: a reopened file starts from it.
+    stored = obj[rig_mapping.USER_POSE_KEY].to_dict()
+    assert abs(stored["user"]["forearm.L|rotation_euler|0"] - 0.1) < 1e-6
+    assert abs(stored["written"]["forearm.L|rotation_euler|0"] - forearm.rotation_euler.x) < 1e-6
+    evaluation.invalidate_all()  # what loading a file does
+    scene.frame_set(30)
+    np.testing.assert_array_equal(evaluation._evaluators[obj.name].cache[1]["angles"], first)
+    # A bake after live scrubbing starts from the user's pose too.
+    job = bake.BakeJob(scene, obj, 1, 30)
+    job.run(report=None)
+    np.testing.assert_array_equal(job.outputs[0]["angles"], first)
+
+
+def test_hand_edit_over_a_solved_pose_becomes_the_user_pose():
+    obj = _arm_with_goal(0.1)
+    scene = bpy.context.scene
+    ev = _live(obj, 30)
+    first = ev.cache[1]["angles"].copy()
+    obj.pose.bones["forearm.L"].rotation_euler.x = 0.5
+    _edit_signal(scene, [obj])
+    assert not ev.cache
+    assert abs(ev.inputs.user_pose["forearm.L|rotation_euler|0"] - 0.5) < 1e-6
+    scene.frame_set(30)
+    assert not np.array_equal(ev.cache[1]["angles"], first)
+
+
+def test_switching_back_from_a_bake_restores_the_users_unkeyed_pose():
+    obj = _arm_with_goal(0.1)
+    scene = bpy.context.scene
+    forearm = obj.pose.bones["forearm.L"]
+    ev = _live(obj, 30)  # live scrubbing leaves a solved pose in the un-keyed channels
+    solved = forearm.rotation_euler.x
+    assert abs(solved - 0.1) > 1e-3
+    job = bake.BakeJob(scene, obj, 1, 30)
+    job.run(report=None)
+    scene.frame_set(30)
+    assert abs(forearm.rotation_euler.x - 0.1) > 1e-3  # the baked keys drive it now
+    bake.switch_action(obj, use_baked=False)
+    assert abs(forearm.rotation_euler.x - 0.1) < 1e-6
+    assert rig_mapping.USER_POSE_KEY not in obj.keys()
+    # A cancelled bake puts the solved pose back on show, and that is no hand edit.
+    evaluation.invalidate_all()
+    ev = _live(obj, 30)
+    job = bake.BakeJob(scene, obj, 1, 30)
+    job.start()
+    job.step(5)
+    job.cancel()
+    _edit_signal(scene, [obj])
+    assert max(ev.cache) == 30

@@ -116,3 +116,18 @@ def test_scale_and_rotation_of_the_armature_object():
     assert rig.bones[1].head == pytest.approx((0.4, 0.0, 2.8))
     # World -Z seen from an armature turned 90 degrees about Y.
     assert np.allclose(rig_mapping.gravity(obj), (9.81, 0.0, 0.0), atol=1e-6)
+
+
+def test_load_rest_point_does_not_depend_on_the_pose_shown():
+    obj = rigs.loaded_arm()
+    scene = bpy.context.scene
+    hand_middle = (0.2, 0.66 - 0.045, 1.4)  # rigs.loaded_arm puts the weight there
+    rest = rig_mapping.read_rig(obj, scene).loads[0].rest_point
+    np.testing.assert_allclose(rest, hand_middle, atol=1e-6)
+    # Bit for bit whatever the pose on show (before and after the depsgraph catches up):
+    # the evaluation must not depend on the frame it was started at.
+    obj.pose.bones["upper_arm.L"].rotation_euler.x = -1.0
+    obj.pose.bones["forearm.L"].rotation_euler.z = 0.7
+    np.testing.assert_array_equal(rig_mapping.read_rig(obj, scene).loads[0].rest_point, rest)
+    bpy.context.view_layer.update()
+    np.testing.assert_array_equal(rig_mapping.read_rig(obj, scene).loads[0].rest_point, rest)
