@@ -528,20 +528,32 @@ def on_load(*_args):
     invalidate_all()
 
 
+@persistent
+def on_undo_redo(*_args):
+    # Undo swaps the whole file state (actions, keys, pose, inputs) under the cache: the
+    # cached frames may belong to a state that no longer exists, so they all go.
+    invalidate_all()
+
+
+def _handler_lists():
+    h = bpy.app.handlers
+    return (
+        (h.frame_change_post, on_frame_change),
+        (h.load_post, on_load),
+        (h.depsgraph_update_post, on_depsgraph_update),
+        (h.undo_post, on_undo_redo),
+        (h.redo_post, on_undo_redo),
+    )
+
+
 def register_handlers():
-    if on_frame_change not in bpy.app.handlers.frame_change_post:
-        bpy.app.handlers.frame_change_post.append(on_frame_change)
-    if on_load not in bpy.app.handlers.load_post:
-        bpy.app.handlers.load_post.append(on_load)
-    if on_depsgraph_update not in bpy.app.handlers.depsgraph_update_post:
-        bpy.app.handlers.depsgraph_update_post.append(on_depsgraph_update)
+    for lst, fn in _handler_lists():
+        if fn not in lst:
+            lst.append(fn)
 
 
 def unregister_handlers():
-    if on_frame_change in bpy.app.handlers.frame_change_post:
-        bpy.app.handlers.frame_change_post.remove(on_frame_change)
-    if on_load in bpy.app.handlers.load_post:
-        bpy.app.handlers.load_post.remove(on_load)
-    if on_depsgraph_update in bpy.app.handlers.depsgraph_update_post:
-        bpy.app.handlers.depsgraph_update_post.remove(on_depsgraph_update)
+    for lst, fn in _handler_lists():
+        if fn in lst:
+            lst.remove(fn)
     invalidate_all()
