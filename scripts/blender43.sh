@@ -5,6 +5,8 @@
 #   bash scripts/blender43.sh build               prepare + build the module in build-trixie
 #   bash scripts/blender43.sh test [pytest args]  build + pytest in Blender 4.3 --background
 #                                                 (tests/blender unless a path is given)
+#   bash scripts/blender43.sh overlay [files]     build + each tests/overlay/test_*.py (or the
+#                                                 files given) in a real Blender 4.3 window
 #   bash scripts/blender43.sh run -- <blender args>   blender in the chroot, cwd = checkout
 #   bash scripts/blender43.sh exec -- <command>       any command in the chroot, cwd = checkout
 #   bash scripts/blender43.sh wanted              exit 0 if test.sh should run the 4.3 stage
@@ -17,6 +19,18 @@
 # directory ($HALFJOINT_TRIXIE_BUILD, default build-trixie in the checkout) and found by
 # tests/blender/run_pytest_in_blender.py through HALFJOINT_BUILD. The Debian mirror is the
 # one this machine's apt uses ($HALFJOINT_DEBIAN_MIRROR overrides it).
+#
+# overlay: the same contract as the host's overlay stage in scripts/test.sh -- per file
+#   xvfb-run -a -s "-screen 0 1280x720x24" blender --factory-startup --enable-event-simulate \
+#     --python-exit-code 1 --python tests/blender/run_pytest_in_blender.py --python FILE
+#   (HALFJOINT_PATHS_ONLY=1)
+# with HALFJOINT_BUILD (build-trixie), HALFJOINT_ROOT and HALFJOINT_ARTIFACTS set; exit code 0
+# = pass, HALFJOINT_OVERLAY_TIMEOUT (300 s) per file. Blender runs in the chroot, the X server
+# is the host's Xvfb (xvfb-run of the host, package xvfb): the chroot shares the host's
+# abstract X socket namespace but not its /tmp/.X*-lock files, so an Xvfb started inside
+# would pick display numbers the host already uses. The cookie is copied into the chroot's
+# /tmp. Screenshots and one log per file go to $HALFJOINT_ARTIFACTS (default
+# tests/artifacts/overlay43), bind-mounted at /srv/halfjoint-artifacts inside.
 set -euo pipefail
 
 # shellcheck source=scripts/lib.sh
@@ -26,13 +40,18 @@ CHROOT=${HALFJOINT_CHROOT:-/var/cache/halfjoint/trixie}
 CHROOT=${CHROOT%/}
 SUITE=trixie
 INNER_SRC=/srv/halfjoint
+INNER_ARTIFACTS=/srv/halfjoint-artifacts
 TRIXIE_BUILD=${HALFJOINT_TRIXIE_BUILD:-build-trixie}
 LOG_DIR=$(dirname "$CHROOT")
 LOCK_FILE="$CHROOT.lock"
 # What the chroot needs to build the module and run the add-on's tests in Blender 4.3.
 # Blender's package does not pull in an EGL implementation: without libegl1/libegl-mesa0 any
-# render or GPU call aborts ("Couldn't open libEGL.so.1"), so they are listed here.
-PACKAGES=(blender libegl1 libegl-mesa0 libgl1-mesa-dri python3-pytest python3-numpy
+# render or GPU call aborts ("Couldn't open libEGL.so.1"), so they are listed here. The real
+# window (overlay) needs GLX (libglx-mesa0, llvmpipe in libgl1-mesa-dri) and libX11 (read
+# by the overlay tests' screenshot fallback); Blender depends on them, they are listed so that
+# nothing relies on that. The X server itself is the host's (see overlay above).
+PACKAGES=(blender libegl1 libegl-mesa0 libgl1-mesa-dri libglx-mesa0 libx11-6
+  python3-pytest python3-numpy
   g++ cmake make pybind11-dev libeigen3-dev libglm-dev python3-dev
   libgtest-dev libbenchmark-dev liborocos-kdl-dev)
 BOOTSTRAPPED="$CHROOT/.halfjoint-debootstrapped"
@@ -245,6 +264,76 @@ cmd_test() {
   return $rc
 }
 
+# overlay_one FILE: one overlay script, run by the host's xvfb-run (DISPLAY and XAUTHORITY
+# set) from cmd_overlay, which holds the lock and the mounts.
+overlay_one() {
+  local file=$1 auth="" rc
+  if [[ -n "${XAUTHORITY:-}" && -r "$XAUTHORITY" ]]; then
+    auth=$(mktemp "$CHROOT/tmp/halfjoint-xauth.XXXXXX")
+    cp "$XAUTHORITY" "$auth"
+  fi
+  set +e
+  in_chroot HALFJOINT_BUILD="$INNER_SRC/$TRIXIE_BUILD" HALFJOINT_ROOT="$INNER_SRC" \
+    HALFJOINT_ARTIFACTS="$INNER_ARTIFACTS" HALFJOINT_PATHS_ONLY=1 DISPLAY="$DISPLAY" \
+    ${auth:+XAUTHORITY="/tmp/${auth##*/}"} \
+    -- sh -c 'cd "$1" && exec blender --factory-startup --enable-event-simulate \
+      --python-exit-code 1 --python tests/blender/run_pytest_in_blender.py --python "$2"' \
+    sh "$INNER_SRC" "$file"
+  rc=$?
+  set -e
+  [[ -n "$auth" ]] && rm -f "$auth"
+  return $rc
+}
+
+cmd_overlay() {
+  local files=() f rel rc log artifacts passed=0 failed=0 failed_names=()
+  command -v xvfb-run >/dev/null 2>&1 ||
+    hj_die "blender43: overlay needs the host's xvfb-run (apt-get install xvfb; scripts/setup.sh does)"
+  if [[ $# -gt 0 ]]; then
+    for f in "$@"; do
+      rel=${f#"$HALFJOINT_ROOT"/}
+      [[ $rel != /* && -f "$HALFJOINT_ROOT/$rel" ]] || hj_die "blender43: no such file in the checkout: $f"
+      files+=("$rel")
+    done
+  elif [[ -d "$HALFJOINT_ROOT/tests/overlay" ]]; then
+    mapfile -t files < <(cd "$HALFJOINT_ROOT" &&
+      find tests/overlay -maxdepth 1 -type f -name 'test_*.py' | sort)
+  fi
+  if [[ ${#files[@]} -eq 0 ]]; then
+    hj_err "blender43: no tests/overlay/test_*.py"
+    return 5
+  fi
+  artifacts=${HALFJOINT_ARTIFACTS:-$HALFJOINT_ROOT/tests/artifacts/overlay43}
+  mkdir -p "$artifacts"
+  artifacts=$(cd "$artifacts" && pwd)
+  mount_at "$CHROOT$INNER_ARTIFACTS" --bind "$artifacts"
+  for f in "${files[@]}"; do
+    log="$artifacts/$(basename "$f" .py).log"
+    b43 "overlay: $f (Blender 4.3 window, log: $log)"
+    set +e
+    timeout -k 10 "${HALFJOINT_OVERLAY_TIMEOUT:-300}" \
+      xvfb-run -a -s "-screen 0 1280x720x24" bash "${BASH_SOURCE[0]}" _overlay-one "$f" \
+      </dev/null >"$log" 2>&1
+    rc=$?
+    set -e
+    if [[ $rc -eq 0 ]]; then
+      passed=$((passed + 1))
+      b43 "overlay: PASS $f"
+    else
+      failed=$((failed + 1))
+      failed_names+=("$f")
+      b43 "overlay: FAIL $f (exit code $rc$([[ $rc -eq 124 ]] && echo ', timed out')); last lines of $log:"
+      tail -n 40 "$log" | sed 's/^/    /'
+    fi
+  done
+  rm -f "$CHROOT"/tmp/halfjoint-xauth.* # left by a timed-out file
+  b43 "overlay: $passed passed, $failed failed (screenshots in $artifacts)"
+  if [[ $failed -gt 0 ]]; then
+    b43 "overlay failed: ${failed_names[*]}"
+    return 1
+  fi
+}
+
 wanted() {
   if [[ -n "${HALFJOINT_SKIP_BLENDER43:-}" ]]; then
     echo "HALFJOINT_SKIP_BLENDER43 is set"
@@ -275,6 +364,10 @@ case $cmd in
     wanted
     exit $?
     ;;
+  _overlay-one) # internal, see cmd_overlay: the caller holds the lock and the mounts
+    overlay_one "$@"
+    exit $?
+    ;;
 esac
 
 need_root
@@ -296,6 +389,12 @@ case $cmd in
     mount_checkout
     build
     cmd_test "$@"
+    ;;
+  overlay)
+    prepare
+    mount_checkout
+    build
+    cmd_overlay "$@"
     ;;
   run)
     prepare

@@ -17,19 +17,25 @@
 #                    under Xvfb (when there are any); exit code 0 = pass
 #   blender43        the Blender tests again on Blender 4.3 in a Debian 13 chroot
 #                    (scripts/blender43.sh; HALFJOINT_SKIP_BLENDER43=1 skips it)
+#   overlay43        the overlay scripts again in a real Blender 4.3 window: Blender in the
+#                    chroot, the host's Xvfb (scripts/blender43.sh overlay; same skip rules
+#                    as blender43; screenshots and logs in tests/artifacts/overlay43)
 #
 # Overlay contract: scripts/test.sh runs every tests/overlay/test_*.py as
-#   xvfb-run -a -s "-screen 0 1280x720x24" blender --factory-startup --python-exit-code 1 \
-#     --python tests/blender/run_pytest_in_blender.py --python FILE      (HALFJOINT_PATHS_ONLY=1)
-# so `import halfjoint` and the add-on work in FILE; env HALFJOINT_BUILD (the build dir),
-# HALFJOINT_ROOT and HALFJOINT_ARTIFACTS (a folder for screenshots) are set. FILE must quit
-# Blender itself (e.g. from a bpy.app.timers callback) with exit code 0 on success and
-# non-zero on failure; one that runs longer than HALFJOINT_OVERLAY_TIMEOUT (300 s) fails.
+#   xvfb-run -a -s "-screen 0 1280x720x24" blender --factory-startup --enable-event-simulate \
+#     --python-exit-code 1 --python tests/blender/run_pytest_in_blender.py --python FILE
+# (HALFJOINT_PATHS_ONLY=1) so `import halfjoint` and the add-on work in FILE and it can send
+# events with Window.event_simulate (Xvfb has no real input anyway); env HALFJOINT_BUILD (the
+# build dir), HALFJOINT_ROOT and HALFJOINT_ARTIFACTS (a folder for screenshots) are set. FILE
+# must quit Blender itself (e.g. from a bpy.app.timers callback) with exit code 0 on success
+# and non-zero on failure; one that runs longer than HALFJOINT_OVERLAY_TIMEOUT (300 s) fails.
+# overlay43 keeps the contract (HALFJOINT_BUILD is build-trixie there, paths are the
+# chroot's: the checkout at /srv/halfjoint).
 #
 # Env knobs (for developers; CI sets none):
 #   HALFJOINT_STAGES="build native"   run only these stages (others are reported SKIP)
 #   HALFJOINT_BUILD_DIR=build          HALFJOINT_SANITIZE_DIR=build-sanitize
-#   HALFJOINT_SKIP_BLENDER43=1         no Debian 13 / Blender 4.3 stage
+#   HALFJOINT_SKIP_BLENDER43=1         no Debian 13 / Blender 4.3 stages (blender43, overlay43)
 set -uo pipefail
 
 # shellcheck source=scripts/lib.sh
@@ -179,7 +185,8 @@ st_overlay() {
     HALFJOINT_BUILD="$BUILD_DIR" HALFJOINT_ARTIFACTS="$ARTIFACTS/overlay" HALFJOINT_PATHS_ONLY=1 \
       timeout -k 10 "${HALFJOINT_OVERLAY_TIMEOUT:-300}" \
       xvfb-run -a -s "-screen 0 1280x720x24" \
-      blender --factory-startup --python-exit-code 1 --python "$RUNNER" --python "$f" \
+      blender --factory-startup --enable-event-simulate --python-exit-code 1 \
+      --python "$RUNNER" --python "$f" \
       </dev/null >"$log" 2>&1
     rc=$?
     if [[ $rc -eq 0 ]]; then
@@ -202,7 +209,7 @@ st_overlay() {
 B43_PID=""
 B43_LOG="$ARTIFACTS/blender43-prepare.log"
 start_blender43_prepare() {
-  stage_wanted blender43 || return 0
+  stage_wanted blender43 || stage_wanted overlay43 || return 0
   bash scripts/blender43.sh wanted >/dev/null 2>&1 || return 0
   mkdir -p "$ARTIFACTS"
   hj_log "test: preparing the Debian 13 chroot in the background (log: $B43_LOG)"
@@ -217,25 +224,52 @@ stop_blender43_prepare() {
 }
 trap stop_blender43_prepare EXIT
 
+# The first 4.3 stage that runs waits for the background preparation; a failed one fails
+# every 4.3 stage.
+B43_PREPARE_RC=0
+wait_blender43_prepare() {
+  if [[ -n "$B43_PID" ]]; then
+    hj_log "$1: waiting for the background chroot preparation"
+    wait "$B43_PID"
+    B43_PREPARE_RC=$?
+    B43_PID=""
+    cat "$B43_LOG"
+  fi
+  if [[ $B43_PREPARE_RC -ne 0 ]]; then
+    NOTE="preparing the chroot failed (log: $B43_LOG)"
+    return 1
+  fi
+}
+
 st_blender43() {
-  local why rc
+  local why
   if ! why=$(bash scripts/blender43.sh wanted 2>&1); then
     NOTE="$why"
     return "$SKIP"
   fi
-  if [[ -n "$B43_PID" ]]; then
-    hj_log "blender43: waiting for the background chroot preparation"
-    wait "$B43_PID"
-    rc=$?
-    B43_PID=""
-    cat "$B43_LOG"
-    if [[ $rc -ne 0 ]]; then
-      NOTE="preparing the chroot failed (log: $B43_LOG)"
-      return 1
-    fi
-  fi
+  wait_blender43_prepare blender43 || return 1
   bash scripts/blender43.sh test -q -ra </dev/null
   pytest_rc $?
+}
+
+st_overlay43() {
+  local why rc log
+  if ! why=$(bash scripts/blender43.sh wanted 2>&1); then
+    NOTE="$why"
+    return "$SKIP"
+  fi
+  if [[ -z "$(find tests/overlay -maxdepth 1 -type f -name 'test_*.py' -print -quit 2>/dev/null)" ]]; then
+    NOTE="no tests/overlay/test_*.py"
+    return "$SKIP"
+  fi
+  wait_blender43_prepare overlay43 || return 1
+  log=$(mktemp)
+  HALFJOINT_ARTIFACTS="$ARTIFACTS/overlay43" bash scripts/blender43.sh overlay </dev/null 2>&1 |
+    tee "$log"
+  rc=${PIPESTATUS[0]}
+  [[ $rc -ne 0 ]] && NOTE=$(sed -n 's/^\[halfjoint\] blender43: overlay \(failed: .*\)/\1/p' "$log" | head -n 1)
+  rm -f "$log"
+  return "$rc"
 }
 
 # --------------------------------------------------------------------------- main
@@ -252,6 +286,7 @@ run_stage python st_python
 run_stage blender st_blender
 run_stage overlay st_overlay
 run_stage blender43 st_blender43
+run_stage overlay43 st_overlay43
 
 hj_header "summary"
 failures=0
