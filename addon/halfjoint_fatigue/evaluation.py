@@ -120,7 +120,7 @@ class RigEvaluator:
         self.sim_frame = self.start - 1  # the frame the simulation's state is at (None: unknown)
         self.native_time = 0.0
         self.converter = pose_writer.PoseConverter(self.rig, pose_writer.base_values(obj, self.rig))
-        self._gravity = None
+        self._load_key = None
         self.inputs = InputWatch(obj, scene, self.rig) if keep_states else None
 
     # -- one frame -------------------------------------------------------------------
@@ -132,12 +132,16 @@ class RigEvaluator:
         """
         prev = self.cache.get(frame - 1)
         g = rig_mapping.gravity(obj)
-        if g != self._gravity:
+        # Masses and external forces may be keyed: read them every frame, hand them to the
+        # core only when they change.
+        forces = rig_mapping.read_load_forces(obj, scene, self.rig)
+        key = (g, tuple(forces))
+        if key != self._load_key:
             loads = [
-                (ld.bone, ld.rest_point, tuple(ld.mass_kg * c for c in g)) for ld in self.rig.loads
+                (ld.bone, ld.rest_point, f) for ld, f in zip(self.rig.loads, forces, strict=True)
             ]
             self.sim.set_loads(loads=loads, gravity=g, supports=self.rig.supports)
-            self._gravity = g
+            self._load_key = key
         if not self.drives_pose or prev is None:
             if frame == self.start and self.inputs is not None:
                 self.inputs.restore_user_pose(obj)
@@ -191,7 +195,7 @@ class RigEvaluator:
                 raise RuntimeError("this evaluator keeps no states: it cannot go back")
             c = self.start - 1
             self.sim.restore_state(self.initial_state)
-        self._gravity = None
+        self._load_key = None
         self.sim_frame = c
         return c + 1
 
@@ -323,8 +327,10 @@ class InputWatch:
         self.pose = dict(current)
         self.objects = {obj.name}
         self.objects.update(t.target_object for t in rig.tasks if t.target_object)
-        self.objects.update(ld.name for ld in rig.loads)
+        self.loads = {ld.name for ld in rig.loads}
+        self.objects.update(self.loads)
         self.matrices = {}
+        self.load_values = {}
         self.actions = {}
         self.snapshot(scene)
 
@@ -333,6 +339,11 @@ class InputWatch:
 
     def snapshot(self, scene) -> None:
         self.matrices = {ob.name: _matrix_key(ob) for ob in self._objects(scene)}
+        self.load_values = {
+            ob.name: rig_mapping.load_values_by_hand(ob)
+            for ob in self._objects(scene)
+            if ob.name in self.loads
+        }
         self.actions = {}
         for ob in self._objects(scene):
             act = _action_of(ob)
@@ -388,6 +399,12 @@ class InputWatch:
                 f = _first_changed_frame(old_fp, _key_fingerprint(act))
                 if f is not None:
                     at(f)
+            if (
+                ob.name in self.loads
+                and ob.name in names
+                and rig_mapping.load_values_by_hand(ob) != self.load_values.get(ob.name)
+            ):
+                at(-math.inf)  # an un-keyed mass or force edited: every frame changes
             if ob.name == self.armature and ob.name in names and self.pose_edited(ob):
                 at(-math.inf)  # an un-keyed channel posed by hand holds on every frame
             if ob.name in names and _matrix_key(ob) != self.matrices.get(ob.name):

@@ -195,11 +195,70 @@ def _rest_point(obj, ob) -> Vector:
     return (bone.matrix_local @ at_tail @ ob.matrix_parent_inverse @ ob.matrix_basis).translation
 
 
+LOAD_PROP = "halfjoint_load_kg"  # custom property: mass held, kg (keyable)
+FORCE_PROP = "halfjoint_force_n"  # custom property: external force magnitude, N (keyable)
+FORCE_DIRECTION_PROP = "halfjoint_force_direction"  # world direction, default straight down
+LOAD_PATHS = (f'["{LOAD_PROP}"]', f'["{FORCE_PROP}"]', f'["{FORCE_DIRECTION_PROP}"]')
+ADDON_LOAD_PATH = "halfjoint.load_kg"
+
+
+def _number(ob, prop, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"object {ob.name!r}: {prop} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"object {ob.name!r}: {prop} must be finite, got {v}")
+    return v
+
+
 def load_mass(ob) -> float:
+    """The mass an object holds now (kg): the add-on's setting, else ``halfjoint_load_kg``."""
     props = _object_props(ob)
     if props is not None and props.load_kg > 0.0:
         return float(props.load_kg)
-    return float(ob.get("halfjoint_load_kg", 0.0) or 0.0)
+    m = _number(ob, LOAD_PROP, ob.get(LOAD_PROP, 0.0) or 0.0)
+    if m < 0.0:
+        raise ValueError(f"object {ob.name!r}: {LOAD_PROP} must be >= 0 kg, got {m}")
+    return m
+
+
+def external_force(ob) -> Vector | None:
+    """The external force on an object now (world frame, N), or None.
+
+    ``halfjoint_force_n`` along ``halfjoint_force_direction`` (a world-space vector, default
+    (0, 0, -1)): a pull on a rope, a push on a cart, a tool's reaction. The direction is
+    fixed in the world, not turned by the bone, so live evaluation, IK and bakes agree.
+    """
+    if FORCE_PROP not in ob.keys():
+        return None
+    magnitude = _number(ob, FORCE_PROP, ob[FORCE_PROP])
+    raw = ob.get(FORCE_DIRECTION_PROP, (0.0, 0.0, -1.0))
+    try:
+        d = Vector([_number(ob, FORCE_DIRECTION_PROP, v) for v in raw])
+    except TypeError:
+        raise ValueError(
+            f"object {ob.name!r}: {FORCE_DIRECTION_PROP} must be 3 numbers, got {raw!r}"
+        ) from None
+    if len(d) != 3 or d.length == 0.0:
+        raise ValueError(
+            f"object {ob.name!r}: {FORCE_DIRECTION_PROP} must be a non-zero 3-vector, "
+            f"got {tuple(d)}"
+        )
+    return d.normalized() * magnitude
+
+
+def _animated_paths(ob) -> set:
+    adt = ob.animation_data
+    return {fc.data_path for fc in compat.fcurves_read(adt.action if adt else None)}
+
+
+def _is_load(ob) -> bool:
+    """A mass or a force is set on the object, now or by keys at other frames."""
+    props = _object_props(ob)
+    if props is not None and (props.load_kg > 0.0 or ADDON_LOAD_PATH in _animated_paths(ob)):
+        return True
+    return LOAD_PROP in ob.keys() or FORCE_PROP in ob.keys()
 
 
 def _loads(obj, scene, index, s):
@@ -207,12 +266,43 @@ def _loads(obj, scene, index, s):
     for ob in scene.objects:
         if ob.parent is not obj or ob.parent_type != "BONE" or ob.parent_bone not in index:
             continue
-        m = load_mass(ob)
-        if m <= 0.0:
+        if not _is_load(ob):
             continue
+        m = load_mass(ob)  # checked here too: a bad value is reported before any frame
+        external_force(ob)
         p = _rest_point(obj, ob)
         out.append(LoadSpec(ob.name, index[ob.parent_bone], tuple(s * v for v in p), m))
     return out
+
+
+def read_load_forces(obj, scene, rig: RigModel) -> list:
+    """Each load's force at the current frame (N, the armature's frame): its mass under
+    gravity plus its external force. Masses and forces may be keyed (a box picked up)."""
+    g = Vector(gravity(obj))
+    to_armature = obj.matrix_world.to_quaternion().inverted()
+    out = []
+    for ld in rig.loads:
+        ob = scene.objects.get(ld.name)
+        if ob is None:
+            raise ValueError(f"load object {ld.name!r} is gone from the scene")
+        f = g * load_mass(ob)
+        ext = external_force(ob)
+        if ext is not None:
+            f = f + to_armature @ ext
+        out.append((f.x, f.y, f.z))
+    return out
+
+
+def load_values_by_hand(ob) -> tuple:
+    """The load settings of an object that no F-curve animates (a hand edit changes them
+    on every frame); animated ones are left out (they change with the frame)."""
+    animated = _animated_paths(ob)
+    out = []
+    for path, prop in zip(LOAD_PATHS, (LOAD_PROP, FORCE_PROP, FORCE_DIRECTION_PROP), strict=True):
+        if path not in animated and prop in ob.keys():
+            v = ob[prop]
+            out.append((prop, tuple(v) if hasattr(v, "__len__") else v))
+    return tuple(out)
 
 
 def _supports(obj, bones, s):
