@@ -9,7 +9,7 @@
 #                                                 files given) in a real Blender 4.3 window
 #   bash scripts/blender43.sh run -- <blender args>   blender in the chroot, cwd = checkout
 #   bash scripts/blender43.sh exec -- <command>       any command in the chroot, cwd = checkout
-#   bash scripts/blender43.sh wanted              exit 0 if test.sh should run the 4.3 stage
+#   bash scripts/blender43.sh wanted              exit 0 if test.sh should run the 4.3 stages
 #   bash scripts/blender43.sh umount              unmount whatever a killed run left mounted
 #   bash scripts/blender43.sh clean               unmount and delete the chroot
 #
