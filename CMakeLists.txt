@@ -27,7 +27,12 @@ endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# No version in find_package: Eigen's config accepts only its own major version, so
+# "3.3" would reject Eigen 5 (Debian sid). The minimum is checked here instead.
+find_package(Eigen3 REQUIRED NO_MODULE)
+if(Eigen3_VERSION VERSION_LESS 3.3)
+  message(FATAL_ERROR "halfjoint needs Eigen 3.3 or newer, found ${Eigen3_VERSION}")
+endif()
 
 add_subdirectory(native)
 

@@ -169,7 +169,7 @@ py::object max_holding_time_py(const py::object& T, const std::string& curve,
   py::array_t<double> out(std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim()));
   double* o = out.mutable_data();
   for (std::size_t i = 0; i < n; ++i) o[i] = max_holding_time(c, in[i]);
-  return std::move(out);
+  return out;
 }
 
 py::dict simulate_half_joint_py(const py::object& torque, const py::object& strength,

@@ -9,7 +9,6 @@
 namespace halfjoint {
 namespace {
 
-constexpr unsigned kSvdOptions = Eigen::ComputeThinU | Eigen::ComputeThinV;
 // A step beyond a bound by less than this is not a violation (round-off of the solve).
 constexpr double kBoundSlack = 1e-12;
 // Eigenvalues of the level's Gram matrix below this x the largest are too inaccurate
@@ -200,7 +199,7 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
   }
   if (p > 0) {
     // The small singular values: (J P)^T V_small = Us S W^T.
-    level.svd.compute(level.U.leftCols(p), kSvdOptions);
+    level.svd.compute(level.U.leftCols(p));
     const auto& sigma = level.svd.singularValues();
     const auto& Us = level.svd.matrixU();
     const auto& W = level.svd.matrixV();
@@ -226,7 +225,7 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
 
 void PrioritizedIk::solve_level_svd(Level& level, const PrioritizedIkOptions& options,
                                     Eigen::Ref<Eigen::VectorXd> dq, int* rank) {
-  level.svd.compute(level.At, kSvdOptions);
+  level.svd.compute(level.At);
   const auto& sigma = level.svd.singularValues();
   const auto& U = level.svd.matrixU();  // n x m': right singular vectors of J P
   const auto& V = level.svd.matrixV();  // m x m': left singular vectors of J P

@@ -30,6 +30,27 @@
 
 namespace halfjoint {
 
+// A thin JacobiSVD (U and V thin). Eigen 3.4.90+ (Eigen 5) takes the computation options as
+// a template parameter and deprecates passing them to compute(); Eigen 3.3/3.4 only have
+// the run-time form. ThinSvd::compute(m) computes the thin U and V with either.
+#if EIGEN_VERSION_AT_LEAST(3, 4, 90)
+struct ThinSvd : Eigen::JacobiSVD<Eigen::MatrixXd, Eigen::ComputeThinU | Eigen::ComputeThinV> {
+  template <typename M>
+  ThinSvd& compute(const Eigen::MatrixBase<M>& m) {
+    JacobiSVD::compute(m);
+    return *this;
+  }
+};
+#else
+struct ThinSvd : Eigen::JacobiSVD<Eigen::MatrixXd> {
+  template <typename M>
+  ThinSvd& compute(const Eigen::MatrixBase<M>& m) {
+    JacobiSVD::compute(m, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    return *this;
+  }
+};
+#endif
+
 struct PrioritizedIkOptions {
   double damping = 0.05;         // lambda of the damped least-squares step
   double rank_tolerance = 1e-8;  // singular values <= this x the level's largest: rank loss
@@ -100,7 +121,7 @@ class PrioritizedIk {
     Eigen::MatrixXd U;   // n x rows, (J P)^T V
     Eigen::VectorXd r, tmp, y;
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
-    Eigen::JacobiSVD<Eigen::MatrixXd> svd;
+    ThinSvd svd;
     int rows = 0;
   };
   // One pass of all levels with the current clamped set and active guards.
