@@ -15,67 +15,30 @@ projected joints only when on, and that the arcs' angular extent grows with the 
 Screenshots go to $HALFJOINT_ARTIFACTS (default tests/artifacts/overlay). They come from
 ``screen.screenshot_area``; where that read of the GL front buffer comes back black (Mesa 25
 on Debian 13, i.e. the Blender 4.3 run of scripts/blender43.sh overlay) the same rectangle
-is read from the X server, which shows the real window (see screenshot()).
+is read from the X server, which shows the real window (window_pixels.screenshot_area).
 """
 
 import math
 import os
 import shutil
 import sys
-import threading
 import traceback
 
 import bpy
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.environ.get("HALFJOINT_ROOT") or os.path.dirname(os.path.dirname(HERE))
-ARTIFACTS = os.environ.get("HALFJOINT_ARTIFACTS") or os.path.join(
-    ROOT, "tests", "artifacts", "overlay"
-)
-SCENE = os.path.join(ROOT, "sample_scenes", "arm_lift.blend")
-WATCHDOG_SECONDS = 240  # an exception or a stuck redraw must not hang CI
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import window_harness as wh  # noqa: E402
+from window_harness import check  # noqa: E402
+from window_pixels import load_pixels, screenshot_area  # noqa: E402
+
+SCENE = os.path.join(wh.ROOT, "sample_scenes", "arm_lift.blend")
 LOW_FRAME, HIGH_FRAME = 40, 280
 SHOULDER_DEG, ELBOW_DEG = 35.0, 75.0  # the scene's curl hold
 
 results = {}
-failures = []
-
-
-def _abs(path):
-    return path if os.path.isabs(path) else os.path.join(ROOT, path)
-
-
-def _setup_paths():
-    build = _abs(os.environ.get("HALFJOINT_BUILD", "build"))
-    for p in (os.path.join(ROOT, "addon"), os.path.join(build, "python")):
-        if p not in sys.path:
-            sys.path.insert(0, p)
-    os.environ.setdefault("HALFJOINT_BUILD", build)
-    bpy.context.preferences.view.show_splash = False
-
-
-def _die(code, message):
-    print(f"test_overlay_window: {message}")
-    sys.stdout.flush()
-    os._exit(code)
-
-
-def check(cond, message):
-    print(("PASS " if cond else "FAIL ") + message)
-    if not cond:
-        failures.append(message)
 
 
 # --------------------------------------------------------------------------- scene
-def enable_addon():
-    import addon_utils
-
-    def _raise(exc):
-        raise exc
-
-    addon_utils.enable("halfjoint_fatigue", default_set=True, handle_error=_raise)
-
-
 def build_scene():
     bpy.ops.wm.open_mainfile(filepath=SCENE, load_ui=False)
     scene = bpy.context.scene
@@ -98,16 +61,6 @@ def build_scene():
     return scene, arm
 
 
-def view3d():
-    window = bpy.context.window_manager.windows[0]
-    # The biggest 3D view of the default layout.
-    area = max(
-        (a for a in window.screen.areas if a.type == "VIEW_3D"), key=lambda a: a.width * a.height
-    )
-    region = next(r for r in area.regions if r.type == "WINDOW")
-    return window, area, region
-
-
 def frame_view(area):
     from mathutils import Euler
 
@@ -124,118 +77,11 @@ def frame_view(area):
 
 # --------------------------------------------------------------------------- pixels
 def screenshot(name):
-    """The 3D view's area as on screen, saved as ``<name>.png`` in ARTIFACTS.
-
-    Blender's own operator reads the window's GL front buffer. With Mesa 25's software
-    GLX (Debian 13, Blender 4.3) that read returns only zeros although the window shows
-    everything: the X server holds the real pixels. So when the operator's image is all
-    black (never the case for Blender's grey UI), the same rectangle is read from the X
-    server instead -- still a screenshot of the real window, overlay included.
-    """
-    window, area, region = view3d()
-    path = os.path.join(ARTIFACTS, f"{name}.png")
-    with bpy.context.temp_override(window=window, area=area):
-        bpy.ops.screen.screenshot_area(filepath=path)
-    px = load_pixels(path)
-    if float(px[..., :3].max()) > 0.0:
-        results.setdefault("shot_source", "screen.screenshot_area")
-        return path
-    h, w = px.shape[:2]
-    # screenshot_area crops the area's inner rectangle: one pixel in from a shared edge.
-    x0 = window.x + area.x + (1 if area.x > 0 else 0)
-    y0 = window.y + area.y + (1 if area.y > 0 else 0)
-    save_pixels(x11_screen_pixels()[y0 : y0 + h, x0 : x0 + w], path)
-    results["shot_source"] = "the X server (screenshot_area came back black)"
+    path, source = screenshot_area(name, wh.ARTIFACTS)
+    results.setdefault("shot_source", source)
+    if source != "screen.screenshot_area":
+        results["shot_source"] = source
     return path
-
-
-def x11_screen_pixels():
-    """(h, w, 4) float32 RGBA of the X screen ($DISPLAY), row 0 at the bottom."""
-    import ctypes
-    import ctypes.util
-
-    import numpy as np
-
-    class XImage(ctypes.Structure):
-        _fields_ = [
-            ("width", ctypes.c_int),
-            ("height", ctypes.c_int),
-            ("xoffset", ctypes.c_int),
-            ("format", ctypes.c_int),
-            ("data", ctypes.POINTER(ctypes.c_ubyte)),
-            ("byte_order", ctypes.c_int),
-            ("bitmap_unit", ctypes.c_int),
-            ("bitmap_bit_order", ctypes.c_int),
-            ("bitmap_pad", ctypes.c_int),
-            ("depth", ctypes.c_int),
-            ("bytes_per_line", ctypes.c_int),
-            ("bits_per_pixel", ctypes.c_int),
-            ("red_mask", ctypes.c_ulong),
-            ("green_mask", ctypes.c_ulong),
-            ("blue_mask", ctypes.c_ulong),
-        ]
-
-    x = ctypes.CDLL(ctypes.util.find_library("X11") or "libX11.so.6")
-    x.XOpenDisplay.restype = ctypes.c_void_p
-    x.XOpenDisplay.argtypes = [ctypes.c_char_p]
-    x.XDefaultScreen.argtypes = [ctypes.c_void_p]
-    x.XDisplayWidth.argtypes = x.XDisplayHeight.argtypes = [ctypes.c_void_p, ctypes.c_int]
-    x.XDefaultRootWindow.restype = ctypes.c_ulong
-    x.XDefaultRootWindow.argtypes = [ctypes.c_void_p]
-    x.XGetImage.restype = ctypes.POINTER(XImage)
-    x.XGetImage.argtypes = [ctypes.c_void_p, ctypes.c_ulong, ctypes.c_int, ctypes.c_int]
-    x.XGetImage.argtypes += [ctypes.c_uint, ctypes.c_uint, ctypes.c_ulong, ctypes.c_int]
-    x.XDestroyImage.argtypes = [ctypes.POINTER(XImage)]
-    x.XCloseDisplay.argtypes = [ctypes.c_void_p]
-    display = x.XOpenDisplay(None)
-    if not display:
-        raise RuntimeError(f"cannot open the X display {os.environ.get('DISPLAY')!r}")
-    try:
-        scr = x.XDefaultScreen(display)
-        w, h = x.XDisplayWidth(display, scr), x.XDisplayHeight(display, scr)
-        ptr = x.XGetImage(display, x.XDefaultRootWindow(display), 0, 0, w, h, 0xFFFFFFFF, 2)
-        if not ptr:
-            raise RuntimeError("XGetImage failed")
-        try:
-            img = ptr.contents
-            if img.bits_per_pixel != 32:
-                raise RuntimeError(f"X screen with {img.bits_per_pixel} bits per pixel")
-            raw = ctypes.string_at(img.data, img.bytes_per_line * h)
-            order = "<u4" if img.byte_order == 0 else ">u4"  # LSBFirst / MSBFirst
-            v = np.frombuffer(raw, dtype=order).reshape(h, -1)[:, :w]
-            out = np.ones((h, w, 4), dtype=np.float32)
-            for c, mask in enumerate((img.red_mask, img.green_mask, img.blue_mask)):
-                shift = (mask & -mask).bit_length() - 1
-                out[..., c] = ((v & mask) >> shift) / float(mask >> shift)
-        finally:
-            x.XDestroyImage(ptr)
-    finally:
-        x.XCloseDisplay(display)
-    return out[::-1]  # X rows run top-down
-
-
-def save_pixels(px, path):
-    """Writes (h, w, 4) float RGBA (row 0 at the bottom) as a PNG."""
-    import numpy as np
-
-    h, w = px.shape[:2]
-    img = bpy.data.images.new("halfjoint_shot", w, h, alpha=True)
-    img.pixels.foreach_set(np.ascontiguousarray(px, dtype=np.float32).ravel())
-    img.filepath_raw = path
-    img.file_format = "PNG"
-    img.save()
-    bpy.data.images.remove(img)
-
-
-def load_pixels(path):
-    import numpy as np
-
-    img = bpy.data.images.load(path, check_existing=False)
-    w, h = img.size
-    px = np.empty(w * h * 4, dtype=np.float32)
-    img.pixels.foreach_get(px)
-    bpy.data.images.remove(img)
-    return px.reshape(h, w, 4)  # row 0 is the bottom, as in region coordinates
 
 
 def arc_mask(px):
@@ -252,7 +98,7 @@ def joint_measures(scene, arm):
     from bpy_extras.view3d_utils import location_3d_to_region_2d
     from halfjoint_fatigue import overlay
 
-    window, area, region = view3d()
+    window, area, region = wh.view3d()
     r3d = area.spaces.active.region_3d
     res = overlay.result_for(arm)
     cache = overlay._state.rigs[arm.name]
@@ -341,7 +187,7 @@ def step_panels():
     """Runs every sidebar panel's draw with a real layout (in a popup of the window)."""
     from halfjoint_fatigue import panel
 
-    window, area, region = view3d()
+    window, area, region = wh.view3d()
     arm = bpy.context.scene.halfjoint.armature
     arm.data.bones.active = arm.data.bones["DEF-forearm.R"]
     errors = []
@@ -416,47 +262,20 @@ def step_finish():
         f"{'polyline' if is_polyline else 'plain'} line shader)",
     )
     check(not overlay._state.error, f"no overlay error ({overlay._state.error!r})")
-    if os.environ.get("HALFJOINT_UPDATE_DOCS_IMAGE") == "1" and not failures:
-        dst = os.path.join(ROOT, "docs", "images", "overlay.png")
+    if os.environ.get("HALFJOINT_UPDATE_DOCS_IMAGE") == "1" and not wh.failures:
+        dst = os.path.join(wh.ROOT, "docs", "images", "overlay.png")
         os.makedirs(os.path.dirname(dst), exist_ok=True)
         shutil.copyfile(low["path"], dst)  # mid-hold: two colours, one arc nearly full
         print(f"copied {low['path']} -> {dst}")
-    _die(1 if failures else 0, f"{len(failures)} failure(s)" if failures else "all passed")
-
-
-def run_steps(steps, delay=0.6):
-    """Runs the steps from a timer, one per tick, so the window redraws in between."""
-    queue = list(steps)
-
-    def tick():
-        try:
-            if not queue:
-                return None
-            queue.pop(0)()
-            return delay
-        except Exception:  # an exception in a timer hangs Blender: fail loudly instead
-            traceback.print_exc()
-            _die(1, "step failed")
-
-    bpy.app.timers.register(tick, first_interval=1.5)
+    wh.finish()
 
 
 def main():
-    if bpy.app.background:
-        _die(2, "needs a window: run under xvfb-run without --background")
-    threading.Timer(WATCHDOG_SECONDS, _die, (3, "watchdog: timed out")).start()
-    try:
-        _setup_paths()
-        os.makedirs(ARTIFACTS, exist_ok=True)
-        enable_addon()
-        build_scene()
-    except Exception:
-        traceback.print_exc()
-        _die(1, "setup failed")
-    run_steps(
+    wh.start(
+        build_scene,
         [
             # After open_mainfile the old window pointers are stale: look the view up anew.
-            lambda: frame_view(view3d()[1]),
+            lambda: frame_view(wh.view3d()[1]),
             step_frame(LOW_FRAME),
             step_shot("low_on"),
             step_frame(HIGH_FRAME),
@@ -465,7 +284,8 @@ def main():
             step_shot("high_off"),
             step_panels,
             step_finish,
-        ]
+        ],
+        delay=0.6,
     )
 
 
