@@ -1,0 +1,106 @@
+"""The overlay's geometry as built from the evaluation cache (runs in --background too).
+
+The window tests (tests/overlay) check the pixels; these check the arrays the draw
+callback gets: arcs on circles around the joints, the radius factor, the bone filters,
+following the pose between evaluations, and dimming for a result of another frame.
+"""
+
+import bpy
+import numpy as np
+import rigs
+from halfjoint_fatigue import evaluation, overlay
+
+
+def _live_arm(frame=60):
+    obj = rigs.loaded_arm(load_kg=4.0)
+    scene = bpy.context.scene
+    scene.halfjoint.live = True
+    scene.frame_set(frame)
+    settings = scene.halfjoint_overlay
+    settings.show_overlay = True
+    settings.show_guide = False
+    settings.bones = "ALL"
+    return obj, scene, settings
+
+
+def _circles(obj, scene, settings):
+    """(origins, radii) per dof, as the overlay computes them at the current pose."""
+    res = evaluation.last_result(obj)
+    overlay.build_arrays(scene)  # makes the per-rig cache
+    cache = overlay._state.rigs[obj.name]
+    origins, _axes, _refs, radii = overlay._rig_arrays(obj, res, cache, settings, scene)[:4]
+    return np.asarray(origins), np.asarray(radii)
+
+
+def _on_circle(positions, origins, radii):
+    """Per vertex: the dof whose circle it lies on (-1: none), to 1e-4 of the radius."""
+    d = np.linalg.norm(positions[:, None, :] - origins[None, :, :], axis=2)
+    err = np.abs(d - radii[None, :]) / radii[None, :]
+    best = np.argmin(err, axis=1)
+    return np.where(err[np.arange(len(positions)), best] < 1e-4, best, -1)
+
+
+def test_no_arrays_when_the_overlay_is_off():
+    _, scene, settings = _live_arm()
+    settings.show_overlay = False
+    assert overlay.build_arrays(scene) == (None, None)
+
+
+def test_every_vertex_lies_on_its_joints_circle_and_the_radius_factor_scales_it():
+    obj, scene, settings = _live_arm()
+    positions, colors = overlay.build_arrays(scene)
+    assert positions is not None and len(positions) > 0 and len(colors) == len(positions)
+    origins, radii = _circles(obj, scene, settings)
+    on = _on_circle(positions, origins, radii)
+    assert np.all(on >= 0)
+    fatigue = evaluation.last_result(obj).fatigue.reshape(-1, 2).sum(axis=1)
+    assert set(on) == set(np.flatnonzero(fatigue > 0.01))  # arcs where there is fatigue
+    settings.radius_factor *= 2.0
+    doubled, _ = overlay.build_arrays(scene)
+    origins2, radii2 = _circles(obj, scene, settings)
+    np.testing.assert_allclose(radii2, 2.0 * radii, rtol=1e-6)
+    assert np.all(_on_circle(doubled, origins2, radii2) >= 0)
+
+
+def test_selected_bones_and_fatigue_level_filters():
+    obj, scene, settings = _live_arm()
+    all_positions, _ = overlay.build_arrays(scene)
+    origins, radii = _circles(obj, scene, settings)
+    res = evaluation.last_result(obj)
+    settings.bones = "SELECTED"
+    for b in obj.data.bones:
+        b.select = False
+    positions, _ = overlay.build_arrays(scene)
+    assert positions is None or len(positions) == 0
+    obj.data.bones["forearm.L"].select = True
+    positions, _ = overlay.build_arrays(scene)
+    forearm = {d for d, n in enumerate(res.dof_bone_names) if n == "forearm.L"}
+    assert len(positions) > 0 and set(_on_circle(positions, origins, radii)) <= forearm
+    settings.bones = "ABOVE"
+    settings.fatigue_level = float(np.max(res.fatigue)) + 0.01
+    positions, _ = overlay.build_arrays(scene)
+    assert positions is None or len(positions) == 0
+    settings.fatigue_level = 0.0
+    positions, _ = overlay.build_arrays(scene)
+    assert len(positions) == len(all_positions)
+
+
+def test_arcs_follow_the_pose_between_evaluations_and_dim_for_another_frame():
+    obj = rigs.loaded_arm(load_kg=4.0)
+    scene = bpy.context.scene
+    settings = scene.halfjoint_overlay
+    settings.show_overlay, settings.show_guide = True, False
+    scene.frame_set(60)
+    assert bpy.ops.halfjoint.evaluate() == {"FINISHED"}  # live off: one evaluated frame
+    before, colors = overlay.build_arrays(scene)
+    obj.pose.bones["upper_arm.L"].rotation_euler.x += 0.4
+    bpy.context.view_layer.update()
+    after, _ = overlay.build_arrays(scene)
+    origins, radii = _circles(obj, scene, settings)
+    assert len(after) == len(before) and not np.allclose(after, before, atol=1e-4)
+    assert np.all(_on_circle(after, origins, radii) >= 0)  # on the moved joints' circles
+    scene.frame_set(scene.frame_current + 1)  # the result is of another frame now
+    _, stale = overlay.build_arrays(scene)
+    np.testing.assert_allclose(
+        stale[:, 3].max(), settings.opacity * overlay.STALE_ALPHA * colors[:, 3].max(), rtol=1e-5
+    )
