@@ -81,20 +81,23 @@ def bake_first(scene, job):
 
 
 def _engine_id(scene, name):
-    items = scene.render.bl_rna.properties["engine"].enum_items.keys()
+    from halfjoint_fatigue import compat
+
     if name == "WORKBENCH":
         return "BLENDER_WORKBENCH"
     if name == "CYCLES":
         return "CYCLES"
-    return "BLENDER_EEVEE_NEXT" if "BLENDER_EEVEE_NEXT" in items else "BLENDER_EEVEE"
+    return compat.eevee_engine_id(scene)
 
 
 def setup_render(scene, job):
+    from halfjoint_fatigue import compat
+
     r = scene.render
     r.engine = _engine_id(scene, job["engine"])
     r.resolution_x, r.resolution_y = job["resolution"]
     r.resolution_percentage = 100
-    r.image_settings.file_format = "PNG"
+    compat.set_file_format(r.image_settings, "PNG")
     r.image_settings.color_mode = "RGB"
     r.use_file_extension = True
     # Standard view: the arcs' keyed colours come out as keyed (Filmic would desaturate).
@@ -176,17 +179,12 @@ def setup_turntable(scene, arm, frames, playing):
         pivot.keyframe_insert("rotation_euler", index=2, frame=a)
         pivot.rotation_euler = (0, 0, 2 * math.pi)
         pivot.keyframe_insert("rotation_euler", index=2, frame=end)
-        for fc in _fcurves(pivot.animation_data.action):
+        from halfjoint_fatigue import compat
+
+        for fc in compat.all_fcurves(pivot.animation_data.action):
             for kp in fc.keyframe_points:
                 kp.interpolation = "LINEAR"
     return pivot
-
-
-def _fcurves(action):
-    if hasattr(action, "fcurves"):
-        return list(action.fcurves)
-    return [fc for ly in action.layers for st in ly.strips for bag in st.channelbags
-            for fc in bag.fcurves]  # fmt: skip
 
 
 def caption(scene_name, frame, arm, curves, start, dt_sim):
@@ -201,10 +199,11 @@ def caption(scene_name, frame, arm, curves, start, dt_sim):
 def encode_mp4(pngs, path, fps, size):
     """FFmpeg H.264 from the PNG sequence, by Blender's sequencer (no external ffmpeg)."""
     import bpy
+    from halfjoint_fatigue import compat
 
     enc = bpy.data.scenes.new("HJ_Encode")
     se = enc.sequence_editor_create()
-    coll = getattr(se, "strips", None) or se.sequences
+    coll = compat.sequencer_strips(se)
     strip = coll.new_image("frames", pngs[0], channel=1, frame_start=1)
     for p in pngs[1:]:
         strip.elements.append(os.path.basename(p))
@@ -214,7 +213,7 @@ def encode_mp4(pngs, path, fps, size):
     r.fps = int(round(fps))
     r.fps_base = 1.0
     enc.frame_start, enc.frame_end = 1, len(pngs)
-    r.image_settings.file_format = "FFMPEG"
+    compat.set_file_format(r.image_settings, "FFMPEG")
     r.ffmpeg.format = "MPEG4"
     r.ffmpeg.codec = "H264"
     r.ffmpeg.constant_rate_factor = "MEDIUM"

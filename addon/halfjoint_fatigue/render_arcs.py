@@ -25,6 +25,8 @@ import re
 import bpy
 from mathutils import Euler, Matrix, Quaternion, Vector
 
+from . import compat
+
 COLLECTION = "Fatigue Arcs"
 ARC_TAG = "hj_arc"  # custom property on every object/data/material this module creates
 FATIGUE_PREFIX = "hj_fatigue_"  # bake.PROPERTY_KEYS' fatigue prefix (tests check they agree)
@@ -50,19 +52,7 @@ def fatigue_color(f: float) -> tuple:
 
 
 def _action_fcurves(action) -> list:
-    if action is None:
-        return []
-    if hasattr(action, "fcurves"):  # Blender < 5.0 (4.4 keeps a legacy view)
-        try:
-            return list(action.fcurves)
-        except (AttributeError, RuntimeError):
-            pass
-    out = []
-    for layer in getattr(action, "layers", ()):
-        for strip in layer.strips:
-            for bag in getattr(strip, "channelbags", ()):
-                out.extend(bag.fcurves)
-    return out
+    return compat.all_fcurves(action)
 
 
 def fatigue_curves(obj) -> dict:
@@ -186,8 +176,7 @@ def _material(name, rgb):
     mat = bpy.data.materials.new(name)
     mat[ARC_TAG] = 1
     mat.diffuse_color = (*rgb, 1.0)  # Workbench (MATERIAL colour mode)
-    mat.use_nodes = True
-    nt = mat.node_tree
+    nt = compat.ensure_node_tree(mat)
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")
     em = nt.nodes.new("ShaderNodeEmission")
@@ -199,17 +188,13 @@ def _material(name, rgb):
 
 
 def _fcurve(id_data, path, index=0):
-    """An F-curve on ``id_data``'s own action (created); Blender 3.4 to 5.x."""
-    adt = id_data.animation_data or id_data.animation_data_create()
-    if adt.action is None:
-        act = bpy.data.actions.new(f"HJArc.{id_data.name}")
+    """An F-curve on ``id_data``'s own action (created, tagged); Blender 3.4 to 5.x."""
+    adt = id_data.animation_data
+    new = adt is None or adt.action is None
+    fc, act = compat.fcurve_ensure(id_data, path, index, new_action_name=f"HJArc.{id_data.name}")
+    if new:
         act[ARC_TAG] = 1
-        adt.action = act
-    act = adt.action
-    if hasattr(act, "fcurve_ensure_for_datablock"):  # 4.4+: slotted actions
-        return act.fcurve_ensure_for_datablock(id_data, path, index=index)
-    fc = act.fcurves.find(path, index=index)
-    return fc or act.fcurves.new(path, index=index)
+    return fc
 
 
 def _set_keys(fc, frames, values):

@@ -6,7 +6,7 @@ import bpy
 import numpy as np
 import pytest
 import rigs
-from halfjoint_fatigue import bake, evaluation, rig_mapping
+from halfjoint_fatigue import bake, compat, evaluation, rig_mapping
 
 
 def _torques(obj, a=1, b=30):
@@ -39,7 +39,7 @@ def test_a_keyed_load_mass_picks_the_weight_up_at_its_key():
     for frame, kg in ((1, 0.0), (11, 2.0)):
         weight["halfjoint_load_kg"] = kg
         weight.keyframe_insert('["halfjoint_load_kg"]', frame=frame)
-    for fc in weight.animation_data.action.fcurves:
+    for fc in compat.all_fcurves(weight.animation_data.action):
         for k in fc.keyframe_points:
             k.interpolation = "CONSTANT"
     keyed = _torques(obj)

@@ -8,7 +8,7 @@ following the pose between evaluations, and dimming for a result of another fram
 import bpy
 import numpy as np
 import rigs
-from halfjoint_fatigue import evaluation, overlay
+from halfjoint_fatigue import compat, evaluation, overlay
 
 
 def _live_arm(frame=60):
@@ -69,10 +69,10 @@ def test_selected_bones_and_fatigue_level_filters():
     res = evaluation.last_result(obj)
     settings.bones = "SELECTED"
     for b in obj.data.bones:
-        b.select = False
+        compat.set_bone_selected(obj, b.name, False)
     positions, _ = overlay.build_arrays(scene)
     assert positions is None or len(positions) == 0
-    obj.data.bones["forearm.L"].select = True
+    compat.set_bone_selected(obj, "forearm.L", True)
     positions, _ = overlay.build_arrays(scene)
     forearm = {d for d, n in enumerate(res.dof_bone_names) if n == "forearm.L"}
     assert len(positions) > 0 and set(_on_circle(positions, origins, radii)) <= forearm

@@ -30,7 +30,7 @@ if SCENES_DIR not in sys.path:
     sys.path.insert(0, SCENES_DIR)
 
 import make_scenes  # noqa: E402, I001 - found through SCENES_DIR, put on sys.path above
-from halfjoint_fatigue import bake, render_arcs  # noqa: E402
+from halfjoint_fatigue import bake, compat, render_arcs  # noqa: E402
 
 
 # --------------------------------------------------------------------------- helpers
@@ -115,13 +115,13 @@ def _structure(scene):
 def _fake_bake(arm, values):
     """Keys ``hj_fatigue_<axis><side>`` like the add-on's bake: constant value per arc."""
     adt = arm.animation_data or arm.animation_data_create()
-    act = adt.action or bpy.data.actions.new("fake_bake")
-    adt.action = act
+    act = adt.action or compat.new_action("fake_bake", arm)
+    compat.assign_action(arm, act)
     prefix = next(p for key, p, _ in bake.PROPERTY_KEYS if key == "fatigue")
     for (bone, axis, side), v in values.items():
         prop = bake.property_name(prefix, axis, side)
         arm.pose.bones[bone][prop] = 0.0
-        fc = act.fcurves.new(f'pose.bones["{bone}"]["{prop}"]')
+        fc = compat.new_fcurve(act, f'pose.bones["{bone}"]["{prop}"]')
         fc.keyframe_points.insert(1, v)
         fc.keyframe_points.insert(300, v)
 
