@@ -52,7 +52,8 @@ def material(name, rgb, roughness=0.6):
     mat = bpy.data.materials.new(name)
     mat.diffuse_color = (*rgb, 1.0)  # Workbench MATERIAL colour mode
     mat.roughness = roughness
-    mat.use_nodes = True
+    if bpy.app.version < (5, 0, 0) or mat.node_tree is None:
+        mat.use_nodes = True  # always on (and deprecated) from Blender 5.0
     bsdf = mat.node_tree.nodes.get("Principled BSDF")
     if bsdf is not None:
         bsdf.inputs["Base Color"].default_value = (*rgb, 1.0)

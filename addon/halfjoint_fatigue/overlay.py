@@ -22,7 +22,7 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from . import gpu_compat, overlay_props
+from . import compat, gpu_compat, overlay_props
 
 NESTED_RADIUS_STEP = 0.15  # 2nd and 3rd dof of a bone: 85 %, 70 % radius, so circles nest
 STALE_ALPHA = 0.4  # opacity factor when the result is from another frame than the current
@@ -149,8 +149,7 @@ def _rig_arrays(obj, res, cache: _RigCache, settings, scene):
     )
     mask = None
     if settings.bones == "SELECTED":
-        sel = np.zeros(len(obj.data.bones), dtype=bool)
-        obj.data.bones.foreach_get("select", sel)
+        sel = compat.bones_selected(obj)
         mask = sel[cache.data_index][cache.dof_bone]
     elif settings.bones == "ABOVE":
         per_dof = fatigue.reshape(-1, 2).max(axis=1)

@@ -22,6 +22,22 @@ def _invalidate(self, context):
     evaluation.invalidate_all()
 
 
+def _live_changed(self, context):
+    # Turning live evaluation on or off changes no input: the cache stays. Turned on, the
+    # current frame is shown at once (not only on the next frame change).
+    if not self.live:
+        return
+    from . import evaluation
+
+    try:
+        # Goals and loads are read from evaluated matrices: bring them up to date first
+        # (a frame change or an operator call would have).
+        context.view_layer.update()
+        evaluation.evaluate_current(context.scene)
+    except Exception as exc:  # an update callback must not raise; the panel shows it
+        evaluation.status["error"] = f"evaluation failed: {exc}"
+
+
 def _is_armature(self, obj):
     return obj.type == "ARMATURE"
 
@@ -34,7 +50,7 @@ class HALFJOINT_PG_scene(bpy.types.PropertyGroup):
         name="Live evaluation",
         description="Evaluate fatigue on every frame change",
         default=False,
-        update=_invalidate,
+        update=_live_changed,
     )
     body_mass: FloatProperty(
         name="Body mass", default=75.0, min=1.0, soft_max=200.0, unit="MASS", update=_invalidate

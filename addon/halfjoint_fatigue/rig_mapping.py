@@ -28,9 +28,7 @@ def armature_scale(obj, scene) -> float:
 
 def gravity(obj) -> tuple:
     """World gravity (0, 0, -9.81) expressed in the armature's (rotated) frame."""
-    rot = obj.matrix_world.to_quaternion()
-    g = rot.inverted() @ Vector((0.0, 0.0, -G))
-    return (g.x, g.y, g.z)
+    return compat.world_to_object(obj, (0.0, 0.0, -G))
 
 
 def _ordered_bones(arm):
@@ -76,11 +74,11 @@ def _axis_letters(pbone) -> list:
 def _bone_props(pbone):
     # Reading a PointerProperty creates its ID property: check first, so that reading a
     # rig never changes the file (a cancelled bake must leave it bit-identical).
-    return pbone.halfjoint if "halfjoint" in pbone.keys() else None
+    return compat.addon_props(pbone)
 
 
 def _object_props(ob):
-    return ob.halfjoint if "halfjoint" in ob.keys() else None
+    return compat.addon_props(ob)
 
 
 def _parse_actions(text: str) -> dict:
@@ -279,7 +277,6 @@ def read_load_forces(obj, scene, rig: RigModel) -> list:
     """Each load's force at the current frame (N, the armature's frame): its mass under
     gravity plus its external force. Masses and forces may be keyed (a box picked up)."""
     g = Vector(gravity(obj))
-    to_armature = obj.matrix_world.to_quaternion().inverted()
     out = []
     for ld in rig.loads:
         ob = scene.objects.get(ld.name)
@@ -288,7 +285,7 @@ def read_load_forces(obj, scene, rig: RigModel) -> list:
         f = g * load_mass(ob)
         ext = external_force(ob)
         if ext is not None:
-            f = f + to_armature @ ext
+            f = f + Vector(compat.world_to_object(obj, ext))
         out.append((f.x, f.y, f.z))
     return out
 

@@ -250,3 +250,16 @@ def test_switching_back_from_a_bake_restores_the_users_unkeyed_pose():
     job.cancel()
     _edit_signal(scene, [obj])
     assert max(ev.cache) == 30
+
+
+def test_toggling_live_keeps_the_cache_and_shows_the_frame_at_once():
+    obj = rigs.loaded_arm()
+    ev = _live(obj, 40)
+    scene = bpy.context.scene
+    scene.halfjoint.live = False
+    assert evaluation._evaluators.get(obj.name) is ev and max(ev.cache) == 40
+    scene.frame_set(50)  # not evaluated: live is off
+    assert evaluation.last_result(obj).frame == 40
+    scene.halfjoint.live = True  # evaluates the current frame from the cache on
+    assert evaluation._evaluators.get(obj.name) is ev
+    assert evaluation.last_result(obj).frame == 50 and max(ev.cache) == 50
