@@ -13,7 +13,7 @@ import math
 import os
 import sys
 
-from mathutils import Matrix, Vector
+from mathutils import Matrix
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
@@ -282,13 +282,19 @@ def _floor(props):
     return floor
 
 
-def _hand_load(arm, props, side, kg):
-    """An invisible load point at the palm of one hand (parent type BONE)."""
+def _hand_load(arm, props, side, kg, from_frame=None):
+    """An invisible load point at the palm of one hand (parent type BONE).
+
+    ``from_frame``: the mass is keyed 0 before that frame and ``kg`` from it (an object
+    picked up), else held throughout.
+    """
     bone = "DEF-hand." + side
     load = sl.empty(f"Load.{side}", props, (0, 0, 0), display="SPHERE", size=0.03)
     tail = arm.matrix_world @ arm.data.bones[bone].tail_local
     sl.parent_to_bone(load, arm, bone, Matrix.Translation(tail))
     load[sl.LOAD_PROP] = kg
+    if from_frame is not None:
+        sl.key_property(load, sl.LOAD_PROP, [(1, 0.0), (from_frame, kg)])
     load.hide_render = True
     return load
 
@@ -343,8 +349,8 @@ def build_box_lift():
         keys = [(1, rest), (BOX_KEYS["reach"], grip), (BOX_KEYS["grasp"], grip)]
         keys += [(BOX_KEYS["lifted"], lift), (BOX_KEYS["end"], lift)]
         sl.key_locations(goal, keys)
-        # 5 kg at each palm: the 10 kg box shared by the two hands.
-        _hand_load(arm, props, s, 5.0)
+        # 5 kg at each palm from the grasp on: the 10 kg box shared by the two hands.
+        _hand_load(arm, props, s, 5.0, from_frame=BOX_KEYS["grasp"])
 
     cardboard = sl.material("Cardboard", (0.62, 0.45, 0.26))
     box = sl.mesh_object("Box", sl.box_mesh("Box", box_size), props, (0, box_y, grip_z), cardboard)

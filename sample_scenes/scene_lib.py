@@ -261,6 +261,17 @@ def key_locations(obj, keys, interpolation="BEZIER"):
                 kp.interpolation = interpolation
 
 
+def key_property(obj, prop, keys, interpolation="CONSTANT"):
+    """keys: [(frame, value)] of a custom property (e.g. a load picked up at a frame)."""
+    for frame, value in keys:
+        obj[prop] = value
+        obj.keyframe_insert(f'["{prop}"]', frame=frame)
+    for fc in _fcurves(obj.animation_data.action):
+        if fc.data_path == f'["{prop}"]':
+            for kp in fc.keyframe_points:
+                kp.interpolation = interpolation
+
+
 def key_rotations(pbone, keys, interpolation="BEZIER"):
     """keys: [(frame, (x, y, z) degrees)] on a pose bone's Euler rotation (FK animation)."""
     for frame, deg in keys:

@@ -51,15 +51,11 @@ def fatigue_color(f: float) -> tuple:
 # --------------------------------------------------------------------------- reading
 
 
-def _action_fcurves(action) -> list:
-    return compat.all_fcurves(action)
-
-
 def fatigue_curves(obj) -> dict:
     """{(bone, axis, side): fcurve} of the baked fatigue on ``obj``'s current action."""
     adt = obj.animation_data if obj is not None else None
     out = {}
-    for fc in _action_fcurves(adt.action if adt else None):
+    for fc in compat.all_fcurves(adt.action if adt else None):
         m = _PATH.match(fc.data_path)
         if m:
             bone = m.group(1).replace('\\"', '"').replace("\\\\", "\\")
@@ -111,7 +107,7 @@ def _channel_curves(obj, bone):
     )
     path = f'pose.bones["{bpy.utils.escape_identifier(bone)}"].{attr}'
     adt = obj.animation_data
-    curves = {fc.array_index: fc for fc in _action_fcurves(adt.action if adt else None)
+    curves = {fc.array_index: fc for fc in compat.all_fcurves(adt.action if adt else None)
               if fc.data_path == path}  # fmt: skip
     return attr, curves
 

@@ -36,17 +36,6 @@ from halfjoint_fatigue import bake, compat, render_arcs  # noqa: E402
 # --------------------------------------------------------------------------- helpers
 
 
-@pytest.fixture(scope="module", autouse=True)
-def arc_operators():
-    """render_arcs' operators, registered here until the add-on's __init__ includes them."""
-    mine = not hasattr(bpy.types, "HALFJOINT_OT_make_render_arcs")
-    if mine:
-        render_arcs.register()
-    yield
-    if mine:
-        render_arcs.unregister()
-
-
 def _r(v, nd=4):
     return tuple(round(float(x), nd) for x in v)
 
@@ -94,18 +83,29 @@ def _structure(scene):
         act = arm.animation_data.action if arm.animation_data else None
         out[("fk_keys", arm.name)] = sorted(
             (fc.data_path, fc.array_index, [_r(k.co) for k in fc.keyframe_points])
-            for fc in render_arcs._action_fcurves(act)
+            for fc in compat.all_fcurves(act)
         )
     loads = []
     for ob in scene.objects:
         if "halfjoint_load_kg" in ob.keys():
-            loads.append((ob.name, ob.parent_type, ob.parent_bone, float(ob["halfjoint_load_kg"])))
+            act = ob.animation_data.action if ob.animation_data else None
+            keys = sorted(
+                (
+                    fc.data_path,
+                    [_r(k.co) for k in fc.keyframe_points],
+                    fc.keyframe_points[0].interpolation,
+                )
+                for fc in compat.all_fcurves(act)
+            )
+            # Keyed: the keys (the value of the moment depends on the frame last evaluated).
+            value = keys if keys else float(ob["halfjoint_load_kg"])
+            loads.append((ob.name, ob.parent_type, ob.parent_bone, value))
     out["loads"] = sorted(loads)
     goals = []
     for ob in scene.objects:
         if ob.name.startswith("Goal.") and ob.animation_data and ob.animation_data.action:
             keys = []
-            for fc in render_arcs._action_fcurves(ob.animation_data.action):
+            for fc in compat.all_fcurves(ob.animation_data.action):
                 keys.append((fc.data_path, fc.array_index, [_r(k.co) for k in fc.keyframe_points]))
             goals.append((ob.name, sorted(keys)))
     out["goals"] = sorted(goals)
@@ -191,7 +191,15 @@ def test_box_lift_is_a_standing_humanoid():
         "DEF-foot.L",
         "DEF-foot.R",
     ]
-    assert sum(o["halfjoint_load_kg"] for o in scene.objects if "halfjoint_load_kg" in o) == 10
+
+    # The box (5 kg at each palm) weighs on the hands from the grasp on, not before.
+    def held(frame):
+        scene.frame_set(frame)
+        return sum(o["halfjoint_load_kg"] for o in scene.objects if "halfjoint_load_kg" in o)
+
+    grasp = make_scenes.BOX_KEYS["grasp"]
+    assert held(1) == held(grasp - 1) == 0
+    assert held(grasp) == held(scene.frame_end) == 10
     top = max(b.tail_local.z for b in arm.data.bones)
     assert 1.70 <= top <= 1.80
     iks = [c for pb in arm.pose.bones for c in pb.constraints if c.type == "IK"]
@@ -217,7 +225,7 @@ def test_arcs_follow_the_add_on_bake():
         bone, axis, side = ob["hj_half_joint"].split("|")
         assert ob.parent is arm and ob.parent_type == "BONE" and ob.parent_bone == bone
         src = curves[(bone, axis, side)]
-        fc = render_arcs._action_fcurves(ob.data.animation_data.action)[0]
+        fc = compat.all_fcurves(ob.data.animation_data.action)[0]
         assert fc.data_path == "bevel_factor_end"
         for f in (1, 30, 72):
             assert fc.evaluate(f) == pytest.approx(min(max(src.evaluate(f), 0), 1), abs=1e-6)
