@@ -1,72 +1,124 @@
 #!/usr/bin/env bash
-# Blender 4.3 (Debian 13 "trixie", Python 3.13) for halfjoint's Blender tests, in a chroot.
+# A newer Blender from a newer Debian, in a chroot, for halfjoint's Blender tests. TARGET is
+#   4.3   Blender 4.3 from Debian 13 "trixie" (Python 3.13), chroot /var/cache/halfjoint/trixie,
+#         module build dir build-trixie, overlay artifacts tests/artifacts/overlay43
+#   5.2   Blender 5.2 from Debian "sid" (Python 3.14), chroot /var/cache/halfjoint/sid,
+#         module build dir build-sid, overlay artifacts tests/artifacts/overlay52
 #
-#   bash scripts/blender43.sh prepare             create/update the chroot (cached, once)
-#   bash scripts/blender43.sh build               prepare + build the module in build-trixie
-#   bash scripts/blender43.sh test [pytest args]  build + pytest in Blender 4.3 --background
-#                                                 (tests/blender unless a path is given)
-#   bash scripts/blender43.sh overlay [files]     build + each tests/overlay/test_*.py (or the
-#                                                 files given) in a real Blender 4.3 window
-#   bash scripts/blender43.sh run -- <blender args>   blender in the chroot, cwd = checkout
-#   bash scripts/blender43.sh exec -- <command>       any command in the chroot, cwd = checkout
-#   bash scripts/blender43.sh wanted              exit 0 if test.sh should run the 4.3 stages
-#   bash scripts/blender43.sh umount              unmount whatever a killed run left mounted
-#   bash scripts/blender43.sh clean               unmount and delete the chroot
+#   bash scripts/blender_chroot.sh TARGET prepare             create/update the chroot (cached, once)
+#   bash scripts/blender_chroot.sh TARGET build               prepare + build the module in the chroot
+#   bash scripts/blender_chroot.sh TARGET test [pytest args]  build + pytest in Blender --background
+#                                                             (tests/blender unless a path is given)
+#   bash scripts/blender_chroot.sh TARGET overlay [files]     build + each tests/overlay/test_*.py (or
+#                                                             the files given) in a real Blender window
+#   bash scripts/blender_chroot.sh TARGET run -- <blender args>   blender in the chroot, cwd = checkout
+#   bash scripts/blender_chroot.sh TARGET exec -- <command>       any command in the chroot, cwd = checkout
+#   bash scripts/blender_chroot.sh TARGET wanted              exit 0 if test.sh should run TARGET's stages
+#   bash scripts/blender_chroot.sh TARGET umount              unmount whatever a killed run left mounted
+#   bash scripts/blender_chroot.sh TARGET clean               unmount and delete the chroot
 #
-# Needs root (debootstrap, mount, chroot). The chroot lives in $HALFJOINT_CHROOT (default
-# /var/cache/halfjoint/trixie); the checkout is bind-mounted at /srv/halfjoint inside it,
-# and every mount is undone on exit (trap). The module is built inside with its own build
-# directory ($HALFJOINT_TRIXIE_BUILD, default build-trixie in the checkout) and found by
-# tests/blender/run_pytest_in_blender.py through HALFJOINT_BUILD. The Debian mirror is the
-# one this machine's apt uses ($HALFJOINT_DEBIAN_MIRROR overrides it).
+# Needs root (debootstrap, mount, chroot). The checkout is bind-mounted at /srv/halfjoint
+# inside the chroot, and every mount is undone on exit (trap). The module is built inside with
+# the target's own build directory in the checkout and found by
+# tests/blender/run_pytest_in_blender.py through HALFJOINT_BUILD. The Debian mirror is the one
+# this machine's apt uses ($HALFJOINT_DEBIAN_MIRROR overrides it). Per-target overrides, with
+# TAG = 43 or 52: HALFJOINT_CHROOT_<TAG> (the chroot directory), HALFJOINT_CHROOT_BUILD_<TAG>
+# (the build directory, relative to the checkout), HALFJOINT_CHROOT_EXTRA_PACKAGES_<TAG>
+# (more packages, space-separated; e.g. a bogus name to try the "cannot install" path).
+#
+# The ready marker ($CHROOT/.halfjoint-ready) records the suite and the package list; a chroot
+# is reused as long as they match (sid is not upgraded on every run: `clean` starts afresh).
+#
+# Exit code 75 (from every command that prepares): the chroot could not be prepared for reasons
+# outside the project -- apt or debootstrap cannot get or install the suite's packages (package
+# missing, no installation candidate, unmet dependencies, download or mirror errors, a package
+# failing in dpkg); the line "[halfjoint] blender<TAG>: UNAVAILABLE: <reason>" says why.
+# scripts/test.sh reports the 5.2 stages SKIP then (sid is a moving target); for 4.3 it is a
+# failure. Any other failure exits 1.
 #
 # overlay: the same contract as the host's overlay stage in scripts/test.sh -- per file
 #   xvfb-run -a -s "-screen 0 1280x720x24" blender --factory-startup --enable-event-simulate \
 #     --python-exit-code 1 --python tests/blender/run_pytest_in_blender.py --python FILE
 #   (HALFJOINT_PATHS_ONLY=1)
-# with HALFJOINT_BUILD (build-trixie), HALFJOINT_ROOT and HALFJOINT_ARTIFACTS set; exit code 0
-# = pass, HALFJOINT_OVERLAY_TIMEOUT (300 s) per file. Blender runs in the chroot, the X server
-# is the host's Xvfb (xvfb-run of the host, package xvfb): the chroot shares the host's
-# abstract X socket namespace but not its /tmp/.X*-lock files, so an Xvfb started inside
+# with HALFJOINT_BUILD (the target's build dir), HALFJOINT_ROOT and HALFJOINT_ARTIFACTS set;
+# exit code 0 = pass, HALFJOINT_OVERLAY_TIMEOUT (300 s) per file. Blender runs in the chroot,
+# the X server is the host's Xvfb (xvfb-run of the host, package xvfb): the chroot shares the
+# host's abstract X socket namespace but not its /tmp/.X*-lock files, so an Xvfb started inside
 # would pick display numbers the host already uses. The cookie is copied into the chroot's
-# /tmp. Screenshots and one log per file go to $HALFJOINT_ARTIFACTS (default
-# tests/artifacts/overlay43), bind-mounted at /srv/halfjoint-artifacts inside.
+# /tmp. Screenshots and one log per file go to $HALFJOINT_ARTIFACTS (default the target's
+# tests/artifacts/overlay<TAG>), bind-mounted at /srv/halfjoint-artifacts inside.
 set -euo pipefail
 
 # shellcheck source=scripts/lib.sh
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 
-CHROOT=${HALFJOINT_CHROOT:-/var/cache/halfjoint/trixie}
-CHROOT=${CHROOT%/}
-SUITE=trixie
+EX_UNAVAILABLE=75
 INNER_SRC=/srv/halfjoint
 INNER_ARTIFACTS=/srv/halfjoint-artifacts
-TRIXIE_BUILD=${HALFJOINT_TRIXIE_BUILD:-build-trixie}
-LOG_DIR=$(dirname "$CHROOT")
-LOCK_FILE="$CHROOT.lock"
-# What the chroot needs to build the module and run the add-on's tests in Blender 4.3.
+INNER_PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin
+# What every chroot needs to build the module and run the add-on's tests in Blender.
 # Blender's package does not pull in an EGL implementation: without libegl1/libegl-mesa0 any
 # render or GPU call aborts ("Couldn't open libEGL.so.1"), so they are listed here. The real
 # window (overlay) needs GLX (libglx-mesa0, llvmpipe in libgl1-mesa-dri) and libX11 (read
 # by the overlay tests' screenshot fallback); Blender depends on them, they are listed so that
 # nothing relies on that. The X server itself is the host's (see overlay above).
-PACKAGES=(blender libegl1 libegl-mesa0 libgl1-mesa-dri libglx-mesa0 libx11-6
+COMMON_PACKAGES=(blender libegl1 libegl-mesa0 libgl1-mesa-dri libglx-mesa0 libx11-6
   python3-pytest python3-numpy
   g++ cmake make pybind11-dev libeigen3-dev libglm-dev python3-dev
   libgtest-dev libbenchmark-dev liborocos-kdl-dev)
-BOOTSTRAPPED="$CHROOT/.halfjoint-debootstrapped"
-READY="$CHROOT/.halfjoint-ready"
-INNER_PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin
 
-b43() { hj_log "blender43: $*"; }
-
-usage() {
-  awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "${BASH_SOURCE[0]}"
-  exit "${1:-2}"
+# target_settings TARGET: the per-target variables.
+target_settings() {
+  case $1 in
+    4.3 | 43)
+      TAG=43 VERSION=4.3 SUITE=trixie DISTRO="Debian 13"
+      PACKAGES=("${COMMON_PACKAGES[@]}")
+      APT_OPTS=(-o Acquire::Retries=3)
+      ;;
+    5.2 | 52)
+      TAG=52 VERSION=5.2 SUITE=sid DISTRO="Debian sid"
+      # Blender 5.2's own Python (_bpy_internal.http, remote asset libraries) imports cattrs
+      # and requests, which Debian's package does not depend on; libgl1 and libopengl0 are
+      # the GL dispatch libraries, listed like the GL stack above.
+      PACKAGES=("${COMMON_PACKAGES[@]}" libgl1 libopengl0 python3-cattr python3-requests)
+      # sid's Release is valid for a week only; a machine whose clock is ahead of the mirror's
+      # would otherwise reject it as expired.
+      APT_OPTS=(-o Acquire::Retries=3 -o Acquire::Check-Valid-Until=false)
+      ;;
+    *) return 1 ;;
+  esac
+  local var
+  var=HALFJOINT_CHROOT_$TAG
+  CHROOT=${!var:-/var/cache/halfjoint/$SUITE}
+  CHROOT=${CHROOT%/}
+  var=HALFJOINT_CHROOT_BUILD_$TAG
+  CHROOT_BUILD=${!var:-build-$SUITE}
+  var=HALFJOINT_CHROOT_EXTRA_PACKAGES_$TAG
+  # shellcheck disable=SC2206 # a space-separated list on purpose
+  [[ -n "${!var:-}" ]] && PACKAGES+=(${!var})
+  LOG_DIR=$(dirname "$CHROOT")
+  LOCK_FILE="$CHROOT.lock"
+  BOOTSTRAPPED="$CHROOT/.halfjoint-debootstrapped"
+  READY="$CHROOT/.halfjoint-ready"
 }
 
+usage() {
+  local rc=${1:-2}
+  awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "${BASH_SOURCE[0]}" |
+    if [[ $rc -eq 0 ]]; then cat; else cat >&2; fi
+  exit "$rc"
+}
+
+[[ $# -gt 0 ]] || usage
+case $1 in -h | --help | help) usage 0 ;; esac
+target_settings "$1" || { hj_err "blender_chroot: unknown target '$1' (4.3 or 5.2)"; usage 2; }
+shift
+
+say() { hj_log "blender$TAG: $*"; }
+die() { hj_die "blender$TAG: $*"; }
+
 need_root() {
-  [[ $(id -u) -eq 0 ]] || hj_die "blender43: must run as root (debootstrap, mount and chroot need it)"
+  [[ $(id -u) -eq 0 ]] || die "must run as root (debootstrap, mount and chroot need it)"
 }
 
 # ---------------------------------------------------------------- mounts
@@ -90,7 +142,7 @@ umount_all() {
   done
   mapfile -t mps < <(mounts_below)
   if [[ ${#mps[@]} -gt 0 ]]; then
-    hj_err "blender43: could not unmount: ${mps[*]}"
+    hj_err "blender$TAG: could not unmount: ${mps[*]}"
     return 1
   fi
 }
@@ -100,7 +152,7 @@ cleanup() {
   if [[ ${#MOUNTED[@]} -gt 0 ]]; then
     MOUNTED=()
     if ! umount_all; then
-      hj_err "blender43: mounts left below $CHROOT; run: bash scripts/blender43.sh umount"
+      hj_err "blender$TAG: mounts left below $CHROOT; run: bash scripts/blender_chroot.sh $VERSION umount"
       [[ $rc -eq 0 ]] && exit 1
     fi
   fi
@@ -113,10 +165,10 @@ mount_at() {
   shift
   mkdir -p "$target"
   if mountpoint -q "$target"; then
-    b43 "stale mount on $target, unmounting it first"
+    say "stale mount on $target, unmounting it first"
     umount "$target" 2>/dev/null || umount -l "$target"
   fi
-  mount "$@" "$target" || hj_die "blender43: mount $* $target failed"
+  mount "$@" "$target" || die "mount $* $target failed"
   MOUNTED+=("$target")
   mount --make-private "$target" 2>/dev/null || true
 }
@@ -155,15 +207,15 @@ lock() {
   mkdir -p "$(dirname "$LOCK_FILE")"
   exec 9>"$LOCK_FILE"
   if ! flock -n 9; then
-    b43 "waiting for another blender43.sh using $CHROOT"
-    flock -w 3600 9 || hj_die "blender43: timed out waiting for the lock $LOCK_FILE"
+    say "waiting for another blender_chroot.sh using $CHROOT"
+    flock -w 3600 9 || die "timed out waiting for the lock $LOCK_FILE"
   fi
 }
 
 # ---------------------------------------------------------------- prepare
 remove_chroot() {
-  umount_all || hj_die "blender43: refusing to delete $CHROOT while something is mounted in it"
-  [[ -n "$CHROOT" && "$CHROOT" != / ]] || hj_die "blender43: bad chroot path '$CHROOT'"
+  umount_all || die "refusing to delete $CHROOT while something is mounted in it"
+  [[ -n "$CHROOT" && "$CHROOT" != / ]] || die "bad chroot path '$CHROOT'"
   rm -rf --one-file-system "$CHROOT"
 }
 
@@ -173,77 +225,121 @@ prepare() {
   need_root
   if [[ -f "$READY" ]] && [[ "$(cat "$READY")" == "$(packages_stamp)" ]] &&
     [[ -x "$CHROOT/usr/bin/blender" ]]; then
-    b43 "chroot ready at $CHROOT"
+    say "chroot ready at $CHROOT"
     return 0
   fi
-  local t0 mirror log
+  local t0 mirror log step version
   t0=$(hj_now)
   mkdir -p "$LOG_DIR"
   log="$LOG_DIR/$(basename "$CHROOT")-prepare.log"
+  step="$log.step" # one step's output, classified when the step fails
   : >"$log"
 
   if [[ ! -f "$BOOTSTRAPPED" ]]; then
     if ! command -v debootstrap >/dev/null 2>&1; then
-      b43 "installing debootstrap on the host"
+      say "installing debootstrap on the host"
       { DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends debootstrap ||
         { apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q \
           --no-install-recommends debootstrap; }; } </dev/null >>"$log" 2>&1 ||
-        { tail -n 30 "$log" >&2; hj_die "blender43: cannot install debootstrap (log: $log)"; }
+        { tail -n 30 "$log" >&2; die "cannot install debootstrap (log: $log)"; }
     fi
     mirror=$(hj_debian_mirror) ||
-      hj_die "blender43: no Debian mirror found in /etc/apt/sources*; set HALFJOINT_DEBIAN_MIRROR"
+      die "no Debian mirror found in /etc/apt/sources*; set HALFJOINT_DEBIAN_MIRROR"
     if [[ -e "$CHROOT" ]]; then
-      b43 "removing an incomplete chroot at $CHROOT"
+      say "removing an incomplete chroot at $CHROOT"
       remove_chroot
     fi
-    b43 "debootstrap --variant=minbase $SUITE into $CHROOT (log: $log)"
+    say "debootstrap --variant=minbase $SUITE into $CHROOT (log: $log)"
     mkdir -p "$CHROOT"
-    if ! debootstrap --variant=minbase "$SUITE" "$CHROOT" "$mirror" </dev/null >>"$log" 2>&1; then
-      tail -n 30 "$log" >&2
+    if ! debootstrap --variant=minbase "$SUITE" "$CHROOT" "$mirror" </dev/null >"$step" 2>&1; then
+      cat "$step" >>"$log"
+      tail -n 30 "$step" >&2
       [[ -f "$CHROOT/debootstrap/debootstrap.log" ]] && tail -n 20 "$CHROOT/debootstrap/debootstrap.log" >&2
-      hj_die "blender43: debootstrap failed (log: $log); the next run starts it again"
+      unavailable "debootstrap $SUITE from $mirror" "$log" "$step" "$CHROOT/debootstrap/debootstrap.log"
+      die "debootstrap failed (log: $log); the next run starts it again"
     fi
+    cat "$step" >>"$log"
     # No services start inside the chroot.
     printf '#!/bin/sh\nexit 101\n' >"$CHROOT/usr/sbin/policy-rc.d"
     chmod +x "$CHROOT/usr/sbin/policy-rc.d"
     touch "$BOOTSTRAPPED"
-    b43 "debootstrap done in $(hj_fmt_secs $(($(hj_now) - t0)))"
+    say "debootstrap done in $(hj_fmt_secs $(($(hj_now) - t0)))"
   fi
 
-  b43 "apt-get install --no-install-recommends ${PACKAGES[*]} (log: $log)"
+  say "apt-get install --no-install-recommends ${PACKAGES[*]} (log: $log)"
+  rm -f "$READY" # until the packages are in and Blender starts
   mount_system
-  if ! in_chroot -- sh -c 'dpkg --configure -a && apt-get update -q -o Acquire::Retries=3 &&
-        apt-get install -y -q -o Acquire::Retries=3 --no-install-recommends "$@" &&
-        apt-get clean' sh "${PACKAGES[@]}" </dev/null >>"$log" 2>&1; then
-    tail -n 30 "$log" >&2
-    hj_die "blender43: apt-get inside the chroot failed (log: $log)"
+  # shellcheck disable=SC2086 # $o: the apt options, words without blanks
+  if ! in_chroot -- sh -c 'o=$1 && shift && dpkg --configure -a && apt-get update -q $o &&
+        apt-get install -y -q $o --no-install-recommends "$@" && apt-get clean' \
+    sh "${APT_OPTS[*]}" "${PACKAGES[@]}" </dev/null >"$step" 2>&1; then
+    cat "$step" >>"$log"
+    tail -n 30 "$step" >&2
+    unavailable "apt-get cannot install $SUITE's packages" "$log" "$step"
+    die "apt-get inside the chroot failed (log: $log)"
   fi
-  b43 "checking that Blender starts headless and renders in the chroot"
+  cat "$step" >>"$log"
+  say "checking that Blender starts headless and renders in the chroot"
   if ! in_chroot -- sh -c 'cd /tmp && exec blender --background --factory-startup \
         --python-exit-code 1 --python-expr "$1"' sh "$HJ_BLENDER_CHECK_PY" \
-    </dev/null >>"$log" 2>&1 || ! grep -q HALFJOINT_BPY_OK "$log"; then
-    tail -n 30 "$log" >&2
-    hj_die "blender43: Blender does not start headless and render in the chroot (log: $log)"
+    </dev/null >"$step" 2>&1 || ! grep -q HALFJOINT_BPY_OK "$step"; then
+    cat "$step" >>"$log"
+    tail -n 30 "$step" >&2
+    rm -f "$step"
+    die "Blender does not start headless and render in the chroot (log: $log)"
   fi
+  cat "$step" >>"$log"
+  rm -f "$step"
+  version=$(sed -n 's/^HALFJOINT_BPY_OK //p' "$log" | head -n 1)
+  [[ $version == "$VERSION" || $version == "$VERSION".* ]] ||
+    hj_err "blender$TAG: $SUITE has Blender $version now, not $VERSION: time to rename the target"
   packages_stamp >"$READY"
-  b43 "chroot ready: $(grep -m1 HALFJOINT_BPY_OK "$log" | sed 's/HALFJOINT_BPY_OK/Blender/') in $(hj_fmt_secs $(($(hj_now) - t0)))"
+  say "chroot ready: Blender $version in $(hj_fmt_secs $(($(hj_now) - t0)))"
+}
+
+# What says that a failed apt-get or debootstrap could not get or install the suite's packages
+# (the suite or the mirror, not this script): apt's and debootstrap's own messages.
+UNAVAILABLE_RE='Unable to locate package|has no installation candidate|unmet dependencies'
+UNAVAILABLE_RE+='|Unable to satisfy dependencies|held broken packages|Unable to correct problems'
+UNAVAILABLE_RE+='|is not available, but is referred to|Version .* for .* was not found'
+UNAVAILABLE_RE+='|Failed to fetch|Temporary failure resolving|Could not resolve|Could not connect'
+UNAVAILABLE_RE+='|Unable to connect|Connection failed|Connection timed out|Connection refused'
+UNAVAILABLE_RE+='|Network is unreachable|No route to host|Some index files failed to download'
+UNAVAILABLE_RE+='|Hash Sum mismatch|File has unexpected size|Mirror sync in progress'
+UNAVAILABLE_RE+='|is not valid yet|is expired|does not have a Release file|NO_PUBKEY|is not signed'
+UNAVAILABLE_RE+='|Failed getting release|Invalid Release|Release signed by unknown key'
+UNAVAILABLE_RE+="|Couldn't download|Couldn't find these debs|Failure while downloading"
+UNAVAILABLE_RE+='|error processing (package|archive)|Sub-process /usr/bin/dpkg returned an error code'
+UNAVAILABLE_RE+='|Failure trying to run: chroot .* dpkg'
+
+# unavailable WHAT LOG FILE...: when one of FILEs (a failed step's output) holds such a message,
+# report it and exit $EX_UNAVAILABLE; otherwise return (the caller fails as usual).
+unavailable() {
+  local what=$1 log=$2 reason
+  shift 2
+  reason=$(cat "$@" 2>/dev/null | grep -m1 -E "$UNAVAILABLE_RE" |
+    sed -E 's/^(E|W|Err|Error): *//; s/[[:space:]]+/ /g; s/^ //; s/ $//' | cut -c1-200) || true
+  rm -f "$log.step"
+  [[ -n "$reason" ]] || return 0
+  say "UNAVAILABLE: $what: $reason (log: $log)"
+  exit "$EX_UNAVAILABLE"
 }
 
 # ---------------------------------------------------------------- build / test / run
 build() {
   local t0
   t0=$(hj_now)
-  b43 "building the module in $TRIXIE_BUILD (Python $(in_chroot -- python3 -c 'import sys; print(sys.version.split()[0])'))"
+  say "building the module in $CHROOT_BUILD (Python $(in_chroot -- python3 -c 'import sys; print(sys.version.split()[0])'))"
   in_chroot -- sh -c 'cd "$1" &&
       cmake -S . -B "$2" -DPython_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=Release \
         -DHALFJOINT_BUILD_TESTS=OFF -DHALFJOINT_BUILD_BENCHMARKS=OFF -DHALFJOINT_BUILD_PYTHON=ON &&
-      cmake --build "$2" -j"$3"' sh "$INNER_SRC" "$TRIXIE_BUILD" "$(nproc 2>/dev/null || echo 2)" ||
-    hj_die "blender43: building the module in the chroot failed"
-  b43 "module built in $(hj_fmt_secs $(($(hj_now) - t0))): $(cd "$HALFJOINT_ROOT/$TRIXIE_BUILD/python" 2>/dev/null && ls halfjoint*.so 2>/dev/null | tr '\n' ' ')"
+      cmake --build "$2" -j"$3"' sh "$INNER_SRC" "$CHROOT_BUILD" "$(nproc 2>/dev/null || echo 2)" ||
+    die "building the module in the chroot failed"
+  say "module built in $(hj_fmt_secs $(($(hj_now) - t0))): $(cd "$HALFJOINT_ROOT/$CHROOT_BUILD/python" 2>/dev/null && ls halfjoint*.so 2>/dev/null | tr '\n' ' ')"
 }
 
 blender_in_chroot() {
-  in_chroot HALFJOINT_BUILD="$INNER_SRC/$TRIXIE_BUILD" HALFJOINT_ROOT="$INNER_SRC" \
+  in_chroot HALFJOINT_BUILD="$INNER_SRC/$CHROOT_BUILD" HALFJOINT_ROOT="$INNER_SRC" \
     -- sh -c 'cd "$1" && shift && exec blender "$@"' sh "$INNER_SRC" "$@"
 }
 
@@ -254,8 +350,8 @@ cmd_test() {
   done
   [[ $has_path -eq 1 ]] || args=(tests/blender "${args[@]}")
   [[ -f "$HALFJOINT_ROOT/tests/blender/run_pytest_in_blender.py" ]] ||
-    hj_die "blender43: tests/blender/run_pytest_in_blender.py is missing"
-  b43 "pytest in Blender 4.3: ${args[*]}"
+    die "tests/blender/run_pytest_in_blender.py is missing"
+  say "pytest in Blender $VERSION: ${args[*]}"
   set +e
   blender_in_chroot --background --factory-startup --python-exit-code 1 \
     --python tests/blender/run_pytest_in_blender.py -- "${args[@]}"
@@ -273,7 +369,7 @@ overlay_one() {
     cp "$XAUTHORITY" "$auth"
   fi
   set +e
-  in_chroot HALFJOINT_BUILD="$INNER_SRC/$TRIXIE_BUILD" HALFJOINT_ROOT="$INNER_SRC" \
+  in_chroot HALFJOINT_BUILD="$INNER_SRC/$CHROOT_BUILD" HALFJOINT_ROOT="$INNER_SRC" \
     HALFJOINT_ARTIFACTS="$INNER_ARTIFACTS" HALFJOINT_PATHS_ONLY=1 DISPLAY="$DISPLAY" \
     ${auth:+XAUTHORITY="/tmp/${auth##*/}"} \
     -- sh -c 'cd "$1" && exec blender --factory-startup --enable-event-simulate \
@@ -288,11 +384,11 @@ overlay_one() {
 cmd_overlay() {
   local files=() f rel rc log artifacts passed=0 failed=0 failed_names=()
   command -v xvfb-run >/dev/null 2>&1 ||
-    hj_die "blender43: overlay needs the host's xvfb-run (apt-get install xvfb; scripts/setup.sh does)"
+    die "overlay needs the host's xvfb-run (apt-get install xvfb; scripts/setup.sh does)"
   if [[ $# -gt 0 ]]; then
     for f in "$@"; do
       rel=${f#"$HALFJOINT_ROOT"/}
-      [[ $rel != /* && -f "$HALFJOINT_ROOT/$rel" ]] || hj_die "blender43: no such file in the checkout: $f"
+      [[ $rel != /* && -f "$HALFJOINT_ROOT/$rel" ]] || die "no such file in the checkout: $f"
       files+=("$rel")
     done
   elif [[ -d "$HALFJOINT_ROOT/tests/overlay" ]]; then
@@ -300,43 +396,44 @@ cmd_overlay() {
       find tests/overlay -maxdepth 1 -type f -name 'test_*.py' | sort)
   fi
   if [[ ${#files[@]} -eq 0 ]]; then
-    hj_err "blender43: no tests/overlay/test_*.py"
+    hj_err "blender$TAG: no tests/overlay/test_*.py"
     return 5
   fi
-  artifacts=${HALFJOINT_ARTIFACTS:-$HALFJOINT_ROOT/tests/artifacts/overlay43}
+  artifacts=${HALFJOINT_ARTIFACTS:-$HALFJOINT_ROOT/tests/artifacts/overlay$TAG}
   mkdir -p "$artifacts"
   artifacts=$(cd "$artifacts" && pwd)
   mount_at "$CHROOT$INNER_ARTIFACTS" --bind "$artifacts"
   for f in "${files[@]}"; do
     log="$artifacts/$(basename "$f" .py).log"
-    b43 "overlay: $f (Blender 4.3 window, log: $log)"
+    say "overlay: $f (Blender $VERSION window, log: $log)"
     set +e
     timeout -k 10 "${HALFJOINT_OVERLAY_TIMEOUT:-300}" \
-      xvfb-run -a -s "-screen 0 1280x720x24" bash "${BASH_SOURCE[0]}" _overlay-one "$f" \
+      xvfb-run -a -s "-screen 0 1280x720x24" bash "${BASH_SOURCE[0]}" "$VERSION" _overlay-one "$f" \
       </dev/null >"$log" 2>&1
     rc=$?
     set -e
     if [[ $rc -eq 0 ]]; then
       passed=$((passed + 1))
-      b43 "overlay: PASS $f"
+      say "overlay: PASS $f"
     else
       failed=$((failed + 1))
       failed_names+=("$f")
-      b43 "overlay: FAIL $f (exit code $rc$([[ $rc -eq 124 ]] && echo ', timed out')); last lines of $log:"
+      say "overlay: FAIL $f (exit code $rc$([[ $rc -eq 124 ]] && echo ', timed out')); last lines of $log:"
       tail -n 40 "$log" | sed 's/^/    /'
     fi
   done
   rm -f "$CHROOT"/tmp/halfjoint-xauth.* # left by a timed-out file
-  b43 "overlay: $passed passed, $failed failed (screenshots in $artifacts)"
+  say "overlay: $passed passed, $failed failed (screenshots in $artifacts)"
   if [[ $failed -gt 0 ]]; then
-    b43 "overlay failed: ${failed_names[*]}"
+    say "overlay failed: ${failed_names[*]}"
     return 1
   fi
 }
 
 wanted() {
-  if [[ -n "${HALFJOINT_SKIP_BLENDER43:-}" ]]; then
-    echo "HALFJOINT_SKIP_BLENDER43 is set"
+  local skip=HALFJOINT_SKIP_BLENDER$TAG
+  if [[ -n "${!skip:-}" ]]; then
+    echo "$skip is set"
     return 1
   fi
   if ! hj_has_tests "$HALFJOINT_ROOT/tests/blender"; then
@@ -344,7 +441,7 @@ wanted() {
     return 1
   fi
   if [[ $(id -u) -ne 0 ]]; then
-    echo "not root: the Debian 13 chroot needs root"
+    echo "not root: the $DISTRO chroot needs root"
     return 1
   fi
   if [[ $(uname -m) != x86_64 ]]; then
@@ -359,7 +456,6 @@ wanted() {
 cmd=$1
 shift
 case $cmd in
-  -h | --help | help) usage 0 ;;
   wanted)
     wanted
     exit $?
@@ -405,21 +501,21 @@ case $cmd in
     prepare
     mount_checkout
     [[ $# -gt 0 ]] || set -- bash
-    in_chroot HALFJOINT_BUILD="$INNER_SRC/$TRIXIE_BUILD" HALFJOINT_ROOT="$INNER_SRC" \
+    in_chroot HALFJOINT_BUILD="$INNER_SRC/$CHROOT_BUILD" HALFJOINT_ROOT="$INNER_SRC" \
       -- sh -c 'cd "$1" && shift && exec "$@"' sh "$INNER_SRC" "$@"
     ;;
   umount)
     MOUNTED=(x) # make the trap check too
     umount_all
-    b43 "nothing mounted below $CHROOT"
+    say "nothing mounted below $CHROOT"
     ;;
   clean)
     remove_chroot
     rm -f "$LOCK_FILE" "$LOG_DIR/$(basename "$CHROOT")-prepare.log"
-    b43 "removed $CHROOT"
+    say "removed $CHROOT"
     ;;
   *)
-    hj_err "blender43: unknown command '$cmd'"
+    hj_err "blender$TAG: unknown command '$cmd'"
     usage 2
     ;;
 esac
