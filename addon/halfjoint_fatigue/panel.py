@@ -238,14 +238,17 @@ class HALFJOINT_PT_fatigue_bone(bpy.types.Panel):
         obj = armature_of(context)
         res = overlay.result_for(obj)
         bone = _active_bone_name(context, obj)
-        if res is None:
-            layout.label(text="No evaluated frame: Evaluate or turn on Live")
-            return
         if bone is None:
             layout.label(text="Select a bone")
             return
+        if res is None:
+            layout.label(text=bone, icon="BONE_DATA")
+            _draw_bone_settings(layout, obj, bone)
+            layout.label(text="No evaluated frame: Evaluate or turn on Live")
+            return
         dofs = [d for d, n in enumerate(res.dof_bone_names) if n == bone]
         layout.label(text=bone, icon="BONE_DATA")
+        _draw_bone_settings(layout, obj, bone)
         if not dofs:
             layout.label(text="Not modelled (no unlocked rotation)")
             return
@@ -253,6 +256,35 @@ class HALFJOINT_PT_fatigue_bone(bpy.types.Panel):
             axis = res.dof_axis_labels[d] if d < len(res.dof_axis_labels) else str(d)
             for h, side in ((2 * d, "+"), (2 * d + 1, "-")):
                 _draw_half_joint(layout, res, h, f"{axis}{side}")
+
+
+def _draw_bone_settings(layout, obj, bone):
+    """The bone's own settings (pose_bone.halfjoint) and what the mapping made of it."""
+    pb = obj.pose.bones.get(bone)
+    if pb is None:
+        return
+    box = layout.box()
+    rig = rig_model_of(obj)
+    mb = next((b for b in rig.bones if b.name == bone), None) if rig is not None else None
+    if mb is not None:
+        col = box.column(align=True)
+        col.label(text=f"Segment: {mb.segment or 'unmapped'} ({mb.role})")
+        col.label(text=f"Mass {mb.mass:.2f} kg, CoM at {mb.com:.2f} of the bone")
+        for axis, (plus, minus) in zip(mb.axis_labels, mb.actions, strict=False):
+            col.label(text=f"{axis}+ {plus}   {axis}- {minus}")
+    props = pb.halfjoint
+    col = box.column(align=True)
+    col.prop(props, "enabled")
+    col.prop(props, "support")
+    row = col.row(align=True)
+    row.prop(props, "mass_override")
+    sub = row.row(align=True)
+    sub.active = props.mass_override
+    sub.prop(props, "mass", text="")
+    sub = col.column(align=True)
+    sub.active = props.mass_override
+    sub.prop(props, "com")
+    col.prop(props, "strength_actions", text="Strength")
 
 
 def _active_bone_name(context, obj):
@@ -289,6 +321,55 @@ def _draw_half_joint(layout, res, h, label):
     grid.label(text=f"strength {_fmt(_value(res, 'strength', h), ' N m', 1)}")
     grid.label(text=f"T {_fmt(_value(res, 'normalized_torque', h), digits=3)}")
     grid.label(text=f"mht {_fmt_time(_value(res, 'mht', h))}")
+
+
+class HALFJOINT_PT_fatigue_object(bpy.types.Panel):
+    """Load, external force and goal settings of the active (non-armature) object."""
+
+    bl_label = "Active Object"
+    bl_idname = "HALFJOINT_PT_fatigue_object"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = CATEGORY
+    bl_parent_id = "HALFJOINT_PT_fatigue"
+
+    @classmethod
+    def poll(cls, context):
+        ob = context.active_object
+        return ob is not None and ob.type != "ARMATURE" and hasattr(ob, "halfjoint")
+
+    def draw(self, context):
+        layout = self.layout
+        ob = context.active_object
+        arm = armature_of(context)
+        on_bone = arm is not None and ob.parent is arm and ob.parent_type == "BONE"
+        if on_bone:
+            layout.label(text=f"{ob.name} on bone {ob.parent_bone}", icon="BONE_DATA")
+        else:
+            for i, line in enumerate(
+                _wrap("A load or force acts once the object is parented to a bone", 40)
+            ):
+                layout.label(text=line, icon="INFO" if i == 0 else "BLANK1")
+        props = ob.halfjoint
+        col = layout.column(align=True)
+        col.active = on_bone
+        col.prop(props, "load_kg")
+        col.prop(props, "force_n")
+        sub = col.column(align=True)
+        sub.active = props.force_n != 0.0
+        sub.prop(props, "force_direction", text="")
+        for key, unit in (("halfjoint_load_kg", "kg"), ("halfjoint_force_n", "N")):
+            if key in ob.keys():
+                col.label(text=f"Custom property {key} = {ob[key]} {unit}", icon="PROPERTIES")
+        col = layout.column(align=True)
+        if arm is not None:
+            col.prop_search(props, "goal_bone", arm.data, "bones")
+        else:
+            col.prop(props, "goal_bone")
+        sub = col.column(align=True)
+        sub.active = bool(props.goal_bone)
+        sub.prop(props, "goal_priority")
+        sub.prop(props, "goal_weight")
 
 
 class HALFJOINT_PT_fatigue_overlay(bpy.types.Panel):
@@ -330,6 +411,7 @@ classes = (
     HALFJOINT_PT_fatigue_settings,
     HALFJOINT_PT_fatigue_bake,
     HALFJOINT_PT_fatigue_bone,
+    HALFJOINT_PT_fatigue_object,
     HALFJOINT_PT_fatigue_overlay,
 )
 CLASSES = classes  # the add-on's __init__ registers panel.CLASSES itself

@@ -10,6 +10,7 @@ from bpy.props import (
     BoolProperty,
     EnumProperty,
     FloatProperty,
+    FloatVectorProperty,
     IntProperty,
     PointerProperty,
     StringProperty,
@@ -153,6 +154,22 @@ class HALFJOINT_PG_object(bpy.types.PropertyGroup):
         unit="MASS",
         update=_invalidate,
         description="Mass held by the bone this object is parented to",
+    )
+    force_n: FloatProperty(
+        name="External force",
+        default=0.0,
+        unit="NONE",
+        update=_invalidate,
+        description="Newtons, at this object's origin, on the bone it is parented to "
+        "(negative: the other way)",
+    )
+    force_direction: FloatVectorProperty(
+        name="Force direction",
+        default=(0.0, 0.0, -1.0),
+        size=3,
+        subtype="DIRECTION",
+        update=_invalidate,
+        description="World-space direction of the external force (turns with nothing)",
     )
     goal_bone: StringProperty(
         name="Goal bone", description="Bone whose tail reaches this object", update=_invalidate

@@ -197,7 +197,7 @@ LOAD_PROP = "halfjoint_load_kg"  # custom property: mass held, kg (keyable)
 FORCE_PROP = "halfjoint_force_n"  # custom property: external force magnitude, N (keyable)
 FORCE_DIRECTION_PROP = "halfjoint_force_direction"  # world direction, default straight down
 LOAD_PATHS = (f'["{LOAD_PROP}"]', f'["{FORCE_PROP}"]', f'["{FORCE_DIRECTION_PROP}"]')
-ADDON_LOAD_PATH = "halfjoint.load_kg"
+ADDON_LOAD_PATHS = ("halfjoint.load_kg", "halfjoint.force_n", "halfjoint.force_direction")
 
 
 def _number(ob, prop, value) -> float:
@@ -224,25 +224,26 @@ def load_mass(ob) -> float:
 def external_force(ob) -> Vector | None:
     """The external force on an object now (world frame, N), or None.
 
-    ``halfjoint_force_n`` along ``halfjoint_force_direction`` (a world-space vector, default
+    ``object.halfjoint.force_n`` along ``force_direction`` (the add-on's settings), else the
+    custom properties ``halfjoint_force_n`` along ``halfjoint_force_direction`` (default
     (0, 0, -1)): a pull on a rope, a push on a cart, a tool's reaction. The direction is
-    fixed in the world, not turned by the bone, so live evaluation, IK and bakes agree.
+    a world-space vector, fixed in the world, not turned by the bone, so live evaluation,
+    the IK and bakes agree.
     """
-    if FORCE_PROP not in ob.keys():
+    props = _object_props(ob)
+    if props is not None and props.force_n != 0.0:  # the add-on's setting first
+        magnitude, raw, prop = props.force_n, tuple(props.force_direction), "force_direction"
+    elif FORCE_PROP in ob.keys():
+        magnitude = _number(ob, FORCE_PROP, ob[FORCE_PROP])
+        raw, prop = ob.get(FORCE_DIRECTION_PROP, (0.0, 0.0, -1.0)), FORCE_DIRECTION_PROP
+    else:
         return None
-    magnitude = _number(ob, FORCE_PROP, ob[FORCE_PROP])
-    raw = ob.get(FORCE_DIRECTION_PROP, (0.0, 0.0, -1.0))
     try:
-        d = Vector([_number(ob, FORCE_DIRECTION_PROP, v) for v in raw])
+        d = Vector([_number(ob, prop, v) for v in raw])
     except TypeError:
-        raise ValueError(
-            f"object {ob.name!r}: {FORCE_DIRECTION_PROP} must be 3 numbers, got {raw!r}"
-        ) from None
+        raise ValueError(f"object {ob.name!r}: {prop} must be 3 numbers, got {raw!r}") from None
     if len(d) != 3 or d.length == 0.0:
-        raise ValueError(
-            f"object {ob.name!r}: {FORCE_DIRECTION_PROP} must be a non-zero 3-vector, "
-            f"got {tuple(d)}"
-        )
+        raise ValueError(f"object {ob.name!r}: {prop} must be a non-zero 3-vector, got {tuple(d)}")
     return d.normalized() * magnitude
 
 
@@ -254,7 +255,9 @@ def _animated_paths(ob) -> set:
 def _is_load(ob) -> bool:
     """A mass or a force is set on the object, now or by keys at other frames."""
     props = _object_props(ob)
-    if props is not None and (props.load_kg > 0.0 or ADDON_LOAD_PATH in _animated_paths(ob)):
+    if props is not None and (
+        props.load_kg > 0.0 or props.force_n != 0.0 or set(ADDON_LOAD_PATHS) & _animated_paths(ob)
+    ):
         return True
     return LOAD_PROP in ob.keys() or FORCE_PROP in ob.keys()
 

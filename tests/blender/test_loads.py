@@ -132,3 +132,18 @@ def test_a_keyed_mass_changing_with_the_frame_drops_nothing():
     scene.frame_set(20)  # the keyed value differs from the one at 40
     evaluation.on_inputs_changed(scene, [weight])
     assert max(ev.cache) == 40
+
+
+def test_the_add_on_force_settings_match_the_custom_properties():
+    obj, weight = _arm(1.0)
+    weight["halfjoint_force_n"] = 12.0
+    weight["halfjoint_force_direction"] = (0.0, -1.0, -1.0)
+    by_custom = _torques(obj)
+    _fresh()
+    obj, weight = _arm(1.0)
+    weight.halfjoint.force_n = 12.0
+    weight.halfjoint.force_direction = (0.0, -1.0, -1.0)
+    np.testing.assert_allclose(_torques(obj), by_custom, atol=1e-9)
+    # Set in the add-on, the setting wins over a custom property.
+    weight["halfjoint_force_n"] = 500.0
+    np.testing.assert_allclose(_torques(obj), by_custom, atol=1e-9)

@@ -200,6 +200,8 @@ def step_panels():
     def draw(menu, context):
         for cls in panel.classes:
             try:
+                if hasattr(cls, "poll") and not cls.poll(context):
+                    continue
                 holder = Holder(menu.layout.column())
                 if hasattr(cls, "draw_header"):
                     cls.draw_header(holder, context)
@@ -212,6 +214,13 @@ def step_panels():
         with bpy.context.temp_override(window=window, area=area, region=region):
             bpy.ops.object.mode_set(mode=mode)
             bpy.context.window_manager.popup_menu(draw, title="panels")
+    # The load's own settings: the dumbbell active (its panel polls on a non-armature).
+    view_layer = bpy.context.view_layer
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        bpy.ops.object.mode_set(mode="OBJECT")
+        view_layer.objects.active = bpy.data.objects["Dumbbell"]
+        bpy.context.window_manager.popup_menu(draw, title="panels")
+        view_layer.objects.active = arm
     for e in errors:
         print(e)
     results["panels"] = (drawn, errors)
@@ -253,6 +262,10 @@ def step_finish():
             )
     drawn, errors = results["panels"]
     check(not errors, f"panels draw without errors ({len(drawn)} draws)")
+    check(
+        {"HALFJOINT_PT_fatigue_bone", "HALFJOINT_PT_fatigue_object"} <= set(drawn),
+        "the bone and object settings panels drew",
+    )
     from halfjoint_fatigue import gpu_compat, overlay
 
     shader, is_polyline = gpu_compat.line_shader()
