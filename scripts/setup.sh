@@ -27,7 +27,7 @@ PACKAGES=(
   blender libegl1 libegl-mesa0 libgl1-mesa-dri libglx-mesa0 xvfb xauth
   # formatting
   clang-format
-  # the Debian 13 chroot for the Blender 4.3 tests (scripts/blender43.sh)
+  # the Debian 13 and sid chroots for the Blender 4.3 and 5.2 tests (scripts/blender_chroot.sh)
   debootstrap
 )
 

@@ -16,10 +16,19 @@
 #   overlay          each tests/overlay/test_*.py as a script in a real Blender window
 #                    under Xvfb (when there are any); exit code 0 = pass
 #   blender43        the Blender tests again on Blender 4.3 in a Debian 13 chroot
-#                    (scripts/blender43.sh; HALFJOINT_SKIP_BLENDER43=1 skips it)
+#                    (scripts/blender_chroot.sh 4.3 test; HALFJOINT_SKIP_BLENDER43=1 skips it)
 #   overlay43        the overlay scripts again in a real Blender 4.3 window: Blender in the
-#                    chroot, the host's Xvfb (scripts/blender43.sh overlay; same skip rules
-#                    as blender43; screenshots and logs in tests/artifacts/overlay43)
+#                    chroot, the host's Xvfb (scripts/blender_chroot.sh 4.3 overlay; same skip
+#                    rules as blender43; screenshots and logs in tests/artifacts/overlay43)
+#   blender52        the Blender tests on Blender 5.2 in a Debian sid chroot
+#                    (scripts/blender_chroot.sh 5.2 test; HALFJOINT_SKIP_BLENDER52=1 skips it)
+#   overlay52        the overlay scripts in a real Blender 5.2 window (as overlay43;
+#                    tests/artifacts/overlay52)
+# Both chroots are created (first run on a machine only) in the background while the native
+# code builds. sid is a moving target: when its packages cannot be installed (apt or
+# debootstrap says so: package missing, unmet dependencies, mirror unreachable), blender52 and
+# overlay52 are SKIP with apt's reason; any other failure of theirs is FAIL. The 4.3 stages
+# fail on any failure.
 #
 # Overlay contract: scripts/test.sh runs every tests/overlay/test_*.py as
 #   xvfb-run -a -s "-screen 0 1280x720x24" blender --factory-startup --enable-event-simulate \
@@ -29,13 +38,15 @@
 # build dir), HALFJOINT_ROOT and HALFJOINT_ARTIFACTS (a folder for screenshots) are set. FILE
 # must quit Blender itself (e.g. from a bpy.app.timers callback) with exit code 0 on success
 # and non-zero on failure; one that runs longer than HALFJOINT_OVERLAY_TIMEOUT (300 s) fails.
-# overlay43 keeps the contract (HALFJOINT_BUILD is build-trixie there, paths are the
-# chroot's: the checkout at /srv/halfjoint).
+# overlay43 and overlay52 keep the contract (HALFJOINT_BUILD is build-trixie or build-sid
+# there, paths are the chroot's: the checkout at /srv/halfjoint).
 #
 # Env knobs (for developers; CI sets none):
 #   HALFJOINT_STAGES="build native"   run only these stages (others are reported SKIP)
 #   HALFJOINT_BUILD_DIR=build          HALFJOINT_SANITIZE_DIR=build-sanitize
 #   HALFJOINT_SKIP_BLENDER43=1         no Debian 13 / Blender 4.3 stages (blender43, overlay43)
+#   HALFJOINT_SKIP_BLENDER52=1         no Debian sid / Blender 5.2 stages (blender52, overlay52)
+#   HALFJOINT_CHROOT_43, HALFJOINT_CHROOT_52, ...   see scripts/blender_chroot.sh
 set -uo pipefail
 
 # shellcheck source=scripts/lib.sh
@@ -204,79 +215,108 @@ st_overlay() {
   [[ $failed -eq 0 ]]
 }
 
-# The Debian 13 chroot is created (first run on a machine only) in the background while the
-# native code builds: it is mostly download and dpkg, the builds are mostly CPU.
-B43_PID=""
-B43_LOG="$ARTIFACTS/blender43-prepare.log"
-start_blender43_prepare() {
-  stage_wanted blender43 || stage_wanted overlay43 || return 0
-  bash scripts/blender43.sh wanted >/dev/null 2>&1 || return 0
+# The chroots (scripts/blender_chroot.sh: 4.3 = Debian 13, 5.2 = Debian sid) are created
+# (first run on a machine only) in the background while the native code builds: it is mostly
+# download and dpkg, the builds are mostly CPU. Both at once, in parallel: measured on 2 cores
+# beside a C++ build, from scratch, trixie alone 4m34s and sid alone 3m31s (8m05s one after
+# the other), both together 5m35s and 5m59s; the 4.3 stages wait for the 4.3 chroot only.
+CHROOT=scripts/blender_chroot.sh
+EX_UNAVAILABLE=75 # blender_chroot.sh: the suite's packages cannot be installed
+declare -A PREP_PID=() PREP_RC=()
+prep_log() { printf '%s\n' "$ARTIFACTS/blender${1/./}-prepare.log"; }
+start_chroot_prepares() {
+  local t
   mkdir -p "$ARTIFACTS"
-  hj_log "test: preparing the Debian 13 chroot in the background (log: $B43_LOG)"
-  bash scripts/blender43.sh prepare </dev/null >"$B43_LOG" 2>&1 &
-  B43_PID=$!
+  for t in 4.3 5.2; do
+    stage_wanted "blender${t/./}" || stage_wanted "overlay${t/./}" || continue
+    bash "$CHROOT" "$t" wanted >/dev/null 2>&1 || continue
+    hj_log "test: preparing the chroot for Blender $t in the background (log: $(prep_log "$t"))"
+    bash "$CHROOT" "$t" prepare </dev/null >"$(prep_log "$t")" 2>&1 &
+    PREP_PID[$t]=$!
+  done
 }
-stop_blender43_prepare() {
-  if [[ -n "$B43_PID" ]] && kill -0 "$B43_PID" 2>/dev/null; then
-    kill "$B43_PID" 2>/dev/null
-    wait "$B43_PID" 2>/dev/null
-  fi
+stop_chroot_prepares() {
+  local t
+  for t in "${!PREP_PID[@]}"; do
+    if kill -0 "${PREP_PID[$t]}" 2>/dev/null; then
+      kill "${PREP_PID[$t]}" 2>/dev/null
+      wait "${PREP_PID[$t]}" 2>/dev/null
+    fi
+  done
 }
-trap stop_blender43_prepare EXIT
+trap stop_chroot_prepares EXIT
 
-# The first 4.3 stage that runs waits for the background preparation; a failed one fails
-# every 4.3 stage.
-B43_PREPARE_RC=0
-wait_blender43_prepare() {
-  if [[ -n "$B43_PID" ]]; then
-    hj_log "$1: waiting for the background chroot preparation"
-    wait "$B43_PID"
-    B43_PREPARE_RC=$?
-    B43_PID=""
-    cat "$B43_LOG"
+# wait_chroot_prepare TARGET STAGE: the first stage of TARGET waits for its background
+# preparation; a failed one fails every stage of the target, or skips the 5.2 ones when sid's
+# packages cannot be installed (blender_chroot.sh's UNAVAILABLE line gives the reason).
+wait_chroot_prepare() {
+  local t=$1 log reason
+  log=$(prep_log "$t")
+  if [[ -n "${PREP_PID[$t]:-}" ]]; then
+    hj_log "$2: waiting for the background chroot preparation"
+    wait "${PREP_PID[$t]}"
+    PREP_RC[$t]=$?
+    unset "PREP_PID[$t]"
+    cat "$log"
   fi
-  if [[ $B43_PREPARE_RC -ne 0 ]]; then
-    NOTE="preparing the chroot failed (log: $B43_LOG)"
+  [[ ${PREP_RC[$t]:-0} -eq 0 ]] && return 0
+  reason=$(sed -n 's/^\[halfjoint\] blender[0-9]*: UNAVAILABLE: \(.*\) (log: .*)$/\1/p' "$log" | head -n 1)
+  if [[ ${PREP_RC[$t]} -eq $EX_UNAVAILABLE && -n "$reason" ]]; then
+    NOTE=$reason
+    if [[ $t == 5.2 ]]; then
+      return "$SKIP"
+    fi
     return 1
   fi
+  NOTE="preparing the chroot failed (log: $log)"
+  return 1
 }
 
-st_blender43() {
+# chroot_wanted TARGET: the target's skip rules (blender_chroot.sh wanted), as a SKIP note.
+chroot_wanted() {
   local why
-  if ! why=$(bash scripts/blender43.sh wanted 2>&1); then
-    NOTE="$why"
-    return "$SKIP"
-  fi
-  wait_blender43_prepare blender43 || return 1
-  bash scripts/blender43.sh test -q -ra </dev/null
+  why=$(bash "$CHROOT" "$1" wanted 2>&1) && return 0
+  NOTE=$why
+  return 1
+}
+
+# chroot_test TARGET: the Blender tests in the target's Blender, --background.
+chroot_test() {
+  local t=$1
+  chroot_wanted "$t" || return "$SKIP"
+  wait_chroot_prepare "$t" "blender${t/./}" || return
+  bash "$CHROOT" "$t" test -q -ra </dev/null
   pytest_rc $?
 }
 
-st_overlay43() {
-  local why rc log
-  if ! why=$(bash scripts/blender43.sh wanted 2>&1); then
-    NOTE="$why"
-    return "$SKIP"
-  fi
+# chroot_overlay TARGET: the overlay scripts in a real window of the target's Blender.
+chroot_overlay() {
+  local t=$1 tag=${1/./} rc log
+  chroot_wanted "$t" || return "$SKIP"
   if [[ -z "$(find tests/overlay -maxdepth 1 -type f -name 'test_*.py' -print -quit 2>/dev/null)" ]]; then
     NOTE="no tests/overlay/test_*.py"
     return "$SKIP"
   fi
-  wait_blender43_prepare overlay43 || return 1
+  wait_chroot_prepare "$t" "overlay$tag" || return
   log=$(mktemp)
-  HALFJOINT_ARTIFACTS="$ARTIFACTS/overlay43" bash scripts/blender43.sh overlay </dev/null 2>&1 |
+  HALFJOINT_ARTIFACTS="$ARTIFACTS/overlay$tag" bash "$CHROOT" "$t" overlay </dev/null 2>&1 |
     tee "$log"
   rc=${PIPESTATUS[0]}
-  [[ $rc -ne 0 ]] && NOTE=$(sed -n 's/^\[halfjoint\] blender43: overlay \(failed: .*\)/\1/p' "$log" | head -n 1)
+  [[ $rc -ne 0 ]] && NOTE=$(sed -n "s/^\[halfjoint\] blender$tag: overlay \(failed: .*\)/\1/p" "$log" | head -n 1)
   rm -f "$log"
   return "$rc"
 }
+
+st_blender43() { chroot_test 4.3; }
+st_overlay43() { chroot_overlay 4.3; }
+st_blender52() { chroot_test 5.2; }
+st_overlay52() { chroot_overlay 5.2; }
 
 # --------------------------------------------------------------------------- main
 T0=$(hj_now)
 hj_log "test: checkout $HALFJOINT_ROOT, build dirs $BUILD_DIR and $SAN_DIR, $JOBS jobs"
 run_stage setup st_setup
-start_blender43_prepare
+start_chroot_prepares
 run_stage build st_build
 run_stage native st_native
 run_stage bench st_bench
@@ -287,6 +327,8 @@ run_stage blender st_blender
 run_stage overlay st_overlay
 run_stage blender43 st_blender43
 run_stage overlay43 st_overlay43
+run_stage blender52 st_blender52
+run_stage overlay52 st_overlay52
 
 hj_header "summary"
 failures=0
