@@ -14,7 +14,7 @@ projected joints only when on, and that the arcs' angular extent grows with the 
 (and roughly matches pi * fatigue). It also runs the sidebar panels' draw in the window.
 Screenshots go to $HALFJOINT_ARTIFACTS (default tests/artifacts/overlay). They come from
 ``screen.screenshot_area``; where that read of the GL front buffer comes back black (Mesa 25
-on Debian 13, i.e. the Blender 4.3 run of scripts/blender43.sh overlay) the same rectangle
+on Debian 13, i.e. the Blender 4.3 run of scripts/blender_chroot.sh 4.3 overlay) the same rectangle
 is read from the X server, which shows the real window (window_pixels.screenshot_area).
 """
 
