@@ -19,6 +19,11 @@ constexpr double kGramSmall = 1e-12;
 constexpr double kGramAccurate = 1e-6;
 // ... and the eigenvalues above those must be >= this x the largest (a clear gap).
 constexpr double kGramGap = 1e-8;
+// A comfort direction |P grad C| <= this x |grad C| is rounding noise, or so nearly taken by
+// the levels above that its step (capped by comfort_max_step) would buy nothing.
+constexpr double kComfortNoise = 1e-8;
+// A level with |J P|_F <= this x |J D|_F is zero up to rounding: no rank and no step.
+constexpr double kZeroLevel = 1e-12;
 
 void size_level_storage(Eigen::MatrixXd& J, Eigen::VectorXd& e, int rows, int n) {
   if (J.rows() != rows || J.cols() != n) J.resize(rows, n);
@@ -31,6 +36,7 @@ void PrioritizedIk::resize(int n_dofs) {
   if (n_dofs < 0) throw Error("PrioritizedIk: negative dof count");
   n_ = n_dofs;
   clamped_.assign(n_, 0);
+  free_.reserve(n_);
   clamp_value_.setZero(n_);
   basis_.setZero(n_, std::max(n_, 1));
   s_.setZero(n_);
@@ -111,36 +117,63 @@ void PrioritizedIk::set_comfort(const Eigen::Ref<const Eigen::VectorXd>& gradien
   if (Rs_.size() != matrix.rows()) Rs_.resize(matrix.rows());
 }
 
-bool PrioritizedIk::append_basis(Eigen::Ref<Eigen::VectorXd> b) {
-  for (int d = 0; d < n_; ++d) {
-    if (clamped_[d]) b[d] = 0.0;
+int PrioritizedIk::append_block(Eigen::Ref<Eigen::MatrixXd> W) {
+  // The columns of W (unit directions of one level, in the coordinates of the free dofs,
+  // largest singular value first) join B in turn, each after one Gram-Schmidt pass against
+  // B (which keeps B orthonormal against round-off); a column whose norm falls to 0.5 or
+  // below is dependent and is dropped. (One block pass B^T W for the whole level costs more
+  // than these matrix-vector products at these sizes: Eigen's small-gemm overhead.)
+  const int nf = static_cast<int>(free_.size());
+  const int r = static_cast<int>(W.cols());
+  int added = 0;
+  for (int j = 0; j < r && basis_count_ < nf; ++j) {
+    auto b = W.col(j);
+    const int k = basis_count_;
+    if (k > 0) {
+      const auto B = basis_.topLeftCorner(nf, k);
+      t_.head(k).noalias() = B.transpose() * b;
+      b.noalias() -= B * t_.head(k);
+    }
+    const double norm = b.norm();
+    if (!(norm > 0.5)) continue;
+    basis_.col(basis_count_).head(nf) = b / norm;
+    ++basis_count_;
+    ++added;
   }
-  // One Gram-Schmidt pass keeps B orthonormal against round-off.
-  if (basis_count_ > 0) {
-    t_.head(basis_count_).noalias() = basis_.leftCols(basis_count_).transpose() * b;
-    b.noalias() -= basis_.leftCols(basis_count_) * t_.head(basis_count_);
-  }
-  const double norm = b.norm();
-  if (!(norm > 0.5)) return false;
-  basis_.col(basis_count_) = b / norm;
-  ++basis_count_;
-  return true;
+  return added;
+}
+
+void PrioritizedIk::add_free_step(const Eigen::Ref<const Eigen::VectorXd>& step,
+                                  Eigen::Ref<Eigen::VectorXd> dq) const {
+  const int nf = static_cast<int>(free_.size());
+  for (int i = 0; i < nf; ++i) dq[free_[i]] += step[i];
 }
 
 void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& options,
                                 Eigen::Ref<Eigen::VectorXd> dq, int* rank) {
   const int m = level.rows;
   const int k = basis_count_;
-  // (J P)^T = (J D - (J B) B^T)^T; B has zero rows at clamped dofs, so J B = J D B.
-  if (level.At.rows() != n_ || level.At.cols() != m) level.At.resize(n_, m);
-  level.At = level.J.transpose();
-  for (int d = 0; d < n_; ++d) {
-    if (clamped_[d]) level.At.row(d).setZero();
+  const int nf = static_cast<int>(free_.size());
+  if (nf == 0) {  // every dof clamped: J P = 0
+    if (rank) *rank = 0;
+    return;
   }
+  // Everything below is in the coordinates of the free dofs: clamped columns are removed
+  // from every level (P = D - B B^T, B is zero at clamped dofs).
+  // (J P)^T = (J D - (J B) B^T)^T = (J D)^T - B (J D B)^T.
+  if (level.At.rows() != n_ || level.At.cols() != m) level.At.resize(n_, m);
+  auto At = level.At.topRows(nf);
+  for (int i = 0; i < nf; ++i) At.row(i) = level.J.col(free_[i]).transpose();
+  // Rank threshold: rank_tolerance x |J D|_F, the level's own scale before the projection.
+  // J P carries the rounding errors of J D and of the basis of the levels above, which are
+  // relative to |J D|, not to the largest singular value of J P: a level whose rows lie
+  // (almost) in the span of the levels above has only such values, and they are no rank.
+  level.scale = At.norm();
   if (k > 0) {
+    const auto B = basis_.topLeftCorner(nf, k);
     if (level.JB.rows() != m || level.JB.cols() != k) level.JB.resize(m, k);
-    level.JB.noalias() = level.J * basis_.leftCols(k);
-    level.At.noalias() -= basis_.leftCols(k) * level.JB.transpose();
+    level.JB.noalias() = At.transpose() * B;
+    At.noalias() -= B * level.JB.transpose();
   }
   // Residual of this level after the levels above (and the clamped motion).
   if (level.r.size() != m) level.r.resize(m);
@@ -149,15 +182,23 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
 
   // (J P)(J P)^T = V S^2 V^T, eigenvalues ascending.
   if (level.G.rows() != m) level.G.resize(m, m);
-  level.G.noalias() = level.At.transpose() * level.At;
-  if (!options.reference_svd && level.G.diagonal().maxCoeff() == 0.0) {
-    if (rank) *rank = 0;  // J P = 0 (e.g. every dof it moves is clamped): no step, no rank
+  // (A coefficient-based product: a dot product of two columns per entry beats Eigen's
+  // blocked product at m <= 15.)
+  level.G.noalias() = At.transpose().lazyProduct(At);
+  const double zero = kZeroLevel * level.scale;
+  if (!options.reference_svd && !(level.G.trace() > zero * zero)) {
+    // J P = 0 up to rounding (every dof it moves is clamped, or its rows lie in the span of
+    // the levels above): no rank, and the damped step would be < 1e-12 |r| / lambda^2.
+    if (rank) *rank = 0;
     return;
   }
+  if (level.step.size() != n_) level.step.resize(n_);
+  auto step = level.step.head(nf);
   level.eig.compute(level.G, Eigen::ComputeEigenvectors);
   const auto& ev = level.eig.eigenvalues();
   const double lmax = level.eig.info() == Eigen::Success ? ev[m - 1] : 0.0;
-  const double tol2 = options.rank_tolerance * options.rank_tolerance;
+  const double threshold = options.rank_tolerance * level.scale;
+  const double thr2 = threshold * threshold;
   // The eigenvalues carry an absolute error ~ m eps lmax. The p smallest (see
   // kGramSmall, kGramAccurate) are resolved by an SVD of (J P)^T V_small (n x p), which is as
   // accurate as the SVD of the whole level; that needs a clear gap above them.
@@ -168,7 +209,7 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
     while (p < m && (ev[p] < kGramSmall * lmax || ev[p] + lambda2 < kGramAccurate * lmax)) ++p;
     if (p > 0 && ev[p] < kGramGap * lmax) gram = false;
     for (int i = p; i < m && gram; ++i) {
-      if (std::abs(ev[i] - tol2 * lmax) <= 2e-3 * tol2 * lmax) gram = false;
+      if (std::abs(ev[i] - thr2) <= 2e-3 * thr2) gram = false;
     }
   }
   if (!gram) {
@@ -179,27 +220,26 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
   if (level.tmp.size() != m) level.tmp.resize(m);
   level.tmp.noalias() = V.transpose() * level.r;
   const double lambda2 = options.damping * options.damping;
-  const double smax = std::sqrt(lmax);
-  const double threshold = options.rank_tolerance * smax;
   if (level.U.rows() != n_ || level.U.cols() != m) level.U.resize(n_, m);
-  level.U.noalias() = level.At * V;  // column i: s_i u_i
+  auto U = level.U.topRows(nf);
+  U.noalias() = At * V;  // column i: s_i u_i
   // Step along u_i with the damped coefficient s / (s^2 + lambda^2):
   // (J P)^T v_i (v_i . r) / (s_i^2 + lambda^2).
   for (int i = p; i < m; ++i) level.tmp[i] *= 1.0 / (ev[i] + lambda2);
-  dq.noalias() += level.U.rightCols(m - p) * level.tmp.tail(m - p);
-  int r = 0;
+  step.noalias() = U.rightCols(m - p) * level.tmp.tail(m - p);
+  add_free_step(step, dq);
   // Exact rank-thresholded inverse for the projector: the directions join B, largest
   // singular value first (the SVD's order).
-  for (int i = m - 1; i >= p && basis_count_ < n_; --i) {
+  if (level.W.rows() != n_ || level.W.cols() != m) level.W.resize(n_, m);
+  int c = 0;
+  for (int i = m - 1; i >= p; --i) {
     const double s = std::sqrt(ev[i]);
-    if (!(s > threshold)) continue;
-    auto u = level.U.col(i);
-    u /= s;
-    if (append_basis(u)) ++r;
+    if (s > threshold) level.W.col(c++).head(nf) = U.col(i) / s;
   }
+  int r = append_block(level.W.topLeftCorner(nf, c));
   if (p > 0) {
     // The small singular values: (J P)^T V_small = Us S W^T.
-    level.svd.compute(level.U.leftCols(p));
+    level.svd.compute(U.leftCols(p));
     const auto& sigma = level.svd.singularValues();
     const auto& Us = level.svd.matrixU();
     const auto& W = level.svd.matrixV();
@@ -211,30 +251,32 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
       const bool keep = s > threshold && s > 1e-300;
       level.y[i] *= (keep || lambda2 > 0.0) && s > 0.0 ? s / (s * s + lambda2) : 0.0;
     }
-    dq.noalias() += Us * level.y;
-    for (int i = 0; i < pp && basis_count_ < n_; ++i) {
+    step.noalias() = Us * level.y;
+    add_free_step(step, dq);
+    c = 0;
+    for (int i = 0; i < pp; ++i) {
       const double s = sigma[i];
-      if (!(s > threshold && s > 1e-300)) continue;
-      auto b = basis_.col(basis_count_);
-      b = Us.col(i);
-      if (append_basis(b)) ++r;
+      if (s > threshold && s > 1e-300) level.W.col(c++).head(nf) = Us.col(i);
     }
+    r += append_block(level.W.topLeftCorner(nf, c));
   }
   if (rank) *rank = r;
 }
 
 void PrioritizedIk::solve_level_svd(Level& level, const PrioritizedIkOptions& options,
                                     Eigen::Ref<Eigen::VectorXd> dq, int* rank) {
-  level.svd.compute(level.At);
+  const int nf = static_cast<int>(free_.size());
+  level.svd.compute(level.At.topRows(nf));
   const auto& sigma = level.svd.singularValues();
-  const auto& U = level.svd.matrixU();  // n x m': right singular vectors of J P
+  const auto& U = level.svd.matrixU();  // nf x m': right singular vectors of J P
   const auto& V = level.svd.matrixV();  // m x m': left singular vectors of J P
   const int mm = static_cast<int>(sigma.size());
   if (level.tmp.size() != mm) level.tmp.resize(mm);
   level.tmp.noalias() = V.transpose() * level.r;
   const double lambda2 = options.damping * options.damping;
-  const double threshold = options.rank_tolerance * (mm > 0 ? sigma[0] : 0.0);
-  int r = 0;
+  const double threshold = options.rank_tolerance * level.scale;
+  if (level.W.rows() != n_ || level.W.cols() < mm) level.W.resize(n_, std::max(mm, level.rows));
+  int c = 0;
   for (int i = 0; i < mm; ++i) {
     const double s = sigma[i];
     // Damped inverse for the step. Without damping, directions below the rank threshold
@@ -242,22 +284,28 @@ void PrioritizedIk::solve_level_svd(Level& level, const PrioritizedIkOptions& op
     const bool keep = s > threshold && s > 1e-300;
     level.tmp[i] *= (keep || lambda2 > 0.0) && s > 0.0 ? s / (s * s + lambda2) : 0.0;
     // Exact rank-thresholded inverse for the projector: the direction joins B.
-    if (keep && basis_count_ < n_) {
-      auto b = basis_.col(basis_count_);
-      b = U.col(i);
-      if (append_basis(b)) ++r;
-    }
+    if (keep) level.W.col(c++).head(nf) = U.col(i);
   }
-  dq.noalias() += U * level.tmp;
+  const int r = append_block(level.W.topLeftCorner(nf, c));
+  if (level.step.size() != n_) level.step.resize(n_);
+  auto step = level.step.head(nf);
+  step.noalias() = U * level.tmp;
+  add_free_step(step, dq);
   if (rank) *rank = r;
 }
 
 void PrioritizedIk::solve_levels(const PrioritizedIkOptions& options,
                                  Eigen::Ref<Eigen::VectorXd> dq, PrioritizedIkReport* report) {
-  dq.setZero();
+  free_.clear();
   for (int d = 0; d < n_; ++d) {
-    if (clamped_[d]) dq[d] = clamp_value_[d];
+    if (clamped_[d]) {
+      dq[d] = clamp_value_[d];
+    } else {
+      dq[d] = 0.0;
+      free_.push_back(d);
+    }
   }
+  const int nf = static_cast<int>(free_.size());
   basis_count_ = 0;
   // MODEL.md 5.2: the guard level sits just below the joint limits (which are handled by
   // the clamped set) and above every user level.
@@ -281,32 +329,35 @@ void PrioritizedIk::solve_levels(const PrioritizedIkOptions& options,
     solve_level(levels_[i], options, dq, &rank);
     if (report) report->level_rank[i] = rank;
   }
-  // MODEL.md 5.4: comfort in the last null space, s = -P grad C = -(D g - B B^T g).
+  // MODEL.md 5.4: comfort in the last null space, s = -P grad C = -(D g - B B^T g), in the
+  // coordinates of the free dofs.
   if (report) report->comfort_step = 0.0;
-  if (comfort_) {
-    s_ = comfort_gradient_;
-    for (int d = 0; d < n_; ++d) {
-      if (clamped_[d]) s_[d] = 0.0;
-    }
+  if (comfort_ && nf > 0) {
+    auto s = s_.head(nf);
+    for (int i = 0; i < nf; ++i) s[i] = comfort_gradient_[free_[i]];
     if (basis_count_ > 0) {
-      t_.head(basis_count_).noalias() = basis_.leftCols(basis_count_).transpose() * s_;
-      s_.noalias() -= basis_.leftCols(basis_count_) * t_.head(basis_count_);
+      const auto B = basis_.topLeftCorner(nf, basis_count_);
+      t_.head(basis_count_).noalias() = B.transpose() * s;
+      s.noalias() -= B * t_.head(basis_count_);
     }
-    s_ = -s_;
-    const double s2 = s_.squaredNorm();
-    if (comfort_matrix_) {
-      Rs_.noalias() = *comfort_matrix_ * s_;
-      Rs_.array() *= comfort_weights_.array();
-    } else {
-      Rs_.noalias() = comfort_jacobian_ * s_;
-    }
+    s = -s;
+    const double s2 = s.squaredNorm();
+    // R s over the free columns only (s is 0 at clamped dofs).
+    const Eigen::MatrixXd& R = comfort_matrix_ ? *comfort_matrix_ : comfort_jacobian_;
+    Rs_.setZero();
+    for (int i = 0; i < nf; ++i) Rs_.noalias() += R.col(free_[i]) * s[i];
+    if (comfort_matrix_) Rs_.array() *= comfort_weights_.array();
     const double curvature = 2.0 * Rs_.squaredNorm();
-    if (s2 > 0.0 && curvature > 0.0) {
+    // A projected gradient at the rounding level of grad C (every direction it had is
+    // taken by the levels above) is no direction: its step length |s|^2 / |R s|^2 would
+    // be noise over noise.
+    const double g2 = comfort_gradient_.squaredNorm();
+    if (s2 > kComfortNoise * kComfortNoise * g2 && curvature > 0.0) {
       double alpha = options.comfort_gain * s2 / curvature;
-      const double biggest = alpha * s_.cwiseAbs().maxCoeff();
+      const double biggest = alpha * s.cwiseAbs().maxCoeff();
       if (biggest > options.comfort_max_step) alpha *= options.comfort_max_step / biggest;
-      dq.noalias() += alpha * s_;
-      if (report) report->comfort_step = alpha * s_.cwiseAbs().maxCoeff();
+      for (int i = 0; i < nf; ++i) dq[free_[i]] += alpha * s[i];
+      if (report) report->comfort_step = alpha * s.cwiseAbs().maxCoeff();
     }
   }
 }

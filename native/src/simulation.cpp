@@ -17,6 +17,9 @@ void require_positive(double v, const char* what) {
   }
 }
 
+// Muscle torques at or below this x the largest are rounding noise (ik_iteration).
+constexpr double kTorqueNoise = 1e-12;
+
 // Scales e so that |e| <= limit (MODEL.md 5: the linearized step is only trusted nearby).
 void clamp_norm(Eigen::Ref<Eigen::VectorXd> e, double limit) {
   const double n = e.norm();
@@ -439,6 +442,10 @@ double Simulation::ik_iteration(const Eigen::VectorXd& lower, const Eigen::Vecto
     strength_.evaluate(model_, ws_, f.data(), st0_.data(), st_.data(), nullptr);
     split_half_joints(tau_m_, tau_h_);
     if (first) tau_h_start_ = tau_h_;
+    // A muscle torque at the rounding level of the torque sums (e.g. a dof whose axis is
+    // parallel to every force it carries) loads neither half-joint: its sign is round-off,
+    // so it must not decide whether a guard row exists.
+    const double tau_noise = kTorqueNoise * tau_m_.cwiseAbs().maxCoeff();
     for (int d = 0; d < n; ++d) {
       const int h = half_joint_of(d, tau_m_[d] >= 0.0);
       const double tau_h = std::abs(tau_m_[d]);
@@ -447,7 +454,7 @@ double Simulation::ik_iteration(const Eigen::VectorXd& lower, const Eigen::Vecto
       // That is the first IK step of the frame; later steps aim at the same per-frame
       // target (1 - beta x) tau_h(q_start), Newton-corrected from the current pose, so the
       // relief is beta x per frame however many iterations the frame takes.
-      if (options_.guards && tau_h > 0.0 && f[h] >= options_.f_guard) {
+      if (options_.guards && tau_h > tau_noise && f[h] >= options_.f_guard) {
         const double excess = (f[h] - options_.f_guard) / (1.0 - options_.f_guard);
         const double rhs = (1.0 - options_.beta * excess) * tau_h_start_[h] - tau_h;
         const double activation =

@@ -2,7 +2,9 @@
 // loop on random skeletons: priorities, the clamping loop, guards, convergence.
 #include <gtest/gtest.h>
 
+#include <Eigen/QR>
 #include <cmath>
+#include <vector>
 
 #include "halfjoint/errors.hpp"
 #include "halfjoint/kinematics.hpp"
@@ -209,6 +211,74 @@ TEST(PrioritizedIk, ComfortStaysInTheLastNullSpace) {
   ik.solve(kInf(n, -1), kInf(n, 1), PrioritizedIkOptions{}, with, &report);
   EXPECT_GT(report.comfort_step, 0.0);
   EXPECT_LT((J * with - J * without).norm(), 1e-12);
+}
+
+// A level whose rows lie in the span of a level above has J P = 0 up to rounding: it gets
+// no rank (the rank threshold is relative to |J D|, not to the noise of J P), so the comfort
+// term keeps the whole null space of the level above. Both solver paths agree.
+TEST(PrioritizedIk, LevelInTheSpanOfTheLevelsAboveHasNoRank) {
+  Rng rng(11);
+  const int n = 9;
+  for (int trial = 0; trial < 20; ++trial) {
+    PrioritizedIk ik;
+    ik.resize(n);
+    const Eigen::MatrixXd J0 = random_matrix(rng, 4, n);
+    ik.add_level(4);
+    ik.jacobian(0) = J0;
+    ik.error(0) = random_vector(rng, 4);
+    ik.add_level(3);
+    ik.jacobian(1) = random_matrix(rng, 3, 4) * J0;
+    ik.error(1) = random_vector(rng, 3);
+    const Eigen::VectorXd g = random_vector(rng, n);
+    const Eigen::MatrixXd R = random_matrix(rng, n, n);
+    ik.set_comfort(g, R);
+    for (const bool reference : {false, true}) {
+      for (const double damping : {0.05, 0.0}) {
+        PrioritizedIkOptions o;
+        o.reference_svd = reference;
+        o.damping = damping;
+        o.comfort_max_step = 1e9;  // the exact Gauss-Newton step, uncapped
+        Eigen::VectorXd dq(n);
+        PrioritizedIkReport report;
+        ik.solve(kInf(n, -1), kInf(n, 1), o, dq, &report);
+        EXPECT_EQ(report.level_rank, (std::vector<int>{4, 0})) << trial;
+        // Exact reference: the level-0 step plus comfort along -(I - J0^+ J0) g.
+        const Eigen::MatrixXd P = Eigen::MatrixXd::Identity(n, n) -
+                                  J0.completeOrthogonalDecomposition().pseudoInverse() * J0;
+        const Eigen::VectorXd s = -P * g;
+        const double alpha = o.comfort_gain * s.squaredNorm() / (2.0 * (R * s).squaredNorm());
+        Eigen::VectorXd without(n);
+        ik.set_comfort(Eigen::VectorXd::Zero(n), R);
+        ik.solve(kInf(n, -1), kInf(n, 1), o, without);
+        ik.set_comfort(g, R);
+        EXPECT_LT((dq - without - alpha * s).cwiseAbs().maxCoeff(), 1e-9) << trial;
+        EXPECT_NEAR(report.comfort_step, alpha * s.cwiseAbs().maxCoeff(), 1e-9) << trial;
+      }
+    }
+  }
+}
+
+// With as many independent rows as dofs there is no null space left: the projected comfort
+// gradient is rounding noise and takes no step (its step length would be noise / noise).
+TEST(PrioritizedIk, ComfortWithoutANullSpaceTakesNoStep) {
+  Rng rng(12);
+  const int n = 5;
+  for (int trial = 0; trial < 20; ++trial) {
+    PrioritizedIk ik;
+    ik.resize(n);
+    const Eigen::MatrixXd J = random_matrix(rng, n, n);
+    const Eigen::VectorXd e = 0.1 * random_vector(rng, n);
+    ik.add_level(n);
+    ik.jacobian(0) = J;
+    ik.error(0) = e;
+    Eigen::VectorXd without(n), with(n);
+    ik.solve(kInf(n, -1), kInf(n, 1), PrioritizedIkOptions{}, without);
+    ik.set_comfort(random_vector(rng, n), random_matrix(rng, n, n));
+    PrioritizedIkReport report;
+    ik.solve(kInf(n, -1), kInf(n, 1), PrioritizedIkOptions{}, with, &report);
+    EXPECT_EQ(report.comfort_step, 0.0) << trial;
+    EXPECT_TRUE(with == without) << trial;
+  }
 }
 
 TEST(PrioritizedIkSimulation, JointLimitsAreNeverExceededForRandomTargets) {

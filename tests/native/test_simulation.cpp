@@ -208,6 +208,57 @@ TEST(Simulation, HumanoidFrameOnTwoFeet) {
   EXPECT_LT(sim.last_frame().task_errors[0], 1e-2);
 }
 
+// The humanoid of the IK benchmark (CoM, both hands, head and elbow on three levels, comfort,
+// guards, 30 kg in the left hand, some tired half-joints): a start pose moved by 1e-13 rad
+// gives the same first frames to 1e-6 (the guards switching on and off from frame to frame
+// amplify a difference ~10x per frame later on). Decisions made on rounding
+// noise (rank of a level spanned by the levels above, the sign of a zero torque, a comfort
+// direction that is all noise) would make it diverge by tenths of a radian in one frame.
+TEST(Simulation, HumanoidFramesAreInsensitiveToRoundOff) {
+  Humanoid h = make_humanoid();
+  const Skeleton& sk = h.skeleton;
+  auto make = [&]() {
+    Simulation sim(sk);
+    LoadCase loads;
+    loads.loads.push_back({h.hand_l, h.grip_l, Vec3(0, 0, -30)});
+    loads.supports.push_back({h.foot_l, h.sole_l});
+    loads.supports.push_back({h.foot_r, h.sole_r});
+    sim.set_loads(loads);
+    Task com;
+    com.kind = TaskKind::CenterOfMass;
+    com.priority = 0;
+    sim.add_task(com);
+    auto reach = [&](int bone, const Vec3& point, const Vec3& offset, int priority) {
+      Task t;
+      t.bone = bone;
+      t.point = point;
+      t.target_position = point + offset;
+      t.priority = priority;
+      sim.add_task(t);
+    };
+    reach(h.hand_l, h.grip_l, Vec3(-0.2, -0.3, -0.3), 1);
+    reach(h.hand_r, h.grip_r, Vec3(0.2, -0.3, -0.2), 1);
+    reach(h.head, sk.bone(h.head).tail, Vec3(0, -0.05, -0.02), 2);
+    const int forearm = sk.bone(h.hand_l).parent;
+    reach(forearm, sk.bone(forearm).head, Vec3(0, -0.1, -0.2), 2);
+    Eigen::VectorXd f = Eigen::VectorXd::Zero(sk.half_joint_count());
+    for (int hj = 0; hj < f.size(); hj += 7) f[hj] = 0.8;
+    sim.set_fatigue(f);
+    return sim;
+  };
+  Simulation a = make(), b = make();
+  Rng rng(3);
+  Eigen::VectorXd q(sk.dof_count());
+  for (int d = 0; d < q.size(); ++d) q[d] = uniform(rng, -1e-13, 1e-13);
+  b.set_angles(q);
+  for (int i = 0; i < 5; ++i) {
+    const SimulationFrame& fa = a.step(1.0 / 24, 1.0 / 24);
+    const SimulationFrame& fb = b.step(1.0 / 24, 1.0 / 24);
+    ASSERT_LT((fa.angles - fb.angles).cwiseAbs().maxCoeff(), 1e-6) << "frame " << i;
+    ASSERT_EQ(fa.active_guards, fb.active_guards) << "frame " << i;
+  }
+}
+
 // MODEL.md 7: per-half-joint fatigue models. The elbow half-joints (dof 1: 2 and 3) on the
 // 3CC-r elbow flexor fit fatigue differently from the default; save/restore stays exact.
 TEST(Simulation, PerHalfJointFatigueParameters) {

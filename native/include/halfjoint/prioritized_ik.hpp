@@ -9,13 +9,21 @@
 // the damped inverse for the step, the exact rank-thresholded inverse for the projector.
 // P is never formed: P = D - B B^T with D the diagonal of free (unclamped) dofs and B an
 // orthonormal basis of the row spaces of the levels solved so far, grown by the right
-// singular vectors of J_i P_{i-1} above the rank threshold. Both inverses come from one
-// eigen-decomposition of the small m x m Gram matrix (J P)(J P)^T = V S^2 V^T (m rows,
-// usually <= 15): the right singular vectors are (J P)^T V S^-1. When the level is so
-// ill-conditioned that the squared singular values lose the accuracy the rank decision
-// needs (smallest / largest eigenvalue < 1e-12, or a singular value within 0.1 % of the
-// rank threshold), the level falls back to a JacobiSVD of the m x n matrix, so rank
-// decisions are those of the SVD. Nothing n x n is factorized or copied.
+// singular vectors of J_i P_{i-1} above the rank threshold. Everything is computed in the
+// coordinates of the free dofs (clamped columns are gathered out once per pass), so a pass
+// with many clamped dofs is cheap. Both inverses come from one eigen-decomposition of the
+// small m x m Gram matrix (J P)(J P)^T = V S^2 V^T (m rows, usually <= 15): the right
+// singular vectors are (J P)^T V S^-1. When the level is so ill-conditioned that the
+// squared singular values lose the accuracy the rank decision needs (smallest / largest
+// eigenvalue < 1e-12, or a singular value within 0.1 % of the rank threshold), the level
+// falls back to a JacobiSVD of the m x nf matrix, so rank decisions are those of the SVD.
+// Nothing n x n is factorized or copied.
+//
+// Rounding noise decides nothing (a round-off change used to move the humanoid by tenths
+// of a radian in one frame): the rank threshold is relative to the level's own scale
+// |J D| (see rank_tolerance), a level with |J P| <= 1e-12 |J D| is skipped (no rank, no
+// step), and a comfort direction |P grad C| <= 1e-8 |grad C| takes no step (its length
+// |s|^2 / |R s|^2 would be noise over noise, capped to comfort_max_step).
 //
 // Inequalities (MODEL.md 5.1, 5.2), the clamping loop: solve; every free dof whose step
 // leaves [lower, upper] is fixed at the bound (its column removed from every level, the
@@ -52,8 +60,12 @@ struct ThinSvd : Eigen::JacobiSVD<Eigen::MatrixXd> {
 #endif
 
 struct PrioritizedIkOptions {
-  double damping = 0.05;         // lambda of the damped least-squares step
-  double rank_tolerance = 1e-8;  // singular values <= this x the level's largest: rank loss
+  double damping = 0.05;  // lambda of the damped least-squares step
+  // Singular values of J P <= this x |J D|_F (the level on the free dofs, before the
+  // projection) are rank loss: J P carries rounding errors relative to |J D| (from J and
+  // from the basis of the levels above), so a level whose rows lie in the span of the
+  // levels above has no rank, however small its largest (noise) singular value.
+  double rank_tolerance = 1e-8;
   // Comfort: gradient descent along s = -P grad C with the step length that minimizes the
   // Gauss-Newton model of C along s (C = |r|^2, grad C = 2 R^T r, R = comfort_jacobian),
   // alpha* = |s|^2 / (2 |R s|^2), times this gain in (0, 1] ...
@@ -115,14 +127,17 @@ class PrioritizedIk {
   struct Level {
     Eigen::MatrixXd J;   // rows x n
     Eigen::VectorXd e;   // rows
-    Eigen::MatrixXd At;  // n x rows, (J P)^T
+    Eigen::MatrixXd At;  // n x rows capacity; first nf rows: (J P)^T on the free dofs
     Eigen::MatrixXd JB;  // rows x basis
     Eigen::MatrixXd G;   // rows x rows, (J P)(J P)^T
-    Eigen::MatrixXd U;   // n x rows, (J P)^T V
+    Eigen::MatrixXd U;   // n x rows capacity; first nf rows: (J P)^T V
     Eigen::VectorXd r, tmp, y;
+    Eigen::VectorXd step;  // n capacity: a step in free-dof coordinates
+    Eigen::MatrixXd W;     // n x rows capacity: the level's directions joining the basis
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
     ThinSvd svd;
     int rows = 0;
+    double scale = 0.0;  // |J D|_F of the current pass (rank threshold: rank_tolerance x it)
   };
   // One pass of all levels with the current clamped set and active guards.
   void solve_levels(const PrioritizedIkOptions& options, Eigen::Ref<Eigen::VectorXd> dq,
@@ -132,9 +147,12 @@ class PrioritizedIk {
   // The JacobiSVD path of solve_level (level.At and level.r already formed).
   void solve_level_svd(Level& level, const PrioritizedIkOptions& options,
                        Eigen::Ref<Eigen::VectorXd> dq, int* rank);
-  // Appends column b (zero at clamped dofs) to the basis after one Gram-Schmidt pass if
-  // its norm stays > 0.5; returns whether it did.
-  bool append_basis(Eigen::Ref<Eigen::VectorXd> b);
+  // Appends the columns of W (nf x r, free-dof coordinates, overwritten) to the basis
+  // after one Gram-Schmidt pass, each if its norm stays > 0.5; returns how many it did.
+  int append_block(Eigen::Ref<Eigen::MatrixXd> W);
+  // dq[free_[i]] += step[i].
+  void add_free_step(const Eigen::Ref<const Eigen::VectorXd>& step,
+                     Eigen::Ref<Eigen::VectorXd> dq) const;
 
   int n_ = 0;
   std::vector<Level> levels_;
@@ -152,10 +170,10 @@ class PrioritizedIk {
   // Active set and null-space basis.
   std::vector<char> clamped_;
   Eigen::VectorXd clamp_value_;
-  Eigen::MatrixXd basis_;  // n x n capacity, first basis_count_ columns used
+  Eigen::MatrixXd basis_;  // n x n capacity; B (nf x basis_count_) on the free dofs
   int basis_count_ = 0;
   Eigen::VectorXd s_, t_, Rs_;
-  std::vector<int> free_;  // free (unclamped) dofs, ascending
+  std::vector<int> free_;  // free (unclamped) dofs of the current pass, ascending
 };
 
 }  // namespace halfjoint

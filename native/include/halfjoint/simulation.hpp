@@ -57,6 +57,8 @@ struct SimulationOptions {
   // half-joint is relieved also while the pose holds still (a static hold moves no dof,
   // and "the step would raise the torque" would never fire). Raise: MODEL.md 5.2 read
   // literally, the row is added only when the step would raise tau_h (d tau_h . dq > 0).
+  // Either way a dof whose muscle torque is at the rounding level (<= 1e-12 x the largest)
+  // loads neither half-joint and gets no guard row (its sign is round-off).
   GuardActivation guard_activation = GuardActivation::Inequality;
   bool comfort = true;      // MODEL.md 5.4 switch
   int max_iterations = 10;  // IK steps per frame, >= 0
@@ -188,7 +190,7 @@ class Simulation {
   PrioritizedIk ik_;
   PrioritizedIkReport report_;
   TorqueGradientScratch gradient_scratch_;
-  Eigen::MatrixXd dtau_;      // n x n
+  Eigen::MatrixXd dtau_;  // n x n
   Eigen::VectorXd tau_m_, tau_h_, tau_h_start_, st0_, st_, comfort_gradient_, weights_;
   Eigen::VectorXd dq_, lower_, upper_, q_start_;
   Eigen::VectorXd task_error_;
