@@ -22,6 +22,9 @@ constexpr double kGramGap = 1e-8;
 // A comfort direction |P grad C| <= this x |grad C| is rounding noise, or so nearly taken by
 // the levels above that its step (capped by comfort_max_step) would buy nothing.
 constexpr double kComfortNoise = 1e-8;
+// A direction of J P with singular value >= this x |J D|_F is orthogonal to the basis of
+// the levels above to ~eps / this (append_block).
+constexpr double kWellConditioned = 1e-3;
 // A level with |J P|_F <= this x |J D|_F is zero up to rounding: no rank and no step.
 constexpr double kZeroLevel = 1e-12;
 
@@ -117,20 +120,25 @@ void PrioritizedIk::set_comfort(const Eigen::Ref<const Eigen::VectorXd>& gradien
   if (Rs_.size() != matrix.rows()) Rs_.resize(matrix.rows());
 }
 
-int PrioritizedIk::append_block(Eigen::Ref<Eigen::MatrixXd> W) {
+int PrioritizedIk::append_block(Eigen::Ref<Eigen::MatrixXd> W, int well) {
   // The columns of W (unit directions of one level, in the coordinates of the free dofs,
   // largest singular value first) join B in turn, each after one Gram-Schmidt pass against
   // B (which keeps B orthonormal against round-off); a column whose norm falls to 0.5 or
   // below is dependent and is dropped. (One block pass B^T W for the whole level costs more
   // than these matrix-vector products at these sizes: Eigen's small-gemm overhead.)
+  // The first `well` columns are (J P)^T v / s with s >= kWellConditioned |J D|: P already
+  // removed the basis of the levels above from them (to ~eps / kWellConditioned), so their
+  // pass runs only against the directions of this level appended before them.
   const int nf = static_cast<int>(free_.size());
   const int r = static_cast<int>(W.cols());
+  const int k0 = basis_count_;
   int added = 0;
   for (int j = 0; j < r && basis_count_ < nf; ++j) {
     auto b = W.col(j);
-    const int k = basis_count_;
+    const int first = j < well ? k0 : 0;
+    const int k = basis_count_ - first;
     if (k > 0) {
-      const auto B = basis_.topLeftCorner(nf, k);
+      const auto B = basis_.block(0, first, nf, k);
       t_.head(k).noalias() = B.transpose() * b;
       b.noalias() -= B * t_.head(k);
     }
@@ -231,12 +239,14 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
   // Exact rank-thresholded inverse for the projector: the directions join B, largest
   // singular value first (the SVD's order).
   if (level.W.rows() != n_ || level.W.cols() != m) level.W.resize(n_, m);
-  int c = 0;
+  int c = 0, well = 0;
   for (int i = m - 1; i >= p; --i) {
     const double s = std::sqrt(ev[i]);
-    if (s > threshold) level.W.col(c++).head(nf) = U.col(i) / s;
+    if (!(s > threshold)) continue;
+    if (c == well && s >= kWellConditioned * level.scale) ++well;
+    level.W.col(c++).head(nf) = U.col(i) / s;
   }
-  int r = append_block(level.W.topLeftCorner(nf, c));
+  int r = append_block(level.W.topLeftCorner(nf, c), well);
   if (p > 0) {
     // The small singular values: (J P)^T V_small = Us S W^T.
     level.svd.compute(U.leftCols(p));
@@ -258,7 +268,7 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
       const double s = sigma[i];
       if (s > threshold && s > 1e-300) level.W.col(c++).head(nf) = Us.col(i);
     }
-    r += append_block(level.W.topLeftCorner(nf, c));
+    r += append_block(level.W.topLeftCorner(nf, c), 0);
   }
   if (rank) *rank = r;
 }
@@ -286,7 +296,7 @@ void PrioritizedIk::solve_level_svd(Level& level, const PrioritizedIkOptions& op
     // Exact rank-thresholded inverse for the projector: the direction joins B.
     if (keep) level.W.col(c++).head(nf) = U.col(i);
   }
-  const int r = append_block(level.W.topLeftCorner(nf, c));
+  const int r = append_block(level.W.topLeftCorner(nf, c), 0);
   if (level.step.size() != n_) level.step.resize(n_);
   auto step = level.step.head(nf);
   step.noalias() = U * level.tmp;

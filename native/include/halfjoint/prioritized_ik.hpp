@@ -149,7 +149,8 @@ class PrioritizedIk {
                        Eigen::Ref<Eigen::VectorXd> dq, int* rank);
   // Appends the columns of W (nf x r, free-dof coordinates, overwritten) to the basis
   // after one Gram-Schmidt pass, each if its norm stays > 0.5; returns how many it did.
-  int append_block(Eigen::Ref<Eigen::MatrixXd> W);
+  // The first `well` columns are well-conditioned directions of J P (see the .cpp).
+  int append_block(Eigen::Ref<Eigen::MatrixXd> W, int well);
   // dq[free_[i]] += step[i].
   void add_free_step(const Eigen::Ref<const Eigen::VectorXd>& step,
                      Eigen::Ref<Eigen::VectorXd> dq) const;
