@@ -32,30 +32,11 @@ Task position_task(const Skeleton& sk, int bone, const Vec3& rest_point, const V
   return t;
 }
 
-// Humanoid on two feet: CoM over the feet (level 0), both hands (level 1), head and the
-// left elbow (level 2), comfort below; 30 kg in the left hand; some half-joints tired so
-// that guard candidates exist.
+// The reaching humanoid of test_support.hpp (CoM, hands, head and elbow tasks on 3 levels,
+// comfort, 30 N in the left hand, some tired half-joints), warmed up.
 Simulation humanoid_simulation(int iterations) {
   Humanoid h = make_humanoid();
-  const Skeleton& sk = h.skeleton;
-  Simulation sim(sk, std::nullopt, always_iterate(iterations));
-  LoadCase loads;
-  loads.loads.push_back({h.hand_l, h.grip_l, Vec3(0, 0, -30)});
-  loads.supports.push_back({h.foot_l, h.sole_l});
-  loads.supports.push_back({h.foot_r, h.sole_r});
-  sim.set_loads(loads);
-  Task com;
-  com.kind = TaskKind::CenterOfMass;
-  com.priority = 0;
-  sim.add_task(com);
-  sim.add_task(position_task(sk, h.hand_l, h.grip_l, Vec3(-0.2, -0.3, -0.3), 1));
-  sim.add_task(position_task(sk, h.hand_r, h.grip_r, Vec3(0.2, -0.3, -0.2), 1));
-  sim.add_task(position_task(sk, h.head, sk.bone(h.head).tail, Vec3(0, -0.05, -0.02), 2));
-  const int forearm = sk.bone(h.hand_l).parent;
-  sim.add_task(position_task(sk, forearm, sk.bone(forearm).head, Vec3(0, -0.1, -0.2), 2));
-  Eigen::VectorXd f = Eigen::VectorXd::Zero(sk.half_joint_count());
-  for (int hj = 0; hj < f.size(); hj += 7) f[hj] = 0.8;
-  sim.set_fatigue(f);
+  Simulation sim = humanoid_reach_simulation(h, always_iterate(iterations));
   for (int i = 0; i < 10; ++i) sim.step(1.0 / 24, 1.0 / 24);  // warm up, sizes settle
   return sim;
 }

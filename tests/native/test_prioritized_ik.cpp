@@ -93,7 +93,9 @@ TEST(PrioritizedIk, LowerLevelNeverDisturbsAHigherOneWhenTheyConflict) {
     ik.error(1) = e2;
     ik.solve(kInf(n, -1), kInf(n, 1), opt, both);
     EXPECT_LT((J1 * both - J1 * alone).norm(), 1e-10) << "trial " << trial;
-    if (opt.damping == 0.0) EXPECT_LT((J1 * both - e1).norm(), 1e-9);
+    if (opt.damping == 0.0) {
+      EXPECT_LT((J1 * both - e1).norm(), 1e-9);
+    }
   }
 }
 

@@ -217,36 +217,7 @@ TEST(Simulation, HumanoidFrameOnTwoFeet) {
 TEST(Simulation, HumanoidFramesAreInsensitiveToRoundOff) {
   Humanoid h = make_humanoid();
   const Skeleton& sk = h.skeleton;
-  auto make = [&]() {
-    Simulation sim(sk);
-    LoadCase loads;
-    loads.loads.push_back({h.hand_l, h.grip_l, Vec3(0, 0, -30)});
-    loads.supports.push_back({h.foot_l, h.sole_l});
-    loads.supports.push_back({h.foot_r, h.sole_r});
-    sim.set_loads(loads);
-    Task com;
-    com.kind = TaskKind::CenterOfMass;
-    com.priority = 0;
-    sim.add_task(com);
-    auto reach = [&](int bone, const Vec3& point, const Vec3& offset, int priority) {
-      Task t;
-      t.bone = bone;
-      t.point = point;
-      t.target_position = point + offset;
-      t.priority = priority;
-      sim.add_task(t);
-    };
-    reach(h.hand_l, h.grip_l, Vec3(-0.2, -0.3, -0.3), 1);
-    reach(h.hand_r, h.grip_r, Vec3(0.2, -0.3, -0.2), 1);
-    reach(h.head, sk.bone(h.head).tail, Vec3(0, -0.05, -0.02), 2);
-    const int forearm = sk.bone(h.hand_l).parent;
-    reach(forearm, sk.bone(forearm).head, Vec3(0, -0.1, -0.2), 2);
-    Eigen::VectorXd f = Eigen::VectorXd::Zero(sk.half_joint_count());
-    for (int hj = 0; hj < f.size(); hj += 7) f[hj] = 0.8;
-    sim.set_fatigue(f);
-    return sim;
-  };
-  Simulation a = make(), b = make();
+  Simulation a = humanoid_reach_simulation(h), b = humanoid_reach_simulation(h);
   Rng rng(3);
   Eigen::VectorXd q(sk.dof_count());
   for (int d = 0; d < q.size(); ++d) q[d] = uniform(rng, -1e-13, 1e-13);

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "halfjoint/kinematics.hpp"
+#include "halfjoint/simulation.hpp"
 #include "halfjoint/skeleton.hpp"
 #include "halfjoint/workspace.hpp"
 
@@ -320,6 +321,42 @@ inline Skeleton make_arm() {
                0.4574});
   sk.add_bone({"hand", 1, Vec3(0, 0, -0.5506), Vec3(0, 0, -0.6368), {}, {}, 0.0061 * M, 0.79});
   return sk;
+}
+
+// The humanoid on two feet, reaching: CoM over the feet (level 0), both hands (level 1), the
+// head and the left elbow (level 2), comfort below; 30 N in the left hand; every 7th
+// half-joint at fatigue 0.8 so that guard candidates exist. Shared by the IK benchmarks and
+// the simulation tests.
+inline Simulation humanoid_reach_simulation(const Humanoid& h,
+                                            const SimulationOptions& options = {}) {
+  const Skeleton& sk = h.skeleton;
+  Simulation sim(sk, std::nullopt, options);
+  LoadCase loads;
+  loads.loads.push_back({h.hand_l, h.grip_l, Vec3(0, 0, -30)});
+  loads.supports.push_back({h.foot_l, h.sole_l});
+  loads.supports.push_back({h.foot_r, h.sole_r});
+  sim.set_loads(loads);
+  Task com;
+  com.kind = TaskKind::CenterOfMass;
+  com.priority = 0;
+  sim.add_task(com);
+  auto reach = [&](int bone, const Vec3& point, const Vec3& offset, int priority) {
+    Task t;
+    t.bone = bone;
+    t.point = point;
+    t.target_position = point + offset;
+    t.priority = priority;
+    sim.add_task(t);
+  };
+  reach(h.hand_l, h.grip_l, Vec3(-0.2, -0.3, -0.3), 1);
+  reach(h.hand_r, h.grip_r, Vec3(0.2, -0.3, -0.2), 1);
+  reach(h.head, sk.bone(h.head).tail, Vec3(0, -0.05, -0.02), 2);
+  const int forearm = sk.bone(h.hand_l).parent;
+  reach(forearm, sk.bone(forearm).head, Vec3(0, -0.1, -0.2), 2);
+  Eigen::VectorXd f = Eigen::VectorXd::Zero(sk.half_joint_count());
+  for (int hj = 0; hj < f.size(); hj += 7) f[hj] = 0.8;
+  sim.set_fatigue(f);
+  return sim;
 }
 
 }  // namespace halfjoint::test
