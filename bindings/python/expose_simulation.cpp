@@ -18,42 +18,54 @@ namespace {
 
 using RowMatrix3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
 
+double option_number(const std::string& key, const py::handle& v) {
+  try {
+    return v.cast<double>();
+  } catch (const py::cast_error&) {
+    throw Error(key + ": expected a number");
+  }
+}
+
+std::string option_string(const std::string& key, const py::handle& v) {
+  if (!py::isinstance<py::str>(v)) throw Error(key + ": expected a string");
+  return v.cast<std::string>();
+}
+
+// The fatigue keys both option sets take the same way; false for any other key.
+bool set_fatigue_option(FatigueParams& p, const std::string& key, const py::handle& v) {
+  if (key == "factors")
+    p.factors = parse_factor_mode(option_string(key, v));
+  else if (key == "integrator")
+    p.integrator = parse_integrator(option_string(key, v));
+  else if (key == "model")
+    p.model = parse_fatigue_model(option_string(key, v));
+  else if (key == "w_rest")
+    p.w_rest = option_number(key, v);
+  else if (key == "w_load")
+    p.w_load = option_number(key, v);
+  else if (key == "bin_width")
+    p.bin_width = option_number(key, v);
+  else
+    return false;
+  return true;
+}
+
 SimulationOptions parse_options(const py::kwargs& kw) {
   SimulationOptions o;
-  std::string factors = "continuous", integrator = "exact", curve = "manenica", region = "general",
-              model = "paper", three_compartment = "general";
+  std::string curve = "manenica", region = "general", three_compartment = "general";
   for (const auto& item : kw) {
     const std::string key = item.first.cast<std::string>();
     const py::handle v = item.second;
-    auto num = [&]() {
-      try {
-        return v.cast<double>();
-      } catch (const py::cast_error&) {
-        throw Error(key + ": expected a number");
-      }
-    };
-    auto str = [&]() {
-      if (!py::isinstance<py::str>(v)) throw Error(key + ": expected a string");
-      return v.cast<std::string>();
-    };
-    if (key == "factors")
-      factors = str();
-    else if (key == "integrator")
-      integrator = str();
+    auto num = [&]() { return option_number(key, v); };
+    auto str = [&]() { return option_string(key, v); };
+    if (set_fatigue_option(o.fatigue, key, v))
+      continue;
     else if (key == "curve")
       curve = str();
     else if (key == "region")
       region = str();
-    else if (key == "model")
-      model = str();
     else if (key == "three_compartment")
       three_compartment = str();
-    else if (key == "w_rest")
-      o.fatigue.w_rest = num();
-    else if (key == "w_load")
-      o.fatigue.w_load = num();
-    else if (key == "bin_width")
-      o.fatigue.bin_width = num();
     else if (key == "f_guard")
       o.f_guard = num();
     else if (key == "beta")
@@ -89,10 +101,7 @@ SimulationOptions parse_options(const py::kwargs& kw) {
     else
       throw Error("Simulation: unknown option '" + key + "'");
   }
-  o.fatigue.factors = parse_factor_mode(factors);
-  o.fatigue.integrator = parse_integrator(integrator);
   o.fatigue.curve = parse_endurance_curve(curve, region);
-  o.fatigue.model = parse_fatigue_model(model);
   o.fatigue.three_compartment = three_compartment_params(three_compartment);
   o.validate();
   return o;
@@ -104,37 +113,16 @@ SimulationOptions parse_options(const py::kwargs& kw) {
 // three_compartment= (a table name or dict(F=, R=, r=, LD=, LR=)) override.
 FatigueParams parse_half_joint_fatigue(FatigueParams p, const py::kwargs& kw) {
   std::optional<std::string> curve, region;
-  auto str = [](const std::string& key, const py::handle& v) {
-    if (!py::isinstance<py::str>(v)) throw Error(key + ": expected a string");
-    return v.cast<std::string>();
-  };
-  auto num = [](const std::string& key, const py::handle& v) {
-    try {
-      return v.cast<double>();
-    } catch (const py::cast_error&) {
-      throw Error(key + ": expected a number");
-    }
-  };
   bool tc_given = false;
   for (const auto& item : kw) {
     const std::string key = item.first.cast<std::string>();
     const py::handle v = item.second;
-    if (key == "factors")
-      p.factors = parse_factor_mode(str(key, v));
-    else if (key == "integrator")
-      p.integrator = parse_integrator(str(key, v));
+    if (set_fatigue_option(p, key, v))
+      continue;
     else if (key == "curve")
-      curve = str(key, v);
+      curve = option_string(key, v);
     else if (key == "region")
-      region = str(key, v);
-    else if (key == "model")
-      p.model = parse_fatigue_model(str(key, v));
-    else if (key == "w_rest")
-      p.w_rest = num(key, v);
-    else if (key == "w_load")
-      p.w_load = num(key, v);
-    else if (key == "bin_width")
-      p.bin_width = num(key, v);
+      region = option_string(key, v);
     else if (key == "three_compartment") {
       tc_given = true;
       if (py::isinstance<py::str>(v)) {
@@ -142,7 +130,7 @@ FatigueParams parse_half_joint_fatigue(FatigueParams p, const py::kwargs& kw) {
       } else if (py::isinstance<py::dict>(v)) {
         for (const auto& kv : v.cast<py::dict>()) {
           const std::string k = kv.first.cast<std::string>();
-          const double x = num("three_compartment." + k, kv.second);
+          const double x = option_number("three_compartment." + k, kv.second);
           if (k == "F")
             p.three_compartment.F = x;
           else if (k == "R")
