@@ -134,7 +134,7 @@ class RigEvaluator:
         g = rig_mapping.gravity(obj)
         # Masses and external forces may be keyed: read them every frame, hand them to the
         # core only when they change.
-        forces = rig_mapping.read_load_forces(obj, scene, self.rig)
+        forces = rig_mapping.read_load_forces(obj, scene, self.rig, g)
         key = (g, tuple(forces))
         if key != self._load_key:
             loads = [

@@ -89,12 +89,17 @@ def _fmt_time(seconds) -> str:
 
 
 # --------------------------------------------------------------------------- panels
-class HALFJOINT_PT_fatigue(bpy.types.Panel):
-    bl_label = "Rig Status"
-    bl_idname = "HALFJOINT_PT_fatigue"
+class _FatigueTab:
+    """Where every panel of the tab lives: the 3D view's sidebar, tab "Fatigue"."""
+
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
     bl_category = CATEGORY
+
+
+class HALFJOINT_PT_fatigue(_FatigueTab, bpy.types.Panel):
+    bl_label = "Rig Status"
+    bl_idname = "HALFJOINT_PT_fatigue"
 
     def draw(self, context):
         layout = self.layout
@@ -164,12 +169,9 @@ class HALFJOINT_PT_fatigue(bpy.types.Panel):
             layout.label(text=f"Overlay: {overlay._state.error}", icon="ERROR")
 
 
-class HALFJOINT_PT_fatigue_settings(bpy.types.Panel):
+class HALFJOINT_PT_fatigue_settings(_FatigueTab, bpy.types.Panel):
     bl_label = "Model Settings"
     bl_idname = "HALFJOINT_PT_fatigue_settings"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = CATEGORY
     bl_parent_id = "HALFJOINT_PT_fatigue"
     bl_options = {"DEFAULT_CLOSED"}
 
@@ -203,12 +205,9 @@ class HALFJOINT_PT_fatigue_settings(bpy.types.Panel):
                 layout.prop(s, name)
 
 
-class HALFJOINT_PT_fatigue_bake(bpy.types.Panel):
+class HALFJOINT_PT_fatigue_bake(_FatigueTab, bpy.types.Panel):
     bl_label = "Bake and Export"
     bl_idname = "HALFJOINT_PT_fatigue_bake"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = CATEGORY
     bl_parent_id = "HALFJOINT_PT_fatigue"
 
     def draw(self, context):
@@ -225,12 +224,9 @@ class HALFJOINT_PT_fatigue_bake(bpy.types.Panel):
         draw_operators(col, EXPORT_OPERATORS)
 
 
-class HALFJOINT_PT_fatigue_bone(bpy.types.Panel):
+class HALFJOINT_PT_fatigue_bone(_FatigueTab, bpy.types.Panel):
     bl_label = "Active Bone"
     bl_idname = "HALFJOINT_PT_fatigue_bone"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = CATEGORY
     bl_parent_id = "HALFJOINT_PT_fatigue"
 
     def draw(self, context):
@@ -323,14 +319,11 @@ def _draw_half_joint(layout, res, h, label):
     grid.label(text=f"mht {_fmt_time(_value(res, 'mht', h))}")
 
 
-class HALFJOINT_PT_fatigue_object(bpy.types.Panel):
+class HALFJOINT_PT_fatigue_object(_FatigueTab, bpy.types.Panel):
     """Load, external force and goal settings of the active (non-armature) object."""
 
     bl_label = "Active Object"
     bl_idname = "HALFJOINT_PT_fatigue_object"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = CATEGORY
     bl_parent_id = "HALFJOINT_PT_fatigue"
 
     @classmethod
@@ -372,12 +365,9 @@ class HALFJOINT_PT_fatigue_object(bpy.types.Panel):
         sub.prop(props, "goal_weight")
 
 
-class HALFJOINT_PT_fatigue_overlay(bpy.types.Panel):
+class HALFJOINT_PT_fatigue_overlay(_FatigueTab, bpy.types.Panel):
     bl_label = "Viewport Overlay"
     bl_idname = "HALFJOINT_PT_fatigue_overlay"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = CATEGORY
     bl_parent_id = "HALFJOINT_PT_fatigue"
 
     def draw_header(self, context):

@@ -276,10 +276,11 @@ def _loads(obj, scene, index, s):
     return out
 
 
-def read_load_forces(obj, scene, rig: RigModel) -> list:
+def read_load_forces(obj, scene, rig: RigModel, g=None) -> list:
     """Each load's force at the current frame (N, the armature's frame): its mass under
-    gravity plus its external force. Masses and forces may be keyed (a box picked up)."""
-    g = Vector(gravity(obj))
+    gravity (``g``, the armature-frame gravity if the caller has it) plus its external
+    force. Masses and forces may be keyed (a box picked up)."""
+    g = Vector(g if g is not None else gravity(obj))
     out = []
     for ld in rig.loads:
         ob = scene.objects.get(ld.name)
