@@ -25,8 +25,10 @@ PACKAGES=(
   # Blender, the Mesa GL/EGL stack it draws and renders with (no GPU here: llvmpipe), and
   # a virtual display for the viewport-overlay tests
   blender libegl1 libegl-mesa0 libgl1-mesa-dri libglx-mesa0 xvfb xauth
-  # formatting
-  clang-format
+  # formatting; clang with libFuzzer and the sanitizer runtimes for the fuzzing stage
+  clang-format clang libclang-rt-14-dev
+  # real motion for the rig-zoo and analysis tests: CMU clips as BVH (assimp-testmodels)
+  assimp-testmodels
   # the Debian 13 and sid chroots for the Blender 4.3 and 5.2 tests (scripts/blender_chroot.sh)
   debootstrap
 )
