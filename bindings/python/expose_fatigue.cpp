@@ -13,6 +13,7 @@
 #include "halfjoint/endurance.hpp"
 #include "halfjoint/errors.hpp"
 #include "halfjoint/fatigue.hpp"
+#include "halfjoint/limits.hpp"
 #include "halfjoint/three_compartment.hpp"
 
 namespace halfjoint::python {
@@ -199,6 +200,9 @@ FatigueBank make_bank(std::size_t n, const py::object& factors, const py::object
                       const py::object& w_rest, const py::object& w_load, const py::object& curve,
                       const py::object& region, const py::object& model,
                       const py::object& three_compartment, double bin_width) {
+  // Before the per-half-joint vectors are allocated: FatigueBank(10**9) is an Error naming
+  // n, not a MemoryError.
+  require_size(n, kMaxBankHalfJoints, "FatigueBank: n (half-joints)");
   const auto f = per_half_joint<std::string>(factors, n, "factors");
   const auto in = per_half_joint<std::string>(integrator, n, "integrator");
   const auto wr = per_half_joint<double>(w_rest, n, "w_rest");

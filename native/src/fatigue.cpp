@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "halfjoint/errors.hpp"
+#include "halfjoint/limits.hpp"
 #include "halfjoint/strength_decrement.hpp"
 
 namespace halfjoint {
@@ -42,6 +43,43 @@ void require_torque(double tau, const ArgName& what) {
   }
 }
 
+// 0 < dt <= kMaxStepSeconds (the three-compartment model takes dt / max_substep substeps).
+void require_step(double dt, const ArgName& what) {
+  require_positive_finite(dt, what);
+  if (dt > kMaxStepSeconds) require_range(dt, 0.0, kMaxStepSeconds, what.str());
+}
+
+// The history of half-joint `i` may grow by dt: t_now + dt <= kMaxSimulatedSeconds keeps
+// the grid index t / bin_width far inside a 64-bit integer.
+void require_history_room(double t_now, double dt, std::size_t i) {
+  if (t_now + dt > kMaxSimulatedSeconds) {
+    throw Error("half-joint " + std::to_string(i) + ": the history would exceed the limit of " +
+                format_number(kMaxSimulatedSeconds) + " simulated seconds (now " +
+                format_number(t_now) + " s, dt " + format_number(dt) + " s)");
+  }
+}
+
+// The common check of a window (FatigueParams, FloatingAverage): positive, at most
+// kMaxWindow, and at most kMaxHistorySamples bins of the history grid.
+void require_window(double window, double bin_width, const char* what) {
+  require_positive_finite(window, what);
+  if (window > kMaxWindow) require_range(window, 0.0, kMaxWindow, std::string(what) + " (s)");
+  const double samples = std::ceil(window / bin_width);
+  if (samples > static_cast<double>(kMaxHistorySamples)) {
+    throw Error(std::string(what) + " / bin_width = " + format_number(window) + " s / " +
+                format_number(bin_width) + " s needs " + format_number(samples) +
+                " history samples per half-joint, more than the limit " +
+                std::to_string(kMaxHistorySamples) + " (raise bin_width or shorten the window)");
+  }
+}
+
+void require_bin_width(double bin_width) {
+  if (!(bin_width >= kMinBinWidth && bin_width <= kMaxBinWidth)) {
+    throw Error("bin_width must be in [" + format_number(kMinBinWidth) + ", " +
+                format_number(kMaxBinWidth) + "] s, got " + format_number(bin_width));
+  }
+}
+
 void require_fatigue_level(double f, const ArgName& what) {
   if (!std::isfinite(f) || f < 0.0 || f > 1.0) {
     throw Error(what.str() + " must be in [0, 1], got " + std::to_string(f));
@@ -59,9 +97,11 @@ double decrement_for(const FatigueParams& p, double f) {
 // over a tiny strength cannot put an infinity into the history.
 double checked_normalized_torque(double tau, double st0, double decrement, const ArgName& what) {
   const double T = normalized_torque(tau, st0 * decrement);
-  if (!std::isfinite(T)) {
+  if (!(T <= kMaxNormalizedTorque)) {
     throw Error("normalized torque of " + what.str() +
-                " overflows (torque / strength = " + std::to_string(T) + ")");
+                " = torque / strength = " + format_number(T) + " exceeds the limit " +
+                format_number(kMaxNormalizedTorque) + " (torque " + format_number(tau) +
+                " N m, strength " + format_number(st0 * decrement) + " N m)");
   }
   return T;
 }
@@ -142,11 +182,9 @@ double update_fatigue_level(double f, double dt, double Ff, double Rf, double mh
 }
 
 void FatigueParams::validate() const {
-  require_positive_finite(w_rest, "w_rest");
-  require_positive_finite(w_load, "w_load");
-  if (!std::isfinite(bin_width) || bin_width <= 0.0 || bin_width > kMaxBinWidth) {
-    throw Error("bin_width must be in (0, 0.05] s, got " + std::to_string(bin_width));
-  }
+  require_bin_width(bin_width);
+  require_window(w_rest, bin_width, "w_rest");
+  require_window(w_load, bin_width, "w_load");
   if (model == FatigueModelKind::ThreeCompartment) three_compartment.validate();
 }
 
@@ -241,17 +279,16 @@ double history_mean(const HistoryCursor& c, const double* ring, const HistoryGri
 }  // namespace detail
 
 FloatingAverage::FloatingAverage(double max_window, double bin_width) : max_window_(max_window) {
-  require_positive_finite(max_window, "max_window");
-  if (!std::isfinite(bin_width) || bin_width <= 0.0 || bin_width > kMaxBinWidth) {
-    throw Error("bin_width must be in (0, 0.05] s, got " + std::to_string(bin_width));
-  }
+  require_bin_width(bin_width);
+  require_window(max_window, bin_width, "max_window");
   grid_ = detail::make_history_grid(max_window, bin_width);
   ring_.assign(grid_.capacity, 0.0);
 }
 
 void FloatingAverage::append(double T, double dt) {
-  require_finite(T, "T");
-  require_positive_finite(dt, "dt");
+  require_range(T, -kMaxNormalizedTorque, kMaxNormalizedTorque, "T");
+  require_step(dt, "dt");
+  require_history_room(cursor_.t_now, dt, 0);
   detail::history_append(cursor_, ring_.data(), grid_, T, dt);
 }
 
@@ -268,19 +305,42 @@ double FloatingAverage::mean(double window) const {
 // FatigueBank
 // ---------------------------------------------------------------------------------------
 
+namespace {
+
+// Checked before the parameter vector is allocated: FatigueBank(10**9) must be an Error
+// naming n, not std::bad_alloc.
+std::size_t checked_bank_size(std::size_t n) {
+  require_size(n, kMaxBankHalfJoints, "FatigueBank: n (half-joints)");
+  return n;
+}
+
+}  // namespace
+
 FatigueBank::FatigueBank(std::size_t n, const FatigueParams& params)
-    : FatigueBank(std::vector<FatigueParams>(n, params)) {}
+    : FatigueBank(std::vector<FatigueParams>(checked_bank_size(n), params)) {}
 
 FatigueBank::FatigueBank(std::vector<FatigueParams> params) : params_(std::move(params)) {
-  const std::size_t n = params_.size();
-  layout_.resize(n);
+  const std::size_t n = checked_bank_size(params_.size());
+  std::vector<Layout> layout(n);
   std::size_t offset = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    params_[i].validate();
+    try {
+      params_[i].validate();
+    } catch (const Error& e) {
+      throw Error("FatigueBank: half-joint " + std::to_string(i) + ": " + e.what());
+    }
     const double max_window = std::max(params_[i].w_rest, params_[i].w_load);
-    layout_[i] = {offset, detail::make_history_grid(max_window, params_[i].bin_width)};
-    offset += layout_[i].grid.capacity;
+    layout[i] = {offset, detail::make_history_grid(max_window, params_[i].bin_width)};
+    offset += layout[i].grid.capacity;
+    if (offset > kMaxBankHistorySamples) {
+      throw Error("FatigueBank: the histories of " + std::to_string(n) +
+                  " half-joints need more than the limit of " +
+                  std::to_string(kMaxBankHistorySamples) + " samples (" +
+                  std::to_string(layout[i].grid.capacity) +
+                  " per half-joint here: shorten w_rest/w_load or raise bin_width)");
+    }
   }
+  layout_ = std::move(layout);
   state_.ring.assign(offset, 0.0);
   reset();
 }
@@ -344,6 +404,50 @@ void FatigueBank::restore(const State& s) {
     throw Error("restore: the saved state does not match this bank (" + std::to_string(n) +
                 " half-joints, " + std::to_string(state_.ring.size()) + " history samples)");
   }
+  // Every value is range-checked as set_fatigue() checks a fatigue level, so that a
+  // hand-made or damaged state cannot put 7.0 into a fatigue level or a NaN into a mean.
+  for (std::size_t i = 0; i < n; ++i) {
+    require_fatigue_level(s.fatigue[i], {"fatigue", i});
+    require_fatigue_level(s.MA[i], {"MA", i});
+    require_fatigue_level(s.MF[i], {"MF", i});
+    require_fatigue_level(s.MR[i], {"MR", i});
+    // The pools are fractions of one motor-unit pool (MODEL.md 7): MA + MF + MR = 1, kept
+    // to round-off by the update.
+    if (std::abs(s.MA[i] + s.MF[i] + s.MR[i] - 1.0) > 1e-9) {
+      throw Error("restore: MA + MF + MR of half-joint " + std::to_string(i) + " must be 1, got " +
+                  format_number(s.MA[i] + s.MF[i] + s.MR[i]));
+    }
+    const detail::HistoryCursor& c = s.history[i];
+    const detail::HistoryGrid& g = layout_[i].grid;
+    const std::string who = "restore: history[" + std::to_string(i) + "]";
+    require_range(c.t_now, 0.0, kMaxSimulatedSeconds, who + ".t_now");
+    require_range(c.t_step, 0.0, c.t_now, who + ".t_step");
+    // T >= 0, so the integral grows with the history and is at most kMaxNormalizedTorque
+    // per second of it.
+    require_range(c.I_now, 0.0, kMaxNormalizedTorque * c.t_now, who + ".I_now");
+    require_range(c.I_step, 0.0, c.I_now, who + ".I_step");
+    // The latest grid sample is the one at or before t_now (history_append), and the ring
+    // slot of it is inside the ring: both are what history_mean indexes with.
+    const std::int64_t k_expected = static_cast<std::int64_t>(c.t_now * g.inv_bin_width);
+    if (c.k_last != k_expected || c.head < 0 || c.head >= static_cast<std::int64_t>(g.capacity)) {
+      throw Error(who + ": grid sample " + std::to_string(c.k_last) + " at ring slot " +
+                  std::to_string(c.head) + " does not fit a history of " + format_number(c.t_now) +
+                  " s (sample " + std::to_string(k_expected) + ", " + std::to_string(g.capacity) +
+                  " slots)");
+    }
+    // Ring samples are values of the integral at earlier times: in [0, I_now] up to
+    // round-off. One pass with a flag and no branch keeps this loop at memory speed.
+    const double* ring = s.ring.data() + layout_[i].ring_offset;
+    const double slack = 1e-9 * (1.0 + c.I_now);
+    const double lo = -slack, hi = c.I_now + slack;
+    bool bad = false;
+    for (std::size_t k = 0; k < g.capacity; ++k) bad |= !(ring[k] >= lo && ring[k] <= hi);
+    if (bad) {
+      for (std::size_t k = 0; k < g.capacity; ++k) {
+        require_range(ring[k], lo, hi, who + " sample " + std::to_string(k));
+      }
+    }
+  }
   state_ = s;
 }
 
@@ -391,8 +495,9 @@ FatigueStepResult FatigueBank::advance(std::size_t i, double tau, double st0, do
 }
 
 // Checks a frame of inputs and computes the normalized torques T[i] (MODEL.md 4.1).
-void FatigueBank::check_frame(const double* torque, const double* st0, double* T) const {
+void FatigueBank::check_frame(const double* torque, const double* st0, double dt, double* T) const {
   for (std::size_t i = 0; i < size(); ++i) {
+    if (dt > 0.0) require_history_room(state_.history[i].t_now, dt, i);
     require_torque(torque[i], {"torque", i});
     require_positive_finite(st0[i], {"st0", i});
     T[i] = checked_normalized_torque(
@@ -402,13 +507,13 @@ void FatigueBank::check_frame(const double* torque, const double* st0, double* T
 
 void FatigueBank::step(const double* torque, const double* st0, double dt,
                        const FatigueOutputs& out) {
-  require_positive_finite(dt, "dt");
+  require_step(dt, "dt");
   const std::size_t n = size();
   scratch_T_.resize(n);
   // Pass 1: check everything before touching the state, so a bad frame leaves the bank as
   // it was, computing the normalized torques on the way. (Software prefetching of the
   // history samples was tried here and measured no faster.)
-  check_frame(torque, st0, scratch_T_.data());
+  check_frame(torque, st0, dt, scratch_T_.data());
   // Pass 2: the update.
   for (std::size_t i = 0; i < n; ++i) {
     write_result(out, i, advance(i, torque[i], st0[i], scratch_T_[i], dt));
@@ -449,14 +554,15 @@ FatigueStepResult FatigueBank::evaluate_one(std::size_t i, double tau, double st
 void FatigueBank::evaluate(const double* torque, const double* st0,
                            const FatigueOutputs& out) const {
   std::vector<double> T(size());
-  check_frame(torque, st0, T.data());
+  check_frame(torque, st0, 0.0, T.data());
   for (std::size_t i = 0; i < size(); ++i)
     write_result(out, i, evaluate_one(i, torque[i], st0[i], T[i]));
 }
 
 FatigueStepResult FatigueBank::step_one(std::size_t i, double torque, double st0, double dt) {
   check_index(i, "step_one");
-  require_positive_finite(dt, "dt");
+  require_step(dt, "dt");
+  require_history_room(state_.history[i].t_now, dt, i);
   require_torque(torque, "torque");
   require_positive_finite(st0, "st0");
   const double T = checked_normalized_torque(
@@ -492,8 +598,12 @@ void simulate_half_joint(std::size_t n, const double* torque, const double* stre
   }
   const std::size_t n_dt = dt_stride == 0 ? std::min<std::size_t>(n, 1) : n;
   for (std::size_t i = 0; i < n_dt; ++i) {
-    require_positive_finite(dt[i * dt_stride], dt_stride == 0 ? ArgName("dt") : ArgName("dt", i));
+    require_step(dt[i * dt_stride], dt_stride == 0 ? ArgName("dt") : ArgName("dt", i));
   }
+  // The whole series must fit one history (checked up front, not after n / 2 steps).
+  double total = 0.0;
+  for (std::size_t i = 0; i < n; ++i) total += dt[i * dt_stride];
+  if (total > kMaxSimulatedSeconds) require_history_room(0.0, total, 0);
   HalfJointFatigue joint(params, initial_fatigue);
   for (std::size_t i = 0; i < n; ++i) {
     const FatigueStepResult r =

@@ -7,6 +7,7 @@
 
 #include "halfjoint/errors.hpp"
 #include "halfjoint/kinematics.hpp"
+#include "halfjoint/limits.hpp"
 
 namespace halfjoint {
 namespace {
@@ -19,6 +20,17 @@ void require_positive(double v, const char* what) {
 
 // Muscle torques at or below this x the largest are rounding noise (ik_iteration).
 constexpr double kTorqueNoise = 1e-12;
+
+std::vector<FatigueParams> params_of(const FatigueBank& bank) {
+  std::vector<FatigueParams> all;
+  all.reserve(bank.size());
+  for (std::size_t i = 0; i < bank.size(); ++i) all.push_back(bank.params(i));
+  return all;
+}
+
+// Largest |v_i|, 0 for an empty vector (a skeleton without dofs): Eigen's maxCoeff() of
+// an empty vector is undefined.
+double max_abs(const Eigen::VectorXd& v) { return v.size() > 0 ? v.cwiseAbs().maxCoeff() : 0.0; }
 
 // Scales e so that |e| <= limit (MODEL.md 5: the linearized step is only trusted nearby).
 void clamp_norm(Eigen::Ref<Eigen::VectorXd> e, double limit) {
@@ -67,6 +79,8 @@ Simulation::Simulation(const Skeleton& model, std::optional<StrengthModel> stren
       strength_(strength ? std::move(*strength) : StrengthModel(model)),
       options_(options) {
   options_.validate();
+  require_size(static_cast<std::size_t>(model_.dof_count()), kMaxSimulationDofs,
+               "Simulation: the skeleton's dof count");
   if (strength_.half_joint_count() != model_.half_joint_count()) {
     throw Error("strength: the strength model has " + std::to_string(strength_.half_joint_count()) +
                 " half-joints, the skeleton " + std::to_string(model_.half_joint_count()));
@@ -101,6 +115,8 @@ Simulation::Simulation(const Skeleton& model, std::optional<StrengthModel> stren
   }
   f.overloaded.setConstant(nh, false);
   f.exhausted.setConstant(nh, false);
+  fingerprint_ = {hash_skeleton(model_), hash_strength(strength_), hash_fatigue(params_of(bank_)),
+                  hash_options(options_)};
 }
 
 // ---------------------------------------------------------------------------------------
@@ -289,97 +305,44 @@ void Simulation::set_half_joint_fatigue(int h, const FatigueParams& params) {
   FatigueBank bank(std::move(all));
   bank.set_fatigue(f);
   bank_ = std::move(bank);
+  fingerprint_.fatigue = hash_fatigue(params_of(bank_));
 }
 
 SimulationState Simulation::save_state() const {
-  return SimulationState{q_, time_, frame_index_, bank_.save()};
+  return SimulationState{q_, time_, frame_index_, bank_.save(), fingerprint_};
 }
 
 void Simulation::restore_state(const SimulationState& state) {
+  // Everything is checked before anything changes: a refused state leaves the simulation
+  // as it was.
+  check_fingerprint(state.fingerprint, fingerprint_);
   if (state.angles.size() != model_.dof_count()) {
     throw Error("restore_state: the state has " + std::to_string(state.angles.size()) +
                 " angles, the skeleton " + std::to_string(model_.dof_count()) + " dofs");
   }
-  bank_.restore(state.fatigue);
+  for (Eigen::Index d = 0; d < state.angles.size(); ++d) {
+    require_finite(state.angles[d], "restore_state: angles[" + std::to_string(d) + "]");
+  }
+  require_range(state.time, 0.0, kMaxSimulatedSeconds, "restore_state: time");
+  if (state.frame < 0) {
+    throw Error("restore_state: frame must be >= 0, got " + std::to_string(state.frame));
+  }
+  try {
+    bank_.restore(state.fatigue);
+  } catch (const Error& e) {
+    throw Error(std::string("restore_state: ") + e.what());
+  }
   q_ = state.angles;
   time_ = state.time;
   frame_index_ = state.frame;
 }
 
-namespace {
-
-constexpr char kStateMagic[8] = {'H', 'J', 'S', 'I', 'M', 'S', 'T', '1'};
-
-template <class T>
-void put(std::string& out, const T& v) {
-  out.append(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-template <class T>
-void put_array(std::string& out, const T* data, std::uint64_t n) {
-  put(out, n);
-  out.append(reinterpret_cast<const char*>(data), n * sizeof(T));
-}
-
-struct Reader {
-  const std::string& in;
-  size_t pos = 0;
-  template <class T>
-  T get() {
-    if (pos + sizeof(T) > in.size()) throw Error("restore_state: truncated state");
-    T v;
-    std::memcpy(&v, in.data() + pos, sizeof(T));
-    pos += sizeof(T);
-    return v;
-  }
-  template <class T>
-  void get_array(std::vector<T>& out) {
-    const auto n = get<std::uint64_t>();
-    if (n > (in.size() - pos) / sizeof(T)) throw Error("restore_state: truncated state");
-    out.resize(n);
-    std::memcpy(out.data(), in.data() + pos, n * sizeof(T));
-    pos += n * sizeof(T);
-  }
-};
-
-}  // namespace
-
 std::string Simulation::serialize_state() const {
-  const SimulationState s = save_state();
-  std::string out;
-  out.append(kStateMagic, sizeof(kStateMagic));
-  put_array(out, s.angles.data(), s.angles.size());
-  put(out, s.time);
-  put(out, s.frame);
-  put_array(out, s.fatigue.fatigue.data(), s.fatigue.fatigue.size());
-  put_array(out, s.fatigue.MA.data(), s.fatigue.MA.size());
-  put_array(out, s.fatigue.MF.data(), s.fatigue.MF.size());
-  put_array(out, s.fatigue.MR.data(), s.fatigue.MR.size());
-  put_array(out, s.fatigue.history.data(), s.fatigue.history.size());
-  put_array(out, s.fatigue.ring.data(), s.fatigue.ring.size());
-  return out;
+  // Straight from the live state: no intermediate SimulationState copy.
+  return encode_state(q_, time_, frame_index_, bank_.state(), fingerprint_);
 }
 
-void Simulation::deserialize_state(const std::string& bytes) {
-  if (bytes.size() < sizeof(kStateMagic) ||
-      std::memcmp(bytes.data(), kStateMagic, sizeof(kStateMagic)) != 0) {
-    throw Error("restore_state: not a saved simulation state");
-  }
-  Reader r{bytes, sizeof(kStateMagic)};
-  SimulationState s;
-  std::vector<double> q;
-  r.get_array(q);
-  s.angles = Eigen::Map<Eigen::VectorXd>(q.data(), q.size());
-  s.time = r.get<double>();
-  s.frame = r.get<std::int64_t>();
-  r.get_array(s.fatigue.fatigue);
-  r.get_array(s.fatigue.MA);
-  r.get_array(s.fatigue.MF);
-  r.get_array(s.fatigue.MR);
-  r.get_array(s.fatigue.history);
-  r.get_array(s.fatigue.ring);
-  if (r.pos != bytes.size()) throw Error("restore_state: trailing bytes in the state");
-  restore_state(s);
-}
+void Simulation::deserialize_state(const std::string& bytes) { restore_state(decode_state(bytes)); }
 
 // ---------------------------------------------------------------------------------------
 // The frame
@@ -445,7 +408,7 @@ double Simulation::ik_iteration(const Eigen::VectorXd& lower, const Eigen::Vecto
     // A muscle torque at the rounding level of the torque sums (e.g. a dof whose axis is
     // parallel to every force it carries) loads neither half-joint: its sign is round-off,
     // so it must not decide whether a guard row exists.
-    const double tau_noise = kTorqueNoise * tau_m_.cwiseAbs().maxCoeff();
+    const double tau_noise = kTorqueNoise * max_abs(tau_m_);
     for (int d = 0; d < n; ++d) {
       const int h = half_joint_of(d, tau_m_[d] >= 0.0);
       const double tau_h = std::abs(tau_m_[d]);
@@ -476,10 +439,10 @@ double Simulation::ik_iteration(const Eigen::VectorXd& lower, const Eigen::Vecto
     }
   }
   ik_.solve(lower, upper, options_.ik, dq_, &report_);
-  const double biggest = dq_.cwiseAbs().maxCoeff();
+  const double biggest = max_abs(dq_);
   if (biggest > options_.max_step) dq_ *= options_.max_step / biggest;
   q_ += dq_;
-  return dq_.cwiseAbs().maxCoeff();
+  return max_abs(dq_);
 }
 
 FatigueOutputs Simulation::fatigue_outputs() {
@@ -517,6 +480,12 @@ void Simulation::evaluate_outputs() {
 const SimulationFrame& Simulation::step(double dt_anim, double dt_sim) {
   require_positive(dt_anim, "dt_anim");
   require_positive(dt_sim, "dt_sim");
+  require_range(dt_sim, 0.0, kMaxStepSeconds, "dt_sim");
+  if (time_ + dt_sim > kMaxSimulatedSeconds) {
+    throw Error("step: the simulated time would exceed the limit " +
+                format_number(kMaxSimulatedSeconds) + " s (time " + format_number(time_) +
+                " s, dt_sim " + format_number(dt_sim) + " s)");
+  }
   const int n = model_.dof_count();
   const SimulationState before = SimulationState{q_, time_, frame_index_, {}};
   q_start_ = q_;
@@ -527,7 +496,10 @@ const SimulationFrame& Simulation::step(double dt_anim, double dt_sim) {
   frame_.converged = false;
   report_.active_guards.clear();
   try {
-    for (int it = 0; it < options_.max_iterations; ++it) {
+    // No dofs: nothing to move and no task can exist (a level may not have more rows than
+    // there are dofs), so the frame is converged without an IK step.
+    if (n == 0) frame_.converged = true;
+    for (int it = 0; n > 0 && it < options_.max_iterations; ++it) {
       for (int d = 0; d < n; ++d) {
         const Dof& dof = model_.dof(d);
         double lo = std::max(dof.q_min, q_start_[d] - reach);

@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "halfjoint/errors.hpp"
+#include "halfjoint/limits.hpp"
 
 namespace halfjoint {
 namespace {
@@ -19,12 +20,16 @@ int Skeleton::add_bone(const BoneSpec& spec) {
   if (spec.name.empty()) throw Error("bone name must not be empty");
   if (by_name_.count(spec.name)) throw Error(who + ": duplicate bone name");
   const int index = bone_count();
+  require_size(static_cast<std::size_t>(index) + 1, kMaxBones, who + ": bone count");
   if (spec.parent < -1 || spec.parent >= index) {
     throw Error(who + ": parent index " + std::to_string(spec.parent) +
                 " must be -1 or an earlier bone (0.." + std::to_string(index - 1) + ")");
   }
   require_finite_vec(spec.head, who + ": head");
   require_finite_vec(spec.tail, who + ": tail");
+  // Bounded so that lever arms times weights cannot overflow (limits.hpp).
+  require_components(spec.head, kMaxCoordinate, who + ": head");
+  require_components(spec.tail, kMaxCoordinate, who + ": tail");
   if ((spec.tail - spec.head).norm() < 1e-9) throw Error(who + ": zero-length bone");
   if (spec.axes.size() > 3) {
     throw Error(who + ": at most 3 rotation axes, got " + std::to_string(spec.axes.size()));
@@ -36,16 +41,20 @@ int Skeleton::add_bone(const BoneSpec& spec) {
   if (!std::isfinite(spec.mass) || spec.mass < 0.0) {
     throw Error(who + ": mass must be finite and >= 0, got " + std::to_string(spec.mass));
   }
+  require_range(spec.mass, 0.0, kMaxBoneMass, who + ": mass (kg)");
   require_finite(spec.com, who + ": com");
+  require_range(spec.com, -kMaxComFraction, kMaxComFraction, who + ": com");
 
-  Bone bone{spec.name, spec.parent, spec.head, spec.tail, spec.mass, spec.com,
-            dof_count(), static_cast<int>(spec.axes.size())};
+  Bone bone{spec.name, spec.parent, spec.head,   spec.tail,
+            spec.mass, spec.com,    dof_count(), static_cast<int>(spec.axes.size())};
   std::vector<Dof> new_dofs;
   for (size_t j = 0; j < spec.axes.size(); ++j) {
     const Vec3& a = spec.axes[j];
     const std::string axis_who = who + ": axis " + std::to_string(j);
     require_finite_vec(a, axis_who);
-    if (a.norm() < 1e-12) throw Error(axis_who + " must not be zero");
+    // stableNorm: a huge finite axis (1e300, 0, 0) must not overflow |a| into inf and
+    // normalize to a zero axis.
+    if (a.stableNorm() < 1e-12) throw Error(axis_who + " must not be zero");
     double lo = -std::numeric_limits<double>::infinity();
     double hi = std::numeric_limits<double>::infinity();
     if (!spec.limits.empty()) {
@@ -56,7 +65,7 @@ int Skeleton::add_bone(const BoneSpec& spec) {
                     ") must satisfy min <= max");
       }
     }
-    new_dofs.push_back(Dof{index, static_cast<int>(j), a.normalized(), lo, hi});
+    new_dofs.push_back(Dof{index, static_cast<int>(j), a.stableNormalized(), lo, hi});
   }
   bones_.push_back(bone);
   dofs_.insert(dofs_.end(), new_dofs.begin(), new_dofs.end());
@@ -72,7 +81,9 @@ void Skeleton::set_mass(int bone, double mass, double com) {
   if (!std::isfinite(mass) || mass < 0.0) {
     throw Error(who + ": mass must be finite and >= 0, got " + std::to_string(mass));
   }
+  require_range(mass, 0.0, kMaxBoneMass, who + ": mass (kg)");
   require_finite(com, who + ": com");
+  require_range(com, -kMaxComFraction, kMaxComFraction, who + ": com");
   total_mass_ += mass - bones_[bone].mass;
   bones_[bone].mass = mass;
   bones_[bone].com = com;

@@ -4,11 +4,15 @@
 #include <string>
 
 #include "halfjoint/errors.hpp"
+#include "halfjoint/limits.hpp"
 
 namespace halfjoint {
 
 void validate(const Skeleton& model, const LoadCase& load_case) {
   if (!load_case.gravity.allFinite()) throw Error("gravity must be finite");
+  // Bounded so that masses times gravity and forces times lever arms stay finite
+  // (limits.hpp): a 1e308 force must be an Error, not NaN torques.
+  require_components(load_case.gravity, kMaxGravity, "gravity (m/s^2)");
   for (size_t k = 0; k < load_case.loads.size(); ++k) {
     const PointLoad& load = load_case.loads[k];
     const std::string who = "load " + std::to_string(k);
@@ -16,6 +20,8 @@ void validate(const Skeleton& model, const LoadCase& load_case) {
     const std::string named = who + " on bone '" + model.bone(load.bone).name + "'";
     if (!load.point.allFinite()) throw Error(named + ": point must be finite");
     if (!load.force.allFinite()) throw Error(named + ": force must be finite");
+    require_components(load.point, kMaxCoordinate, named + ": point (m)");
+    require_components(load.force, kMaxForce, named + ": force (N)");
   }
   if (load_case.supports.size() > 2) {
     throw Error("at most two supports, got " + std::to_string(load_case.supports.size()));
@@ -25,9 +31,10 @@ void validate(const Skeleton& model, const LoadCase& load_case) {
     const std::string who = "support " + std::to_string(k);
     model.check_bone_index(support.bone, who);
     if (!support.point.allFinite()) {
-      throw Error(who + " on bone '" + model.bone(support.bone).name +
-                  "': point must be finite");
+      throw Error(who + " on bone '" + model.bone(support.bone).name + "': point must be finite");
     }
+    require_components(support.point, kMaxCoordinate,
+                       who + " on bone '" + model.bone(support.bone).name + "': point (m)");
   }
 }
 

@@ -5,6 +5,7 @@
 
 #include "halfjoint/errors.hpp"
 #include "halfjoint/kinematics.hpp"
+#include "halfjoint/limits.hpp"
 
 namespace halfjoint {
 namespace {
@@ -63,10 +64,14 @@ void validate_task(const Skeleton& model, const Task& task, const std::string& w
   if (!(std::isfinite(task.tolerance) && task.tolerance > 0.0)) {
     throw Error(who + ": tolerance must be finite and > 0, got " + std::to_string(task.tolerance));
   }
+  // The IK squares weighted rows: keep them far from overflow (limits.hpp).
+  require_range(task.weight, 0.0, kMaxTaskWeight, who + ": weight");
   switch (task.kind) {
     case TaskKind::Position:
       if (!task.point.allFinite()) throw Error(who + ": point must be finite");
       if (!task.target_position.allFinite()) throw Error(who + ": target must be finite");
+      require_components(task.point, kMaxCoordinate, who + ": point (m)");
+      require_components(task.target_position, kMaxCoordinate, who + ": target (m)");
       if (task.rows() == 0) throw Error(who + ": no axes enabled, the task has no rows");
       break;
     case TaskKind::Orientation: {
@@ -79,6 +84,7 @@ void validate_task(const Skeleton& model, const Task& task, const std::string& w
     }
     case TaskKind::CenterOfMass:
       if (!task.target_com.allFinite()) throw Error(who + ": target must be finite");
+      require_components(task.target_com, kMaxCoordinate, who + ": target (m)");
       break;
   }
 }

@@ -54,6 +54,9 @@ constexpr double kPaperFactorSlope = 6.6;     // the printed slope of F_f and R_
 constexpr double kDefaultWindowRest = 120.0;  // W_rest, s (MODEL.md section 6)
 constexpr double kDefaultWindowLoad = 10.0;   // W_load, s
 constexpr double kMaxBinWidth = 0.05;         // history bins, s (MODEL.md 4.5)
+// A normalized torque above this (10^12 times the strength) is an input error, not a load:
+// the history integrals must stay finite (limits.hpp).
+constexpr double kMaxNormalizedTorque = 1e12;
 
 // 4.1: T = tau / st (not clamped).
 inline double normalized_torque(double tau, double st) { return tau / st; }
@@ -101,8 +104,9 @@ struct FatigueParams {
   ThreeCompartmentParams three_compartment;  // used when model == ThreeCompartment
   double bin_width = kMaxBinWidth;           // s, history resolution, in (0, 0.05]
 
-  // Throws Error naming the field: w_rest/w_load not positive and finite, bin_width out of
-  // (0, 0.05], invalid three-compartment parameters.
+  // Throws Error naming the field: w_rest/w_load not in (0, kMaxWindow], bin_width out of
+  // [kMinBinWidth, 0.05], more than kMaxHistorySamples history samples (max window /
+  // bin_width), invalid three-compartment parameters (limits.hpp).
   void validate() const;
 };
 
@@ -219,7 +223,9 @@ class FatigueBank {
   };
 
   FatigueBank() = default;
-  explicit FatigueBank(std::vector<FatigueParams> params);  // validates every entry
+  // Validates every entry; Error when there are more than kMaxBankHalfJoints half-joints or
+  // their histories together need more than kMaxBankHistorySamples samples (limits.hpp).
+  explicit FatigueBank(std::vector<FatigueParams> params);
   FatigueBank(std::size_t n, const FatigueParams& params);
 
   std::size_t size() const { return params_.size(); }
@@ -232,9 +238,11 @@ class FatigueBank {
   const std::vector<double>& fatigue() const { return state_.fatigue; }
   double history_length(std::size_t i) const;  // s of history held for the average
 
-  // One step of dt seconds for all half-joints: torque[i] >= 0 (N m) and st0[i] > 0 (N m,
-  // strength before the fatigue decrement), size() values each. All inputs are checked
-  // before any state changes; a bad one throws Error naming it ("torque[3] ...").
+  // One step of dt seconds (0 < dt <= kMaxStepSeconds) for all half-joints: torque[i] >= 0
+  // (N m) and st0[i] > 0 (N m, strength before the fatigue decrement), size() values each.
+  // All inputs are checked before any state changes; a bad one throws Error naming it
+  // ("torque[3] ..."), as does a normalized torque above kMaxNormalizedTorque or a history
+  // that would grow beyond kMaxSimulatedSeconds.
   void step(const double* torque, const double* st0, double dt, const FatigueOutputs& out = {});
   // The results a step of vanishing length would report, without changing any state:
   // st, T, mht, F_f, R_F, W(T), Tbar over the existing history (T itself when there is
@@ -247,7 +255,11 @@ class FatigueBank {
   // Fatigue 0 and empty histories.
   void reset();
   State save() const { return state_; }
-  // Throws Error if the state's shape does not match this bank.
+  const State& state() const { return state_; }  // the live state, without a copy
+  // Throws Error, with nothing changed, if the state's shape does not match this bank or a
+  // value is out of range: fatigue and pools outside [0, 1] (pools summing to 1), history
+  // cursors not finite or inconsistent with their grid, ring samples not finite or outside
+  // [0, the history's integral].
   void restore(const State& state);
 
  private:
@@ -257,7 +269,8 @@ class FatigueBank {
   };
   FatigueStepResult advance(std::size_t i, double torque, double st0, double T, double dt);
   FatigueStepResult evaluate_one(std::size_t i, double torque, double st0, double T) const;
-  void check_frame(const double* torque, const double* st0, double* T) const;
+  // dt > 0: also checks that every history has room for it.
+  void check_frame(const double* torque, const double* st0, double dt, double* T) const;
   void check_index(std::size_t i, const char* what) const;
 
   std::vector<FatigueParams> params_;

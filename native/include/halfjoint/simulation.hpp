@@ -28,6 +28,7 @@
 #include "halfjoint/fatigue.hpp"
 #include "halfjoint/prioritized_ik.hpp"
 #include "halfjoint/skeleton.hpp"
+#include "halfjoint/state_format.hpp"
 #include "halfjoint/static_torques.hpp"
 #include "halfjoint/strength.hpp"
 #include "halfjoint/tasks.hpp"
@@ -93,18 +94,29 @@ struct SimulationFrame {
   std::vector<int> active_guards;  // half-joints with an active guard row (last IK step)
 };
 
-// The evolving state; a plain value.
+// The evolving state; a plain value. `fingerprint` says what it was saved with
+// (state_format.hpp): restore_state refuses a state of another simulation.
 struct SimulationState {
   Eigen::VectorXd angles;
   double time = 0.0;
   std::int64_t frame = 0;
   FatigueBank::State fatigue;
+  StateFingerprint fingerprint;
 };
 
 class Simulation {
  public:
   // strength: nullopt = generic assumed strengths (StrengthModel(model) with every
-  // half-joint generic). The skeleton and strength model are copied.
+  // half-joint generic). The skeleton and strength model are copied. Error when the
+  // skeleton has more than kMaxSimulationDofs dofs (limits.hpp).
+  //
+  // A skeleton with no dofs (no bones, or every axis locked) is valid: it has no
+  // half-joints, so nothing can fatigue and there is nothing for the IK to move. step()
+  // is then a valid empty frame (every array of size 0, converged, no iterations) that
+  // advances time and the frame count, and evaluate() returns the same empty frame. Why
+  // not an Error: "nothing is computed" is the correct physical answer for a rigid body,
+  // and callers (the add-on's Live mode, a bake) keep working frame after frame and can
+  // say why nothing is shown, instead of failing or special-casing the rig.
   Simulation(const Skeleton& model, std::optional<StrengthModel> strength = std::nullopt,
              const SimulationOptions& options = {});
 
@@ -147,9 +159,17 @@ class Simulation {
   // the change may no longer fit (restore_state throws).
   void set_half_joint_fatigue(int h, const FatigueParams& params);
   double time() const { return time_; }
+  // What saved states of this simulation carry (changes with set_half_joint_fatigue).
+  const StateFingerprint& fingerprint() const { return fingerprint_; }
   SimulationState save_state() const;
-  void restore_state(const SimulationState& state);  // Error if the shapes differ
-  // A self-describing binary image of save_state() (for Python and caches).
+  // Error, with nothing changed, when the state comes from a simulation with another
+  // skeleton, strength model, fatigue model or options (its fingerprint), when its shapes
+  // differ, or when a value is out of range: angles and histories not finite, time outside
+  // [0, kMaxSimulatedSeconds], frame < 0, fatigue or three-compartment pools outside
+  // [0, 1] (as set_fatigue), history cursors inconsistent with their grid.
+  void restore_state(const SimulationState& state);
+  // The byte image of save_state() with its checksum (state_format.hpp; for Python and
+  // caches). deserialize_state also refuses a corrupted or truncated image.
   std::string serialize_state() const;
   void deserialize_state(const std::string& bytes);
 
@@ -183,6 +203,7 @@ class Simulation {
   double time_ = 0.0;
   std::int64_t frame_index_ = 0;
   FatigueBank bank_;
+  StateFingerprint fingerprint_;
   SimulationFrame frame_;
 
   // Working storage, reused every frame.
