@@ -16,12 +16,25 @@ option(HALFJOINT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(HALFJOINT_BUILD_BENCHMARKS "Build the Google Benchmark suite" ON)
 option(HALFJOINT_BUILD_PYTHON "Build the pybind11 module 'halfjoint'" ON)
 option(HALFJOINT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HALFJOINT_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang only; ASan+UBSan)" OFF)
 
 if(HALFJOINT_SANITIZE)
   # Sanitizer builds exist to run the native tests; -fno-sanitize-recover turns every
   # UBSan report into a failing test instead of a line in a log nobody reads.
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
                       -fno-omit-frame-pointer -O1 -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(HALFJOINT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "HALFJOINT_FUZZ needs clang (libFuzzer): configure with "
+                        "CXX=clang++ (scripts/fuzz.sh does)")
+  endif()
+  # The whole core is instrumented for coverage (fuzzer-no-link) and checked by ASan and
+  # UBSan; the harnesses link libFuzzer's main (tests/fuzz/CMakeLists.txt).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g -O1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -43,6 +56,10 @@ endif()
 if(HALFJOINT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests/native)
+endif()
+
+if(HALFJOINT_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(HALFJOINT_BUILD_BENCHMARKS)

@@ -11,6 +11,8 @@
 #   bench            a short smoke run of the benchmark binary (crashes fail, timings don't)
 #   sanitize-build   ASan+UBSan build in build-sanitize (no Python, no benchmarks)
 #   sanitize-native  ctest in build-sanitize; any sanitizer report fails the test
+#   fuzz             scripts/fuzz.sh: the libFuzzer harnesses of tests/fuzz (clang, ASan+UBSan,
+#                    build-fuzz), 60 s each (HALFJOINT_FUZZ_SECONDS); any crash fails
 #   python           /usr/bin/python3 -m pytest tests/python (PYTHONPATH=build/python)
 #   blender          pytest inside Blender 3.4 --background (when tests/blender has tests)
 #   overlay          each tests/overlay/test_*.py as a script in a real Blender window
@@ -159,6 +161,8 @@ st_sanitize_native() {
   rm -f "$log"
   return "$rc"
 }
+
+st_fuzz() { bash scripts/fuzz.sh; }
 
 st_python() {
   if ! hj_has_tests tests/python; then
@@ -322,6 +326,7 @@ run_stage native st_native
 run_stage bench st_bench
 run_stage sanitize-build st_sanitize_build
 run_stage sanitize-native st_sanitize_native
+run_stage fuzz st_fuzz
 run_stage python st_python
 run_stage blender st_blender
 run_stage overlay st_overlay

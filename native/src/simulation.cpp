@@ -487,7 +487,6 @@ const SimulationFrame& Simulation::step(double dt_anim, double dt_sim) {
                 " s, dt_sim " + format_number(dt_sim) + " s)");
   }
   const int n = model_.dof_count();
-  const SimulationState before = SimulationState{q_, time_, frame_index_, {}};
   q_start_ = q_;
   // The frame's box: joint range intersected with q0 +- v_max dt_anim. A start outside the
   // range is pulled back at most at v_max.
@@ -524,7 +523,7 @@ const SimulationFrame& Simulation::step(double dt_anim, double dt_sim) {
     evaluate_outputs();
     bank_.step(frame_.torque.data(), frame_.st0.data(), dt_sim, fatigue_outputs());
   } catch (...) {
-    q_ = before.angles;  // a failed frame leaves the state as it was
+    q_ = q_start_;  // a failed frame leaves the state as it was
     throw;
   }
   time_ += dt_sim;

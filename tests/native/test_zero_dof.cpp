@@ -48,10 +48,10 @@ TEST(ZeroDof, StepIsAnEmptyFrameAndTimeAdvances) {
     const SimulationFrame& f = sim.step(1.0 / 24, 1.0 / 24);
     expect_empty_frame(f);
     EXPECT_EQ(f.iterations, 0);
-    EXPECT_TRUE(f.converged);  // nothing to solve
-    EXPECT_DOUBLE_EQ(f.time, i / 24.0);
+    EXPECT_TRUE(f.converged);              // nothing to solve
+    EXPECT_NEAR(f.time, i / 24.0, 1e-12);  // a sum of dt_sim
   }
-  EXPECT_DOUBLE_EQ(sim.time(), 2.0);
+  EXPECT_NEAR(sim.time(), 2.0, 1e-12);
 }
 
 TEST(ZeroDof, EveryOptionCombinationSteps) {

@@ -129,6 +129,8 @@ def test_state_round_trip_is_bit_identical():
     b = hj.Simulation(arm())
     b.restore_state(state)
     assert b.save_state() == state
+    # Loads and tasks are per-frame inputs, not state: the caller sets them again.
+    b.set_loads(loads=[("hand", HAND, (0, 0, -40.0))])
     for _ in range(10):
         ra, rb = a.step(1 / 24, 1.0), b.step(1 / 24, 1.0)
         assert ra["fatigue"].tobytes() == rb["fatigue"].tobytes()
