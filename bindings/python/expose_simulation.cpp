@@ -463,11 +463,32 @@ void expose_simulation(py::module_& m) {
       .def(
           "evaluate", [](Simulation& s) { return frame_dict(s.evaluate()); },
           "The outputs at the current pose, without IK or fatigue change.")
-      .def("save_state", [](const Simulation& s) { return py::bytes(s.serialize_state()); })
+      .def(
+          "save_state",
+          [](const Simulation& s) {
+            // Written once, straight into the bytes object (a state holds megabytes of
+            // history; each fresh buffer costs its page faults).
+            py::bytes out(nullptr, s.serialized_state_size());
+            s.serialize_state(PyBytes_AsString(out.ptr()));
+            return out;
+          },
+          "The whole evolving state as bytes (docs/RELIABILITY.md, state format): angles, "
+          "time, fatigue with its histories, a fingerprint of the skeleton, strength model, "
+          "fatigue model and options, and a checksum.")
       .def(
           "restore_state",
-          [](Simulation& s, const py::bytes& state) { s.deserialize_state(std::string(state)); },
-          py::arg("state"));
+          [](Simulation& s, const py::bytes& state) {
+            char* data = nullptr;
+            Py_ssize_t size = 0;
+            if (PyBytes_AsStringAndSize(state.ptr(), &data, &size) != 0) {
+              throw py::error_already_set();
+            }
+            s.deserialize_state(data, static_cast<std::size_t>(size));  // read in place
+          },
+          py::arg("state"),
+          "Restores a save_state() of this simulation. ValueError, with nothing changed, for "
+          "a state of another skeleton, strength model, fatigue model or options, a damaged "
+          "or truncated one, or a value out of range.");
 }
 
 }  // namespace halfjoint::python

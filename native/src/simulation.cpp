@@ -342,7 +342,22 @@ std::string Simulation::serialize_state() const {
   return encode_state(q_, time_, frame_index_, bank_.state(), fingerprint_);
 }
 
-void Simulation::deserialize_state(const std::string& bytes) { restore_state(decode_state(bytes)); }
+void Simulation::deserialize_state(const std::string& bytes) {
+  deserialize_state(bytes.data(), bytes.size());
+}
+
+std::size_t Simulation::serialized_state_size() const {
+  return encoded_state_size(q_, bank_.state());
+}
+
+void Simulation::serialize_state(char* out) const {
+  encode_state(out, q_, time_, frame_index_, bank_.state(), fingerprint_);
+}
+
+void Simulation::deserialize_state(const char* data, std::size_t size) {
+  decode_state(data, size, restore_scratch_);
+  restore_state(restore_scratch_);
+}
 
 // ---------------------------------------------------------------------------------------
 // The frame

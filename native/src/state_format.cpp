@@ -26,19 +26,24 @@ void optional_f64(CanonicalImage& img, const std::optional<double>& v) {
   img.f64(v.value_or(0.0));
 }
 
-template <class T>
-void put(std::string& out, const T& v) {
-  out.append(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-
-template <class T>
-void put_array(std::string& out, const T* data, std::uint64_t n) {
-  put(out, n);
-  out.append(reinterpret_cast<const char*>(data), n * sizeof(T));
-}
+// Writes into a buffer of the exact size (encoded_state_size).
+struct Writer {
+  char* p;
+  template <class T>
+  void put(const T& v) {
+    std::memcpy(p, &v, sizeof(T));
+    p += sizeof(T);
+  }
+  template <class T>
+  void put_array(const T* data, std::uint64_t n) {
+    put(n);
+    if (n > 0) std::memcpy(p, data, n * sizeof(T));
+    p += n * sizeof(T);
+  }
+};
 
 struct Reader {
-  const std::string& in;
+  const char* in;
   std::size_t pos;
   std::size_t end;  // the checksum starts here
 
@@ -46,7 +51,7 @@ struct Reader {
   T get() {
     if (end - pos < sizeof(T)) throw Error("restore_state: truncated state");
     T v;
-    std::memcpy(&v, in.data() + pos, sizeof(T));
+    std::memcpy(&v, in + pos, sizeof(T));
     pos += sizeof(T);
     return v;
   }
@@ -55,7 +60,7 @@ struct Reader {
     const auto n = get<std::uint64_t>();
     if (n > (end - pos) / sizeof(T)) throw Error("restore_state: truncated state");
     out.resize(n);
-    if (n > 0) std::memcpy(out.data(), in.data() + pos, n * sizeof(T));
+    if (n > 0) std::memcpy(out.data(), in + pos, n * sizeof(T));
     pos += n * sizeof(T);
   }
 };
@@ -169,58 +174,75 @@ void check_fingerprint(const StateFingerprint& saved, const StateFingerprint& cu
   }
 }
 
+std::size_t encoded_state_size(const Eigen::VectorXd& angles, const FatigueBank::State& f) {
+  const std::size_t n = f.fatigue.size();
+  return sizeof(kStateMagic) + 4 * 8                             // magic, fingerprint
+         + 8 + 8 * static_cast<std::size_t>(angles.size())       // angles
+         + 8 + 8                                                 // time, frame
+         + 4 * (8 + 8 * n)                                       // fatigue, MA, MF, MR
+         + 8 + sizeof(detail::HistoryCursor) * f.history.size()  // history cursors
+         + 8 + 8 * f.ring.size()                                 // ring
+         + 8;                                                    // checksum
+}
+
+void encode_state(char* out, const Eigen::VectorXd& angles, double time, std::int64_t frame,
+                  const FatigueBank::State& f, const StateFingerprint& fp) {
+  Writer w{out};
+  std::memcpy(w.p, kStateMagic, sizeof(kStateMagic));
+  w.p += sizeof(kStateMagic);
+  w.put(fp.skeleton);
+  w.put(fp.strength);
+  w.put(fp.fatigue);
+  w.put(fp.options);
+  w.put_array(angles.data(), static_cast<std::uint64_t>(angles.size()));
+  w.put(time);
+  w.put(frame);
+  w.put_array(f.fatigue.data(), f.fatigue.size());
+  w.put_array(f.MA.data(), f.MA.size());
+  w.put_array(f.MF.data(), f.MF.size());
+  w.put_array(f.MR.data(), f.MR.size());
+  w.put_array(f.history.data(), f.history.size());
+  w.put_array(f.ring.data(), f.ring.size());
+  w.put(xxh64(out, static_cast<std::size_t>(w.p - out)));
+}
+
 std::string encode_state(const Eigen::VectorXd& angles, double time, std::int64_t frame,
                          const FatigueBank::State& f, const StateFingerprint& fp) {
-  std::string out;
-  out.reserve(8 + 32 + 8 * 9 + 8 * (angles.size() + 4 * f.fatigue.size() + f.ring.size()) +
-              sizeof(detail::HistoryCursor) * f.history.size() + 8);
-  out.append(kStateMagic, sizeof(kStateMagic));
-  put(out, fp.skeleton);
-  put(out, fp.strength);
-  put(out, fp.fatigue);
-  put(out, fp.options);
-  put_array(out, angles.data(), angles.size());
-  put(out, time);
-  put(out, frame);
-  put_array(out, f.fatigue.data(), f.fatigue.size());
-  put_array(out, f.MA.data(), f.MA.size());
-  put_array(out, f.MF.data(), f.MF.size());
-  put_array(out, f.MR.data(), f.MR.size());
-  put_array(out, f.history.data(), f.history.size());
-  put_array(out, f.ring.data(), f.ring.size());
-  put(out, xxh64(out.data(), out.size()));
+  std::string out(encoded_state_size(angles, f), '\0');
+  encode_state(out.data(), angles, time, frame, f, fp);
   return out;
 }
 
-SimulationState decode_state(const std::string& bytes) {
+void decode_state(const char* data, std::size_t size, SimulationState& s) {
   constexpr std::size_t kHeader = sizeof(kStateMagic) + 4 * sizeof(std::uint64_t);
-  if (bytes.size() >= sizeof(kOldStateMagic) &&
-      std::memcmp(bytes.data(), kOldStateMagic, sizeof(kOldStateMagic)) == 0) {
+  if (size >= sizeof(kOldStateMagic) &&
+      std::memcmp(data, kOldStateMagic, sizeof(kOldStateMagic)) == 0) {
     throw Error(
         "restore_state: a state of the old format HJSIMST1 (no fingerprint or checksum); "
         "save it again");
   }
-  if (bytes.size() < kHeader + sizeof(std::uint64_t) ||
-      std::memcmp(bytes.data(), kStateMagic, sizeof(kStateMagic)) != 0) {
+  if (size < kHeader + sizeof(std::uint64_t) ||
+      std::memcmp(data, kStateMagic, sizeof(kStateMagic)) != 0) {
     throw Error("restore_state: not a saved simulation state");
   }
   // The checksum first: a corrupted state is reported as such, not as whatever its
   // damaged counts or values happen to say.
-  const std::size_t body = bytes.size() - sizeof(std::uint64_t);
+  const std::size_t body = size - sizeof(std::uint64_t);
   std::uint64_t stored;
-  std::memcpy(&stored, bytes.data() + body, sizeof stored);
-  if (xxh64(bytes.data(), body) != stored) {
+  std::memcpy(&stored, data + body, sizeof stored);
+  if (xxh64(data, body) != stored) {
     throw Error("restore_state: the state is corrupted or truncated (checksum mismatch)");
   }
-  Reader r{bytes, sizeof(kStateMagic), body};
-  SimulationState s;
+  Reader r{data, sizeof(kStateMagic), body};
   s.fingerprint.skeleton = r.get<std::uint64_t>();
   s.fingerprint.strength = r.get<std::uint64_t>();
   s.fingerprint.fatigue = r.get<std::uint64_t>();
   s.fingerprint.options = r.get<std::uint64_t>();
-  std::vector<double> q;
-  r.get_array(q);
-  s.angles = Eigen::Map<const Eigen::VectorXd>(q.data(), static_cast<Eigen::Index>(q.size()));
+  const auto n = r.get<std::uint64_t>();
+  if (n > (body - r.pos) / sizeof(double)) throw Error("restore_state: truncated state");
+  s.angles.resize(static_cast<Eigen::Index>(n));
+  if (n > 0) std::memcpy(s.angles.data(), data + r.pos, n * sizeof(double));
+  r.pos += n * sizeof(double);
   s.time = r.get<double>();
   s.frame = r.get<std::int64_t>();
   r.get_array(s.fatigue.fatigue);
@@ -230,6 +252,11 @@ SimulationState decode_state(const std::string& bytes) {
   r.get_array(s.fatigue.history);
   r.get_array(s.fatigue.ring);
   if (r.pos != body) throw Error("restore_state: trailing bytes in the state");
+}
+
+SimulationState decode_state(const std::string& bytes) {
+  SimulationState s;
+  decode_state(bytes.data(), bytes.size(), s);
   return s;
 }
 

@@ -172,6 +172,12 @@ class Simulation {
   // caches). deserialize_state also refuses a corrupted or truncated image.
   std::string serialize_state() const;
   void deserialize_state(const std::string& bytes);
+  // The same without intermediate copies (the Python bindings write the image straight
+  // into a bytes object and read it in place): serialized_state_size() bytes into `out`;
+  // the image is decoded into storage the simulation keeps for the next restore.
+  std::size_t serialized_state_size() const;
+  void serialize_state(char* out) const;
+  void deserialize_state(const char* data, std::size_t size);
 
   // One frame (see the file comment). dt_anim, dt_sim > 0 and finite, else Error.
   const SimulationFrame& step(double dt_anim, double dt_sim);
@@ -204,6 +210,7 @@ class Simulation {
   std::int64_t frame_index_ = 0;
   FatigueBank bank_;
   StateFingerprint fingerprint_;
+  SimulationState restore_scratch_;  // deserialize_state decodes here (no allocation)
   SimulationFrame frame_;
 
   // Working storage, reused every frame.

@@ -53,11 +53,17 @@ std::uint64_t hash_options(const SimulationOptions& options);
 // every part that differs.
 void check_fingerprint(const StateFingerprint& saved, const StateFingerprint& current);
 
-// The byte image above.
+// The byte image above: its size, written into `out` (encoded_state_size bytes; e.g. a
+// Python bytes object, so the image is written once), or as a string.
+std::size_t encoded_state_size(const Eigen::VectorXd& angles, const FatigueBank::State& fatigue);
+void encode_state(char* out, const Eigen::VectorXd& angles, double time, std::int64_t frame,
+                  const FatigueBank::State& fatigue, const StateFingerprint& fingerprint);
 std::string encode_state(const Eigen::VectorXd& angles, double time, std::int64_t frame,
                          const FatigueBank::State& fatigue, const StateFingerprint& fingerprint);
-// Checks magic, length and checksum (Error "restore_state: ... corrupted ...") and parses;
-// the values themselves are range-checked by Simulation::restore_state.
+// Checks magic, length and checksum (Error "restore_state: ... corrupted ...") and parses
+// into `out`, reusing its storage; the values themselves are range-checked by
+// Simulation::restore_state.
+void decode_state(const char* data, std::size_t size, SimulationState& out);
 SimulationState decode_state(const std::string& bytes);
 
 }  // namespace halfjoint
