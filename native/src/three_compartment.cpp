@@ -14,6 +14,12 @@ namespace {
 
 constexpr double kLooftRestFactor = 15.0;  // r of Looft et al. 2018
 constexpr double kMaxAllowedSubstep = 0.02;
+// Smallest substep: one step of kMaxStepSeconds then takes at most 3.6e7 substeps, and
+// dt / max_substep can never overflow the substep counter (fuzz finding: a denormal
+// max_substep made it inf, cast to long).
+constexpr double kMinAllowedSubstep = 1e-4;
+// Most substeps one call may take (a step of 1e5 s at the default 0.01 s).
+constexpr double kMaxSubsteps = 1e7;
 
 void require_positive(double value, const std::string& what) {
   if (!std::isfinite(value) || value <= 0.0) {
@@ -67,8 +73,8 @@ void ThreeCompartmentParams::validate() const {
   require_positive(LD, "three_compartment LD");
   require_positive(LR, "three_compartment LR");
   require_positive(max_substep, "three_compartment max_substep");
-  if (max_substep > kMaxAllowedSubstep) {
-    throw Error("three_compartment max_substep must be <= 0.02 s, got " +
+  if (max_substep > kMaxAllowedSubstep || max_substep < kMinAllowedSubstep) {
+    throw Error("three_compartment max_substep must be in [0.0001, 0.02] s, got " +
                 std::to_string(max_substep));
   }
 }
@@ -110,6 +116,10 @@ void advance_three_compartment(ThreeCompartmentState& s, double TL, double dt,
   // 3CC-r: during rest (TL = 0) the recovery rate R becomes r R (Looft et al. 2018).
   const double R_eff = TL <= 0.0 ? p.r * p.R : p.R;
   const double n = std::ceil(dt / p.max_substep);
+  if (!(n <= kMaxSubsteps) || !(dt >= 0.0)) {
+    throw Error("three_compartment: a step of " + std::to_string(dt) + " s at max_substep " +
+                std::to_string(p.max_substep) + " s needs more than 1e7 substeps");
+  }
   const double h = dt / n;
   for (long i = 0, count = static_cast<long>(n); i < count; ++i) euler_substep(s, TL, h, R_eff, p);
 }

@@ -3,6 +3,7 @@
 // the limit; values just inside the caps give finite results.
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <string>
 
 #include "halfjoint/errors.hpp"
@@ -160,4 +161,23 @@ TEST(InputLimits, SimulationDofCountIsCapped) {
     sk.add_bone(b);
   }
   expect_error([&] { Simulation sim(sk); }, {"dof count", "2100", "2048"});
+}
+
+TEST(InputLimits, FuzzFindingDenormalMaxSubstep) {
+  // fuzz_option_parsers, 2026-12-15: max_substep = 5e-324 passed validate(), then
+  // ceil(dt / max_substep) = inf was cast to long in advance_three_compartment (UBSan:
+  // float-cast-overflow). Now the substep is at least 1e-4 s and one call at most 1e7
+  // substeps.
+  FatigueParams p;
+  p.model = FatigueModelKind::ThreeCompartment;
+  p.three_compartment.max_substep = std::numeric_limits<double>::denorm_min();
+  expect_error([&] { p.validate(); }, {"max_substep", "[0.0001, 0.02]"});
+  ThreeCompartmentParams tc;
+  tc.max_substep = std::numeric_limits<double>::denorm_min();  // not validated on purpose
+  ThreeCompartmentState s;
+  expect_error([&] { advance_three_compartment(s, 0.5, 1.0, tc); }, {"1e7 substeps"});
+  tc = {};
+  expect_error([&] { advance_three_compartment(s, 0.5, 1e300, tc); }, {"1e7 substeps"});
+  advance_three_compartment(s, 0.5, 3600.0, tc);  // the largest bank step still works
+  EXPECT_GT(s.MF, 0.0);
 }

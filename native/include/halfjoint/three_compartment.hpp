@@ -19,7 +19,7 @@ struct ThreeCompartmentParams {
   double max_substep = 0.01;  // s; explicit substeps keep LD * h <= 0.1 (stable, monotone)
 
   // Throws Error naming the field when a value is not finite and positive (r >= 1 is not
-  // required: r = 1 gives the original 3CC model), or max_substep > 0.02 s.
+  // required: r = 1 gives the original 3CC model), or max_substep outside [1e-4, 0.02] s.
   void validate() const;
 };
 
@@ -44,7 +44,7 @@ double three_compartment_controller(const ThreeCompartmentState& s, double TL,
 
 // Advances the state by dt seconds at constant target load TL >= 0, in explicit substeps of
 // at most p.max_substep (any dt > 0 is stable). During rest (TL == 0) the recovery rate is
-// r R (3CC-r).
+// r R (3CC-r). Error when that needs more than 1e7 substeps (or dt is negative or NaN).
 void advance_three_compartment(ThreeCompartmentState& s, double TL, double dt,
                                const ThreeCompartmentParams& p);
 
