@@ -12,7 +12,7 @@ import numpy as np
 from mathutils import Euler, Matrix, Vector
 
 from . import compat
-from .core import anthropometry, euler, strength_map
+from .core import anthropometry, body_map, euler, joint_actions
 from .core.rig_model import LoadSpec, ModelBone, RigModel, TaskSpec
 
 UNLIMITED = (-2.0 * math.pi, 2.0 * math.pi)
@@ -110,12 +110,17 @@ def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigMo
             index[b.parent.name] if b.parent else -1,
             tuple(s * v for v in b.head_local),
             tuple(s * v for v in b.tail_local),
+            bool(b.use_deform),
         )
         for b in bones
     ]
-    masses = anthropometry.map_masses(mass_in, body_mass, sex)
+    body = body_map.build_body_map(
+        [body_map.RestBone(m.name, m.parent, m.head, m.tail, m.deform) for m in mass_in],
+        gravity=gravity(obj),
+    )
+    masses = anthropometry.map_masses(mass_in, body, body_mass, sex)
     model_bones = []
-    for b, bi, bm in zip(bones, mass_in, masses.bones, strict=True):
+    for i, (b, bi, bm) in enumerate(zip(bones, mass_in, masses.bones, strict=True)):
         pb = obj.pose.bones[b.name]
         props = _bone_props(pb)
         letters = _axis_letters(pb) if (props is None or props.enabled) else []
@@ -125,10 +130,21 @@ def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigMo
         if props is not None and props.mass_override:
             mass, com, note = props.mass, props.com, "set by user"
         override = _parse_actions(props.strength_actions) if props is not None else {}
-        actions = []
-        for a in letters:
-            plus, minus = strength_map.half_joint_actions(bm.joint, a)
-            actions.append((override.get((a, "+"), plus), override.get((a, "-"), minus)))
+        part = body.bones[i]
+        pairs, action_notes = joint_actions.dof_actions(
+            part.part,
+            body.frame,
+            part.side,
+            np.subtract(bi.tail, bi.head),
+            axes,
+            first_of_segment=_first_of_segment(body, mass_in, i),
+            attached=part.attached,
+            helper=part.role == "helper",
+        )
+        actions = [
+            (override.get((a, "+"), plus), override.get((a, "-"), minus))
+            for a, (plus, minus) in zip(letters, pairs, strict=True)
+        ]
         model_bones.append(
             ModelBone(
                 name=b.name,
@@ -143,9 +159,12 @@ def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigMo
                 com=com,
                 segment=bm.segment,
                 role=bm.role,
-                joint=bm.joint,
+                joint=part.joint,
                 actions=actions,
                 mass_note=note,
+                part=part.part,
+                side=part.side,
+                action_notes=action_notes,
             )
         )
     rig = RigModel(
@@ -155,6 +174,11 @@ def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigMo
         unmapped=[n for n in masses.unmapped if not _user_mass(obj, n)],
         missing_segments=masses.missing_segments,
         body_mass=body_mass,
+        humanoid=body.humanoid,
+        body_notes=list(body.notes),
+        body_up=tuple(float(v) for v in body.frame.up),
+        body_forward=tuple(float(v) for v in body.frame.forward),
+        body_left=tuple(float(v) for v in body.frame.left),
     )
     rig.loads = _loads(obj, scene, index, s)
     rig.supports = _supports(obj, bones, s)
@@ -173,6 +197,19 @@ def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigMo
             )
         )
     return rig
+
+
+def _first_of_segment(body, bones, i) -> bool:
+    """The proximal bone of its segment (its parent is of another part or side): the one
+    that turns at the joint; the others turn inside the segment."""
+    part = body.bones[i]
+    j = bones[i].parent
+    while j >= 0 and body.bones[j].part is None:
+        j = bones[j].parent
+    if j < 0:
+        return True
+    up = body.bones[j]
+    return not (up.part == part.part and up.side == part.side and part.part in body_map.LIMB_PARTS)
 
 
 def _user_mass(obj, name) -> bool:

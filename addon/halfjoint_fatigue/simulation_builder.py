@@ -26,15 +26,16 @@ OPTION_NAMES = (
 
 # Actions whose angle is Chaffin's (upper arm, forearm) pair: bones = (the bone, its child).
 CHAFFIN_ACTIONS = ("shoulder_flexion", "shoulder_extension")
-# Actions whose angle is the included angle (parent, bone) minus an offset (STRENGTH.md 4).
+# Actions whose angle is the included angle (parent, bone) plus an offset (STRENGTH.md 4):
+# 0 = a straight elbow or knee. The ankle's offset comes from the rest geometry
+# (ankle_offset_deg): 0 deg = the foot square to the shank.
 INCLUDED_ANGLE_OFFSET = {
     "elbow_flexion": 0.0,
     "elbow_extension": 0.0,
     "knee_flexion": 0.0,
     "knee_extension": 0.0,
-    "ankle_dorsiflexion": -90.0,
-    "ankle_plantarflexion": -90.0,
 }
+ANKLE_ACTIONS = ("ankle_dorsiflexion", "ankle_plantarflexion")
 # Actions read as a signed angle about the dof (zero = the rest pose), with the action
 # whose direction is the positive angle: hip flexion is + in Anderson's convention.
 SIGNED_ACTIONS = {"hip_flexion": "hip_flexion", "hip_extension": "hip_flexion"}
@@ -87,19 +88,52 @@ def _signed_rest_angle(rig, b, k) -> float | None:
 
 
 def _chaffin_child(rig, i) -> int | None:
+    """The forearm of an upper arm: the first forearm bone below it (twist bones between
+    them are skipped), else its only child."""
+    below = [i]
+    for j, c in enumerate(rig.bones):
+        if c.parent in below:
+            if c.part == "forearm":
+                return j
+            below.append(j)
     children = [j for j, c in enumerate(rig.bones) if c.parent == i]
-    elbows = [j for j in children if rig.bones[j].joint == "elbow"]
-    if len(elbows) == 1:
-        return elbows[0]
     return children[0] if len(children) == 1 else None
+
+
+def _angle_deg(u, v) -> float:
+    u, v = np.asarray(u, dtype=float), np.asarray(v, dtype=float)
+    c = float(u @ v) / (np.linalg.norm(u) * np.linalg.norm(v))
+    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+
+
+def ankle_offset_deg(rig, i) -> float:
+    """Offset that makes the ankle angle read 0 with the foot square to the shank.
+
+    The strength curve reads the included angle (shank, foot bone) + offset. A foot bone
+    points from the ankle down to the ball, not along the sole, so "included angle - 90"
+    reads about -30 deg on a flat foot. The rest pose is taken as standing with the sole
+    flat: the sole runs along the foot bone's horizontal direction (body frame), and the
+    rest ankle angle is the shank-to-sole angle - 90 (0 for a vertical shank).
+    """
+    b = rig.bones[i]
+    if b.parent < 0:
+        return -90.0
+    shank = np.subtract(rig.bones[b.parent].tail, rig.bones[b.parent].head)
+    foot = np.subtract(b.tail, b.head)
+    up = np.asarray(rig.body_up, dtype=float)
+    sole = foot - up * (foot @ up)
+    if np.linalg.norm(sole) < 1e-9 or np.linalg.norm(shank) < 1e-12:
+        return -90.0
+    rest_anatomical = _angle_deg(shank, sole) - 90.0
+    return rest_anatomical - _angle_deg(shank, foot)
 
 
 def strength_assignments(rig) -> list:
     """[(half-joint (bone, axis index, side), action, kwargs)] for StrengthModel.assign.
 
     "generic" half-joints are left out (the model's default). Which side is flexion comes
-    from the rig's action table (core/strength_map.py: + local X is flexion) or the bone's
-    override.
+    from the rest geometry (core/joint_actions.py) or the bone's override; "passive"
+    half-joints are assigned as such (torque, no fatigue).
     """
     out = []
     for i, b in enumerate(rig.bones):
@@ -108,7 +142,11 @@ def strength_assignments(rig) -> list:
                 if action == "generic":
                     continue
                 kw = {}
-                if action in CHAFFIN_ACTIONS:
+                if action == "passive":
+                    pass
+                elif action in ANKLE_ACTIONS:
+                    kw["offset_deg"] = ankle_offset_deg(rig, i)
+                elif action in CHAFFIN_ACTIONS:
                     child = _chaffin_child(rig, i)
                     if child is not None:
                         kw["bones"] = (b.name, rig.bones[child].name)

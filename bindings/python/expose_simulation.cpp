@@ -249,6 +249,7 @@ py::dict frame_dict(const SimulationFrame& f) {
   d["fatigue"] = f.fatigue;
   d["overloaded"] = bools(f.overloaded);
   d["exhausted"] = bools(f.exhausted);
+  d["passive"] = bools(f.passive);
   d["task_errors"] = f.task_errors;
   d["iterations"] = f.iterations;
   d["converged"] = f.converged;

@@ -101,6 +101,15 @@ Simulation::Simulation(const Skeleton& model, std::optional<StrengthModel> stren
   }
   f.overloaded.setConstant(nh, false);
   f.exhausted.setConstant(nh, false);
+  f.passive.setConstant(nh, false);
+  for (int h = 0; h < nh; ++h) f.passive[h] = strength_.passive(h);
+  fatigue_torque_.setZero(nh);
+}
+
+const double* Simulation::muscle_held_torque() {
+  if (!frame_.passive.any()) return frame_.torque.data();
+  fatigue_torque_ = (frame_.passive).select(0.0, frame_.torque);
+  return fatigue_torque_.data();
 }
 
 // ---------------------------------------------------------------------------------------
@@ -450,6 +459,13 @@ double Simulation::ik_iteration(const Eigen::VectorXd& lower, const Eigen::Vecto
       const int h = half_joint_of(d, tau_m_[d] >= 0.0);
       const double tau_h = std::abs(tau_m_[d]);
       const double sign = tau_m_[d] >= 0.0 ? 1.0 : -1.0;
+      if (frame_.passive[h]) {
+        // No muscle holds it: no guard, no comfort weight (its torque still counts in
+        // every muscle's through the statics).
+        comfort_gradient_[d] = 0.0;
+        weights_[d] = 0.0;
+        continue;
+      }
       // MODEL.md 5.2: row d tau_h/dq . dq = -beta ((f_h - f_guard)/(1 - f_guard)) tau_h.
       // That is the first IK step of the frame; later steps aim at the same per-frame
       // target (1 - beta x) tau_h(q_start), Newton-corrected from the current pose, so the
@@ -550,7 +566,7 @@ const SimulationFrame& Simulation::step(double dt_anim, double dt_sim) {
     for (int c : report_.active_guards) frame_.active_guards.push_back(guard_half_joint_[c]);
     std::sort(frame_.active_guards.begin(), frame_.active_guards.end());
     evaluate_outputs();
-    bank_.step(frame_.torque.data(), frame_.st0.data(), dt_sim, fatigue_outputs());
+    bank_.step(muscle_held_torque(), frame_.st0.data(), dt_sim, fatigue_outputs());
   } catch (...) {
     q_ = before.angles;  // a failed frame leaves the state as it was
     throw;
@@ -563,7 +579,7 @@ const SimulationFrame& Simulation::step(double dt_anim, double dt_sim) {
 
 const SimulationFrame& Simulation::evaluate() {
   evaluate_outputs();
-  bank_.evaluate(frame_.torque.data(), frame_.st0.data(), fatigue_outputs());
+  bank_.evaluate(muscle_held_torque(), frame_.st0.data(), fatigue_outputs());
   frame_.iterations = 0;
   frame_.converged = false;
   frame_.active_guards.clear();

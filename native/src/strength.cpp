@@ -319,6 +319,13 @@ void StrengthModel::assign(int h, const StrengthAssignment& assignment) {
   check_half_joint(h);
   const std::string who = describe(h);
   StrengthAssignment a = assignment;
+  const bool passive = a.action == kPassiveAction;
+  if (passive) {
+    // No strength of its own: the generic row stands in for display, nothing else.
+    if (a.constant) throw Error(who + ": a passive half-joint takes no constant strength");
+    a = StrengthAssignment{};
+    a.action = "generic";
+  }
   if (!a.constant && !table_.has_action(a.action)) {
     throw Error(who + ": unknown action '" + a.action + "' (not in strength table '" +
                 table_.origin() + "')");
@@ -386,8 +393,14 @@ void StrengthModel::assign(int h, const StrengthAssignment& assignment) {
   Entry e = compile(h, a, population_);
   assignments_[h] = a;
   entries_[h] = e;
-  actions_[h] = a.constant ? std::string("constant") : a.action;
+  actions_[h] =
+      passive ? std::string(kPassiveAction) : (a.constant ? std::string("constant") : a.action);
   link_features();
+}
+
+bool StrengthModel::passive(int h) const {
+  check_half_joint(h);
+  return actions_[h] == kPassiveAction;
 }
 
 void StrengthModel::set_constant(int h, double newton_metres) {

@@ -123,10 +123,11 @@ def mixamo_like():
 
 
 def loaded_arm(hold_frames=48, rest_frames=72, load_kg=2.0, time_scale=10.0):
-    """Trunk + left arm pointing forward (+Y) holding ``load_kg`` at the hand, then hanging.
+    """Trunk + left arm pointing forward holding ``load_kg`` at the hand, then hanging.
 
-    Local X of the arm bones is world X (roll 0 along +Y), so rotation_euler.x = -pi/2
-    swings the arm down to rest.
+    The figure faces +Y, so its left arm is at -X (left = up x forward). Local X of the arm
+    bones is world X (roll 0 along +Y): rotation_euler.x = -pi/2 swings the arm down to
+    rest, and +X raises it forward (flexion).
     """
     scene = bpy.context.scene
     obj = armature("Arm")
@@ -134,9 +135,9 @@ def loaded_arm(hold_frames=48, rest_frames=72, load_kg=2.0, time_scale=10.0):
         obj,
         [
             ("spine", None, (0, 0, 1.0), (0, 0, 1.4)),
-            ("upper_arm.L", "spine", (0.2, 0, 1.4), (0.2, 0.3, 1.4)),
-            ("forearm.L", "upper_arm.L", (0.2, 0.3, 1.4), (0.2, 0.57, 1.4)),
-            ("hand.L", "forearm.L", (0.2, 0.57, 1.4), (0.2, 0.66, 1.4)),
+            ("upper_arm.L", "spine", (-0.2, 0, 1.4), (-0.2, 0.3, 1.4)),
+            ("forearm.L", "upper_arm.L", (-0.2, 0.3, 1.4), (-0.2, 0.57, 1.4)),
+            ("hand.L", "forearm.L", (-0.2, 0.57, 1.4), (-0.2, 0.66, 1.4)),
         ],
     )
     for pb in obj.pose.bones:

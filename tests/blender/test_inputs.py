@@ -68,7 +68,7 @@ def test_ik_chain_count_is_read_and_honoured():
     scene = bpy.context.scene
     goal = bpy.data.objects.new("Goal", None)
     scene.collection.objects.link(goal)
-    goal.location = (0.2, 0.5, 1.2)
+    goal.location = (-0.2, 0.5, 1.2)
     con = obj.pose.bones["forearm.L"].constraints.new("IK")
     con.target = goal
     con.chain_count = 1
@@ -179,7 +179,7 @@ def _arm_with_goal(user_elbow=0.1):
     scene = bpy.context.scene
     goal = bpy.data.objects.new("Goal", None)
     scene.collection.objects.link(goal)
-    goal.location = (0.2, 0.45, 1.2)
+    goal.location = (-0.2, 0.45, 1.2)
     con = obj.pose.bones["forearm.L"].constraints.new("IK")
     con.target = goal
     con.chain_count = 2

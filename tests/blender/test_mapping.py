@@ -39,7 +39,8 @@ def test_rigify_like_dofs_limits_masses():
     frame = obj.data.bones["forearm.L"].matrix_local.to_3x3()
     assert np.allclose(by["forearm.L"].axes[0], tuple(frame.col[0]))
     assert rig.total_mass == pytest.approx(80.0, rel=1e-9)
-    assert rig.unmapped == ["prop_socket"]
+    assert rig.unmapped == []  # the prop socket hangs from the trunk: part of it
+    assert by["prop_socket"].segment == "trunk" and by["prop_socket"].mass == 0.0
     assert by["spine.006"].segment == "head" and by["spine.006"].mass == pytest.approx(80 * 0.0694)
     assert by["spine.004"].role == "auxiliary" and by["spine.004"].mass == 0.0
     assert by["upper_arm.L"].mass == pytest.approx(80 * 0.0271)
@@ -47,7 +48,9 @@ def test_rigify_like_dofs_limits_masses():
     assert by["thigh.R"].mass == pytest.approx(80 * 0.1416)
     assert by["f_index.01.L"].role == "auxiliary"
     assert not rig.missing_segments
-    assert by["forearm.L"].actions == [("elbow_flexion", "elbow_extension")]
+    # T-pose, palms down: the forearm's X axis (world -Y) lifts the forearm up and down,
+    # which no elbow muscle does (the elbow flexes forward, about the vertical).
+    assert by["forearm.L"].actions == [("passive", "passive")]
 
 
 def test_mixamo_like_masses_female_and_override():
@@ -90,7 +93,7 @@ def test_loads_supports_and_ik_goals_are_read():
     pb = obj.pose.bones["hand.L"]
     target = bpy.data.objects.new("Target", None)
     bpy.context.scene.collection.objects.link(target)
-    target.location = (0.2, 0.7, 1.5)
+    target.location = (-0.2, 0.7, 1.5)
     ik = pb.constraints.new("IK")
     ik.target, ik.chain_count = target, 3
     obj.pose.bones["spine"].halfjoint.support = True
@@ -100,10 +103,10 @@ def test_loads_supports_and_ik_goals_are_read():
         ("Weight", "hand.L", 2.0)
     ]
     # The weight sits in the middle of the hand bone, at rest.
-    assert np.allclose(rig.loads[0].rest_point, (0.2, 0.615, 1.4), atol=1e-5)
+    assert np.allclose(rig.loads[0].rest_point, (-0.2, 0.615, 1.4), atol=1e-5)
     assert [rig.bones[b].name for b, _ in rig.supports] == ["spine"]
     assert [(rig.bones[t.bone].name, t.source) for t in rig.tasks] == [("hand.L", "ik")]
-    assert np.allclose(rig_mapping.read_targets(obj, bpy.context.scene, rig)[0], (0.2, 0.7, 1.5))
+    assert np.allclose(rig_mapping.read_targets(obj, bpy.context.scene, rig)[0], (-0.2, 0.7, 1.5))
 
 
 def test_scale_and_rotation_of_the_armature_object():
@@ -113,7 +116,7 @@ def test_scale_and_rotation_of_the_armature_object():
     bpy.context.view_layer.update()
     rig = _read(obj)
     assert rig.scale == pytest.approx(2.0)
-    assert rig.bones[1].head == pytest.approx((0.4, 0.0, 2.8))
+    assert rig.bones[1].head == pytest.approx((-0.4, 0.0, 2.8))
     # World -Z seen from an armature turned 90 degrees about Y.
     assert np.allclose(rig_mapping.gravity(obj), (9.81, 0.0, 0.0), atol=1e-6)
 
@@ -121,7 +124,7 @@ def test_scale_and_rotation_of_the_armature_object():
 def test_load_rest_point_does_not_depend_on_the_pose_shown():
     obj = rigs.loaded_arm()
     scene = bpy.context.scene
-    hand_middle = (0.2, 0.66 - 0.045, 1.4)  # rigs.loaded_arm puts the weight there
+    hand_middle = (-0.2, 0.66 - 0.045, 1.4)  # rigs.loaded_arm puts the weight there
     rest = rig_mapping.read_rig(obj, scene).loads[0].rest_point
     np.testing.assert_allclose(rest, hand_middle, atol=1e-6)
     # Bit for bit whatever the pose on show (before and after the depsgraph catches up):

@@ -30,6 +30,17 @@ def _strength_model(obj):
     return rig, sk, sm
 
 
+def _loaded(rig, torque, bone):
+    """(half-joint, action) of ``bone`` carrying the largest torque: physics picks it."""
+    cols = _columns(rig, bone)
+    h = max(cols, key=lambda h: torque[h])
+    return h, _actions(rig)[h]
+
+
+def _actions(rig):
+    return [a for b in rig.bones for pair in b.actions for a in pair]
+
+
 def test_baked_fatigue_equals_simulate_half_joint():
     obj = rigs.loaded_arm()
     job = bake.BakeJob(bpy.context.scene, obj, 1, 120)
@@ -37,77 +48,95 @@ def test_baked_fatigue_equals_simulate_half_joint():
     rec = job.record()
     dt = job.evaluator.dt_sim
     torque, st0, fatigue = (rec.arrays[k] for k in ("torque", "st0", "fatigue"))
-    checked = 0
+    actions = _actions(job.rig)
+    checked = passive = 0
     for bone in ("upper_arm.L", "forearm.L"):
         for h in _columns(job.rig, bone):
+            if actions[h] == "passive":
+                # No muscle group drives it: torque, but never fatigue.
+                assert np.all(fatigue[:, h] == 0.0), (bone, h)
+                passive += 1
+                continue
             ref = halfjoint.simulate_half_joint(torque[:, h], st0[:, h], dt)
             assert np.allclose(fatigue[:, h], ref["fatigue"], rtol=0, atol=1e-12), (bone, h)
             assert np.allclose(rec.arrays["strength"][:, h], ref["strength"], atol=1e-9)
             checked += 1
-    assert checked >= 4
+    assert checked >= 4 and passive >= 2  # the elbow's ab/adduction is passive
     # The shoulder really gets tired while holding (not a trivially zero comparison).
-    h_shoulder = job.rig.half_joint_labels().index(("upper_arm.L", "X", "+"))
+    h_shoulder, action = _loaded(job.rig, torque[10], "upper_arm.L")
+    assert action == "shoulder_flexion"
     assert fatigue[47, h_shoulder] > 0.02
 
 
-def test_loaded_arm_strengths_use_chaffin_and_tsunoda():
+def test_arm_held_forward_loads_the_flexors_with_chaffin_and_tsunoda_strength():
     obj = rigs.loaded_arm()
     rig, sk, sm = _strength_model(obj)
-    acts = dict(zip(rig.half_joint_labels(), sm.actions, strict=True))
-    assert acts[("upper_arm.L", "X", "+")] == "shoulder_flexion"
-    assert acts[("upper_arm.L", "X", "-")] == "shoulder_extension"
-    assert acts[("forearm.L", "X", "+")] == "elbow_flexion"
-    assert acts[("forearm.L", "X", "-")] == "elbow_extension"
     assert rig.strength_notes == []
-    # Arm horizontal, elbow straight: Chaffin with aE = 180, aS = 90; Tsunoda at 0 deg.
-    sk.set_angles(np.zeros(sk.n_dofs))
-    st0 = sm.evaluate(sk)["st0"]
-    lab = rig.half_joint_labels()
-    chaffin = (227.338 + 0.525 * 180.0 - 0.296 * 90.0) * 0.2845
-    tsunoda = 69.5 * max(math.cos(math.radians(0.82 * (0.0 - 60.0))), 0.25)
-    assert st0[lab.index(("upper_arm.L", "X", "+"))] == pytest.approx(chaffin, rel=1e-6)
-    assert st0[lab.index(("forearm.L", "X", "+"))] == pytest.approx(tsunoda, rel=1e-6)
-    # The held load pulls the arm down: the flexors (X+) carry it.
     job = bake.BakeJob(bpy.context.scene, obj, 1, 2)
     job.run(report=None)
     out = job.outputs[0]
-    assert out["torque"][lab.index(("upper_arm.L", "X", "+"))] > 5.0
-    assert out["torque"][lab.index(("upper_arm.L", "X", "-"))] == 0.0
+    # The held load pulls the forward arm down: the shoulder and elbow flexors carry it,
+    # their antagonists nothing.
+    h_sh, a_sh = _loaded(rig, out["torque"], "upper_arm.L")
+    h_el, a_el = _loaded(rig, out["torque"], "forearm.L")
+    assert (a_sh, a_el) == ("shoulder_flexion", "elbow_flexion")
+    assert out["torque"][h_sh] > 5.0 and out["torque"][h_sh ^ 1] == 0.0
+    # Weight moment about the shoulder: 2 kg at 0.415 m plus the arm's own segments.
+    assert out["torque"][h_sh] > 2.0 * 9.81 * 0.415
+    # Arm horizontal, elbow straight: Chaffin with aE = 180, aS = 90; Tsunoda at 0 deg.
+    sk.set_angles(np.zeros(sk.n_dofs))
+    st0 = sm.evaluate(sk)["st0"]
+    chaffin = (227.338 + 0.525 * 180.0 - 0.296 * 90.0) * 0.2845
+    tsunoda = 69.5 * max(math.cos(math.radians(0.82 * (0.0 - 60.0))), 0.25)
+    assert st0[h_sh] == pytest.approx(chaffin, rel=1e-6)
+    assert st0[h_el] == pytest.approx(tsunoda, rel=1e-6)
 
 
 @pytest.mark.skipif(not os.path.exists(SAMPLE_ARM), reason="sample scene not generated")
-def test_sample_arm_strength_actions():
+def test_sample_arm_holding_loads_shoulder_and_elbow_flexors():
     bpy.ops.wm.open_mainfile(filepath=SAMPLE_ARM)
     obj = next(o for o in bpy.context.scene.objects if o.type == "ARMATURE")
     rig, sk, sm = _strength_model(obj)
-    acts = dict(zip(rig.half_joint_labels(), sm.actions, strict=True))
-    ua = next(b.name for b in rig.bones if b.joint == "shoulder" and b.axis_labels)
-    fa = next(b.name for b in rig.bones if b.joint == "elbow" and b.axis_labels)
-    assert acts[(ua, "X", "+")] == "shoulder_flexion"
-    assert acts[(fa, "X", "+")] == "elbow_flexion"
+    ua = next(b.name for b in rig.bones if b.part == "upper_arm" and b.axis_labels)
+    fa = next(b.name for b in rig.bones if b.part == "forearm" and b.axis_labels)
     assert rig.strength_notes == []
-    h = rig.half_joint_labels().index((ua, "X", "+"))
-    assert sm.assignment(h)["bones"] == (ua, fa)
-    assert not sm.assumed[h]
+    job = bake.BakeJob(bpy.context.scene, obj, 100, 101)  # the hold (60-204)
+    job.run(report=None)
+    out = job.outputs[0]
+    h_sh, a_sh = _loaded(rig, out["torque"], ua)
+    h_el, a_el = _loaded(rig, out["torque"], fa)
+    assert (a_sh, a_el) == ("shoulder_flexion", "elbow_flexion")
+    assert sm.assignment(h_sh)["bones"] == (ua, fa)
+    assert not sm.assumed[h_sh]
 
 
 def _anderson(c1, c2, c3, theta, mass=75.0, height=1.75, floor=0.1):
     return c1 * mass * 9.81 * height * max(math.cos(math.radians(c2 * (theta - c3))), floor)
 
 
-def test_hip_reads_zero_at_rest_and_plus_x_as_flexion():
+def test_hip_reads_zero_at_rest_and_the_knee_moving_forward_as_flexion():
     obj = rigs.rigify_like()
     for pb in obj.pose.bones:
         pb.rotation_mode = "XYZ"
     bpy.context.scene.halfjoint.armature = obj
     rig, sk, sm = _strength_model(obj)
-    lab = rig.half_joint_labels()
-    hp, hm = lab.index(("thigh.L", "X", "+")), lab.index(("thigh.L", "X", "-"))
-    assert sm.actions[hp] == "hip_flexion" and sm.actions[hm] == "hip_extension"
     d = rig.dof_labels.index(("thigh.L", "X"))
-    for theta in (0.0, 30.0, -10.0):
+    # Which sign of X moves the knee forward (the figure faces -Y): measured on the pose.
+    pb = obj.pose.bones["thigh.L"]
+    pb.rotation_euler.x = 0.3
+    bpy.context.view_layer.update()
+    forward = (
+        1.0 if (obj.matrix_world @ pb.tail).y < obj.data.bones["thigh.L"].tail_local.y else -1.0
+    )
+    pb.rotation_euler.x = 0.0
+    acts = sm.actions
+    hp = next(h for h in (2 * d, 2 * d + 1) if acts[h] == "hip_flexion")
+    hm = next(h for h in (2 * d, 2 * d + 1) if acts[h] == "hip_extension")
+    # The flexion half-joint is the side of the dof that moves the knee forward.
+    assert hp == (2 * d if forward > 0 else 2 * d + 1)
+    for theta in (0.0, 30.0, -10.0):  # hip flexion angle, Anderson's convention
         q = np.zeros(sk.n_dofs)
-        q[d] = math.radians(theta)
+        q[d] = forward * math.radians(theta)
         sk.set_angles(q)
         st0 = sm.evaluate(sk)["st0"]
         assert st0[hp] == pytest.approx(_anderson(0.113, 0.738, -12.2613, theta), rel=1e-6)

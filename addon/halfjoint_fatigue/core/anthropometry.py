@@ -1,4 +1,4 @@
-"""Segment masses and centres of mass from de Leva (1996) by bone-name mapping.
+"""Segment masses and centres of mass from de Leva (1996) over the body map's segments.
 
 Source: shared/data/anthropometry.md (de Leva, J Biomech 29:1223, 1996). Masses are a share
 of body mass; centres of mass a fraction of segment length from the first-named end, turned
@@ -12,7 +12,9 @@ bone has no segment and is listed so that the user can give it a mass.
 
 from dataclasses import dataclass, field
 
-from .naming import ParsedName, parse
+import numpy as np
+
+from .body_map import BodyMap
 
 # segment: (mass % M, mass % F, CoM % M, CoM % F, measured from the top/distal end?)
 # "from_top": de Leva measures head and trunk parts from the upper end, while rig bones of
@@ -31,72 +33,6 @@ DE_LEVA = {
     "foot": (1.37, 1.29, 44.15, 40.14, False),
 }
 
-# The joint a bone's rotation moves is at its head; strength actions are named after it.
-SEGMENT_JOINT = {
-    "head": "neck",
-    "trunk": "trunk",
-    "upper_arm": "shoulder",
-    "forearm": "elbow",
-    "hand": "wrist",
-    "thigh": "hip",
-    "shank": "knee",
-    "foot": "ankle",
-}
-
-# key -> (segment, role). Keys come from naming.parse (lowercase, no separators).
-_PRIMARY = {
-    "head": "head",
-    "hips": "trunk",
-    "spine": "trunk",
-    "chest": "trunk",
-    "upperchest": "trunk",
-    "torso": "trunk",
-    "abdomen": "trunk",
-    "waist": "trunk",
-    "pelvis": "trunk",
-    "upperarm": "upper_arm",
-    "arm": "upper_arm",
-    "humerus": "upper_arm",
-    "forearm": "forearm",
-    "lowerarm": "forearm",
-    "hand": "hand",
-    "wrist": "hand",
-    "thigh": "thigh",
-    "upleg": "thigh",
-    "upperleg": "thigh",
-    "femur": "thigh",
-    "shin": "shank",
-    "leg": "shank",
-    "lowerleg": "shank",
-    "calf": "shank",
-    "foot": "foot",
-    "ankle": "foot",
-}
-_AUX_PREFIXES = {
-    "neck": "head",
-    "headtop": "head",
-    "jaw": "head",
-    "eye": "head",
-    "shoulder": "trunk",
-    "clavicle": "trunk",
-    "collar": "trunk",
-    "breast": "trunk",
-    "thumb": "hand",
-    "index": "hand",
-    "middle": "hand",
-    "ring": "hand",
-    "pinky": "hand",
-    "finger": "hand",
-    "palm": "hand",
-    "findex": "hand",
-    "fmiddle": "hand",
-    "fring": "hand",
-    "fpinky": "hand",
-    "toe": "foot",
-    "heel": "foot",
-    "ball": "foot",
-}
-
 
 @dataclass
 class BoneIn:
@@ -104,6 +40,7 @@ class BoneIn:
     parent: int  # index of an earlier bone, -1 for a root
     head: tuple  # rest, armature space, metres
     tail: tuple
+    deform: bool = True
 
 
 @dataclass
@@ -134,88 +71,33 @@ def _length(b: BoneIn) -> float:
     return sum((t - h) ** 2 for h, t in zip(b.head, b.tail, strict=True)) ** 0.5
 
 
-def classify(parsed: ParsedName, rigify_spine: bool) -> tuple:
-    """(segment, role) of one bone from its parsed name, before hierarchy fallbacks."""
-    key = parsed.key
-    if rigify_spine and key == "spine":
-        # Rigify metarig: spine .. spine.003 trunk, .004/.005 neck, .006 head.
-        i = parsed.index or 0
-        if i >= 6:
-            return "head", "primary"
-        if i >= 4:
-            return "head", "auxiliary"
-        return "trunk", "primary"
-    if key == "pelvis" and parsed.side:
-        return "trunk", "auxiliary"  # Rigify's pelvis.L/.R are hip-bone helpers
-    if key.endswith("end") and key != "end":
-        base = key[: -len("end")]
-        seg = _PRIMARY.get(base) or _lookup_aux(base)
-        if seg:
-            return seg, "auxiliary"  # Mixamo/BVH leaf "..._End" bones
-    if key in _PRIMARY:
-        return _PRIMARY[key], "primary"
-    seg = _lookup_aux(key)
-    if seg:
-        return seg, "auxiliary"
-    return None, "unmapped"
-
-
-def _lookup_aux(key: str):
-    for prefix, seg in _AUX_PREFIXES.items():
-        if key.startswith(prefix):
-            return seg
-    return None
-
-
-def _up(b: BoneIn) -> bool:
-    return b.tail[2] >= b.head[2]
-
-
 def _column_total(col: int) -> float:
     whole = ("head", "trunk", "upper_arm", "forearm", "hand", "thigh", "shank", "foot")
     return sum(DE_LEVA[s][col] * (1 if s in ("head", "trunk") else 2) for s in whole)
 
 
-def map_masses(bones: list, body_mass: float, sex: str = "male") -> MassMapping:
-    """Distributes ``body_mass`` (kg) over ``bones`` by de Leva's table (sex "male"/"female")."""
+def map_masses(bones: list, body: BodyMap, body_mass: float, sex: str = "male") -> MassMapping:
+    """Distributes ``body_mass`` (kg) over ``bones`` by de Leva's table (sex "male"/"female"):
+    each segment of the body map over its primary bones (by length), the trunk over the
+    spine from the pelvis up (lower, mid, upper trunk)."""
     col = 0 if sex == "male" else 1
     # The printed female column sums to 99.99 % (rounding): normalize so a complete rig
     # carries exactly the body mass.
     body_mass_pct = body_mass / _column_total(col)
-    parsed = [parse(b.name) for b in bones]
-    keys = {p.key for p in parsed}
-    rigify_spine = "head" not in keys and any(p.key == "spine" and p.index == 6 for p in parsed)
-    # Generated Rigify rigs hold the same bone in several layers; the deforming one wins.
-    layers = {p.layer for p in parsed}
-    mass_layer = "DEF" if "DEF" in layers else ("ORG" if "ORG" in layers else "")
+    up = np.asarray(body.frame.up, dtype=float)
     out = []
-    for b, p in zip(bones, parsed, strict=True):
-        seg, role = classify(p, rigify_spine)
-        if role == "primary" and p.layer != mass_layer:
-            role = "auxiliary"
-        out.append(BoneMass(b.name, seg, role, p.side))
-    # Unrecognized bones under a hand, foot or head (face, props' helper bones) belong there.
-    for i, bm in enumerate(out):
-        if bm.role != "unmapped":
-            continue
-        j = bones[i].parent
-        while j >= 0:
-            if out[j].segment in ("hand", "foot", "head") and out[j].role != "unmapped":
-                bm.segment, bm.role, bm.side = out[j].segment, "auxiliary", out[j].side
-                bm.note = f"under {bones[j].name}"
-                break
-            j = bones[j].parent
-
+    for b, p in zip(bones, body.bones, strict=True):
+        role = p.role if p.role in ("primary", "auxiliary") else "unmapped"
+        out.append(BoneMass(b.name, p.segment, role, p.side, joint=p.joint, note=p.note))
     mapping = MassMapping(bones=out, body_mass=body_mass)
     groups: dict = {}
     for i, bm in enumerate(out):
-        if bm.role == "primary":
-            side = bm.side if bm.segment not in ("head", "trunk") else None
-            groups.setdefault((bm.segment, side), []).append(i)
+        if bm.role == "primary" and bm.segment not in ("trunk", None):
+            groups.setdefault((bm.segment, bm.side), []).append(i)
+    spine = [i for i in body.spine if out[i].role == "primary"]
+    if spine:
+        _share_trunk(bones, out, spine, body_mass_pct * 100.0, col, up)
     for (seg, _side), idx in groups.items():
-        if seg == "trunk":
-            _share_trunk(bones, out, idx, body_mass_pct * 100.0, col)
-            continue
         c_m, c_f, from_top = DE_LEVA[seg][2:5]
         seg_mass = body_mass_pct * DE_LEVA[seg][col]
         com = (c_m, c_f)[col] / 100.0
@@ -224,32 +106,28 @@ def map_masses(bones: list, body_mass: float, sex: str = "male") -> MassMapping:
         for i, ln in zip(idx, lengths, strict=True):
             out[i].mass = seg_mass * (ln / total if len(idx) > 1 else 1.0)
             c = com if len(idx) == 1 else 0.5  # a split segment: each piece at its middle
-            if from_top and _up(bones[i]):
+            if from_top and _up(bones[i], up):
                 c = 1.0 - c
             out[i].com = c
     for bm in out:
         if bm.role == "auxiliary" and not bm.note:
             bm.note = f"mass counted in {bm.segment}"
-        if bm.segment:
-            bm.joint = SEGMENT_JOINT.get(bm.segment)
-    mapping.unmapped = [bm.name for bm in out if bm.role == "unmapped"]
-    present = set(groups)
-    needed = [("head", None), ("trunk", None)] + [
-        (s, side)
-        for s in ("upper_arm", "forearm", "hand", "thigh", "shank", "foot")
-        for side in ("L", "R")
+    mapping.unmapped = [
+        bm.name for bm in out if bm.role == "unmapped" and bm.note != "not a deforming bone"
     ]
-    mapping.missing_segments = [
-        s if side is None else f"{s}.{side}" for s, side in needed if (s, side) not in present
-    ]
+    mapping.missing_segments = list(body.missing)
     return mapping
 
 
-def _share_trunk(bones, out, idx, body_mass, col):
-    """Shares de Leva's trunk over the spine chain: lower, mid and upper trunk parts."""
+def _up(b: BoneIn, up) -> bool:
+    d = np.asarray(b.tail, dtype=float) - np.asarray(b.head, dtype=float)
+    return float(d @ up) >= 0.0
+
+
+def _share_trunk(bones, out, idx, body_mass, col, up):
+    """Shares de Leva's trunk over the spine chain (``idx``: pelvis first): lower, mid and
+    upper trunk parts."""
     parts = ["upper_trunk", "mid_trunk", "lower_trunk"]
-    # Spine bones in a chain, root first (bone order is parents first).
-    idx = sorted(idx, key=lambda i: bones[i].head[2])
     n = len(idx)
     if n == 1:
         assign = {idx[0]: ["trunk"]}
@@ -267,7 +145,7 @@ def _share_trunk(bones, out, idx, body_mass, col):
         for p in names:
             m = body_mass * DE_LEVA[p][col] / 100.0 / share[p]
             c = DE_LEVA[p][2 + col] / 100.0
-            c = 1.0 - c if _up(bones[i]) else c
+            c = 1.0 - c if _up(bones[i], up) else c
             mass += m
             moment += m * c
         out[i].mass = mass

@@ -25,6 +25,9 @@ class ModelBone:
     joint: str | None = None
     actions: list = field(default_factory=list)  # per dof: (action d+, action d-)
     mass_note: str = ""
+    part: str | None = None  # body part (core/body_map.py PARTS), None: not the body
+    side: str | None = None  # "L", "R", None (from geometry)
+    action_notes: list = field(default_factory=list)  # why a dof is passive or uncertain
 
 
 @dataclass
@@ -63,6 +66,11 @@ class RigModel:
     missing_segments: list = field(default_factory=list)
     body_mass: float = 0.0
     strength_notes: list = field(default_factory=list)  # assignments left generic, and why
+    humanoid: bool = False  # the body map found a pelvis, a chest and limbs by structure
+    body_notes: list = field(default_factory=list)  # what the body map was unsure of, and why
+    body_up: tuple = (0.0, 0.0, 1.0)  # body frame in armature rest space (unit vectors)
+    body_forward: tuple = (0.0, -1.0, 0.0)
+    body_left: tuple = (1.0, 0.0, 0.0)
 
     @property
     def dof_bone(self) -> list:

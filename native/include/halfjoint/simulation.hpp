@@ -86,6 +86,9 @@ struct SimulationFrame {
   Eigen::VectorXd torque, st0, strength, normalized_torque, mht, fatigue_factor, recovery_factor,
       mean_normalized_torque, window, mdr, fatigue;
   Eigen::Array<bool, Eigen::Dynamic, 1> overloaded, exhausted;
+  // Half-joints no muscle group drives (StrengthModel::passive): their torque is reported,
+  // their fatigue is fed no load, they get no guard and no comfort weight.
+  Eigen::Array<bool, Eigen::Dynamic, 1> passive;
   Eigen::VectorXd task_errors;  // per task id: |e| at the final pose (0 when disabled)
   int iterations = 0;           // IK steps done
   bool converged = false;
@@ -161,6 +164,8 @@ class Simulation {
   const SimulationFrame& last_frame() const { return frame_; }
 
  private:
+  // frame_.torque without the passive half-joints' share: what the muscles hold.
+  const double* muscle_held_torque();
   void check_task_id(int id) const;
   void check_level_rows(int priority, int extra_rows, int skip_id) const;
   void rebuild_levels();
@@ -199,6 +204,7 @@ class Simulation {
   std::vector<std::vector<int>> level_tasks_;  // task ids per level, in id order
   std::vector<int> guard_half_joint_;          // candidate -> half-joint
   std::vector<double> fatigue_scratch_;
+  Eigen::VectorXd fatigue_torque_;  // frame_.torque with passive half-joints at 0
 };
 
 }  // namespace halfjoint

@@ -62,8 +62,14 @@ struct Population {
 constexpr int kAutoBone = -2;  // choose from the skeleton (see StrengthAssignment)
 constexpr int kGravity = -1;   // proximal only: the gravity direction instead of a bone
 
+// Action of a half-joint that no muscle group drives (knee ab/adduction, a twist bone,
+// the body's global orientation): it carries torque, but has no strength of its own, no
+// fatigue, no fatigue guard and no comfort weight (the Simulation skips it). Its reported
+// strength is the generic row's, for display only.
+inline constexpr const char* kPassiveAction = "passive";
+
 struct StrengthAssignment {
-  std::string action = "generic";  // a table action
+  std::string action = "generic";  // a table action, or kPassiveAction
   // Feature bones. Angle curves (cosine, anderson, constant): the angle goes from the
   // proximal bone's direction (or gravity) to the distal bone's; auto = (parent of the
   // half-joint's bone, the bone itself), e.g. (upper arm, forearm) for an elbow dof on the
@@ -126,6 +132,8 @@ class StrengthModel {
   const StrengthAssignment& assignment(int half_joint) const;
   // Table action used (the assignment's action; "constant" for a constant override).
   const std::string& action(int half_joint) const;
+  // True for a half-joint assigned kPassiveAction.
+  bool passive(int half_joint) const;
   // True when the value has no source: an assumed row (or ratio of one) or generic. A
   // user's constant is not "assumed" by the project: it is the user's own data.
   bool assumed(int half_joint) const;

@@ -1,0 +1,184 @@
+"""Anatomical action of every half-joint, from geometry (bpy-free).
+
+Per joint, the anatomical axes are those of the anatomical position (standing, arms down,
+palms forward, feet forward) in the body frame of the body map (up U, forward F, left L;
+s = +1 on the left, -1 on the right), carried into the rig's rest pose by the smallest
+rotation that takes the segment's anatomical direction onto its rest direction (an arm
+held out in a T-pose keeps "forward" as flexion and "up" as abduction). Each dof's axis
+(armature rest space, any roll, any Euler order) goes to the nearest of the three axes,
+with the physical sign: the action of d+ is the one a positive rotation about the dof
+performs (right-hand rule).
+
+Axes and actions of a positive rotation about them, anatomical position:
+
+| joint | -L (sagittal) | s F (frontal) | s x bone (axial) |
+|---|---|---|---|
+| shoulder | flexion | abduction | internal rotation |
+| elbow | flexion | passive | pronation |
+| wrist | flexion | radial deviation | passive |
+| hip | flexion | abduction | generic (no table row) |
+| knee | extension | passive | passive |
+| ankle | dorsiflexion | generic | generic |
+
+Trunk and neck: +L flexion, F and U lateral bending and rotation (one action for both
+sides). Passive dofs carry torque but no muscle group drives them (knee and elbow
+ab/adduction, the clavicle's girdle joint, the body's global orientation at the pelvis, a
+bone inside a segment such as a twist bone): no fatigue, no guard, no comfort weight.
+Toes and fingers are their own joints (generic), never the ankle or the wrist.
+"""
+
+import numpy as np
+
+PASSIVE = "passive"
+GENERIC = "generic"
+CONFIDENT = 0.9  # |cos| between a dof and its anatomical axis below which a note is made
+
+# part -> [(neutral axis name, action of + rotation about it, action of -)] in the order
+# sagittal, frontal, axial. Axis names: "-L", "+L", "sF", "F", "sA" (s x the segment's
+# anatomical direction), "A".
+_TABLE = {
+    "upper_arm": [
+        ("-L", "shoulder_flexion", "shoulder_extension"),
+        ("sF", "shoulder_abduction", "shoulder_adduction"),
+        ("sA", "shoulder_internal_rotation", "shoulder_external_rotation"),
+    ],
+    "forearm": [
+        ("-L", "elbow_flexion", "elbow_extension"),
+        ("sF", PASSIVE, PASSIVE),
+        ("sA", "forearm_pronation", "forearm_supination"),
+    ],
+    "hand": [
+        ("-L", "wrist_flexion", "wrist_extension"),
+        ("sF", "wrist_radial_deviation", "wrist_ulnar_deviation"),
+        ("sA", PASSIVE, PASSIVE),
+    ],
+    "thigh": [
+        ("-L", "hip_flexion", "hip_extension"),
+        ("sF", "hip_abduction", "hip_adduction"),
+        ("sA", GENERIC, GENERIC),
+    ],
+    "shank": [
+        ("+L", "knee_flexion", "knee_extension"),
+        ("sF", PASSIVE, PASSIVE),
+        ("sA", PASSIVE, PASSIVE),
+    ],
+    "foot": [
+        ("-L", "ankle_dorsiflexion", "ankle_plantarflexion"),
+        ("sF", GENERIC, GENERIC),
+        ("sA", GENERIC, GENERIC),
+    ],
+    "spine": [
+        ("+L", "trunk_flexion", "trunk_extension"),
+        ("F", "trunk_lateral_bending", "trunk_lateral_bending"),
+        ("A", "trunk_rotation", "trunk_rotation"),
+    ],
+    "neck": [
+        ("+L", "neck_flexion", "neck_extension"),
+        ("F", "neck_lateral_bending", "neck_lateral_bending"),
+        ("A", "neck_rotation", "neck_rotation"),
+    ],
+}
+_TABLE["head"] = _TABLE["neck"]
+_ALL_GENERIC = [("-L", GENERIC, GENERIC), ("sF", GENERIC, GENERIC), ("sA", GENERIC, GENERIC)]
+_TABLE["toes"] = _ALL_GENERIC
+_TABLE["finger"] = _ALL_GENERIC
+_TABLE["face"] = _ALL_GENERIC
+# Reasons for parts whose every dof is passive.
+PASSIVE_PARTS = {
+    "pelvis": "the body's orientation (no muscle between the body and the world)",
+    "hip_bone": "inside the pelvis",
+    "clavicle": "shoulder girdle: no strength data (docs/STRENGTH.md)",
+}
+
+
+def anatomical_direction(part, frame, side):
+    """Unit direction of a segment in the anatomical position (body frame)."""
+    s = 1.0 if side != "R" else -1.0
+    if part in ("spine", "neck", "head", "pelvis"):
+        return frame.up
+    if part in ("foot", "toes"):
+        return frame.forward
+    if part in ("clavicle", "hip_bone"):
+        return s * frame.left
+    return -frame.up
+
+
+def _rotation_between(a, b):
+    """Smallest rotation taking unit a onto unit b (3x3)."""
+    v = np.cross(a, b)
+    c = float(a @ b)
+    if np.linalg.norm(v) < 1e-9:
+        if c > 0:
+            return np.eye(3)
+        # Opposite: half a turn about any axis normal to a.
+        n = np.cross(a, [1.0, 0.0, 0.0])
+        if np.linalg.norm(n) < 1e-6:
+            n = np.cross(a, [0.0, 1.0, 0.0])
+        n = n / np.linalg.norm(n)
+        return 2.0 * np.outer(n, n) - np.eye(3)
+    k = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + k + k @ k / (1.0 + c)
+
+
+def anatomical_axes(part, frame, side, rest_direction):
+    """[(axis unit vector, action +, action -)] of a part, carried into its rest pose."""
+    rows = _TABLE.get(part)
+    if rows is None:
+        return None
+    s = 1.0 if side != "R" else -1.0
+    a0 = anatomical_direction(part, frame, side)
+    vec = {"-L": -frame.left, "+L": frame.left, "sF": s * frame.forward, "F": frame.forward}
+    vec["sA"] = s * a0
+    vec["A"] = a0
+    d = np.asarray(rest_direction, dtype=float)
+    n = np.linalg.norm(d)
+    r0 = _rotation_between(a0, d / n) if n > 1e-12 else np.eye(3)
+    return [(r0 @ vec[name], plus, minus) for name, plus, minus in rows]
+
+
+def dof_actions(
+    part, frame, side, rest_direction, dof_axes, first_of_segment=True, attached=False, helper=False
+):
+    """(per dof (action of d+, action of d-), notes) for a bone of ``part``.
+
+    ``dof_axes``: unit axes in armature rest space. A bone that is not the first of its
+    segment (a twist bone inside a thigh) or that hangs from a segment off the body's main
+    paths (a breast, a helper) has passive dofs: it turns inside the segment, not at a
+    joint. Fingers, toes and face bones stay generic (muscles move them; no data).
+    """
+    notes = []
+    if helper:
+        return [(PASSIVE, PASSIVE)] * len(dof_axes), ["passive: a control bone, not the body"]
+    if part is None:
+        return [(GENERIC, GENERIC)] * len(dof_axes), notes
+    if part in PASSIVE_PARTS:
+        return [(PASSIVE, PASSIVE)] * len(dof_axes), [f"passive: {PASSIVE_PARTS[part]}"]
+    if attached and part not in ("finger", "toes", "face"):
+        return [(PASSIVE, PASSIVE)] * len(dof_axes), ["passive: hangs from its segment"]
+    if not first_of_segment:
+        return [(PASSIVE, PASSIVE)] * len(dof_axes), ["passive: turns inside its segment"]
+    axes = anatomical_axes(part, frame, side, rest_direction)
+    if axes is None:
+        return [(GENERIC, GENERIC)] * len(dof_axes), notes
+    # Each dof takes the nearest anatomical axis, the best-aligned pairs first, one dof per
+    # axis (two dofs of a ball joint never both become flexion).
+    cos = np.array([[float(np.asarray(a, dtype=float) @ e) for e, _, _ in axes] for a in dof_axes])
+    choice = {}
+    free_axes = set(range(len(axes)))
+    for k, j in sorted(
+        ((k, j) for k in range(len(dof_axes)) for j in range(len(axes))),
+        key=lambda kj: -abs(cos[kj]),
+    ):
+        if k in choice or j not in free_axes:
+            continue
+        choice[k] = j
+        free_axes.discard(j)
+    out = []
+    for k in range(len(dof_axes)):
+        j = choice.get(k, int(np.argmax(np.abs(cos[k]))))
+        _, plus, minus = axes[j]
+        out.append((plus, minus) if cos[k, j] > 0 else (minus, plus))
+        if abs(cos[k, j]) < CONFIDENT:
+            deg = float(np.degrees(np.arccos(min(1.0, abs(cos[k, j])))))
+            notes.append(f"dof {k} is {deg:.0f} deg off its anatomical axis ({out[-1][0]})")
+    return out, notes
