@@ -11,8 +11,9 @@ de Leva's segment masses (shared/data/anthropometry.md), never what the add-on p
     the pelvis;
 (b) leaning forward 10 deg at the ankles, both feet down: plantarflexors, hip and back
     extensors; not the dorsiflexors;
-(c) 10 kg held in front with both arms raised forward (elbows straight or at 90 deg):
-    shoulder and elbow flexors;
+(c) 10 kg held in front, both arms raised forward 90 deg with the elbows straight, or (arms
+    hanging at rest) the upper arms down and the elbows flexed 90 deg: shoulder and elbow
+    flexors;
 (d) one arm held out sideways: the shoulder abductors;
 (e) 20 kg held 0.3 m to one side: knee and elbow ab/adduction carry torque that no muscle
     group drives ("passive", no fatigue); the two feet share the load without inventing
@@ -31,7 +32,6 @@ import numpy as np
 import pytest
 import zoo
 import zoo_readout
-from halfjoint_fatigue import rig_mapping
 
 CMU = "/usr/share/assimp/models/BVH/01_01.bvh"
 BOXING = "/usr/share/assimp/models/BVH/Boxing_Toes.bvh"
@@ -77,9 +77,9 @@ def pose_table(arms):
     if arms == "T":
         out["arm_out"] = ([], zoo.SIDES, [("hand.L", lambda t: _grip(t, "L"), 2.0)], 0)
     else:
+        # elbows at 90 deg: upper arms hanging, forearms flexed to the horizontal, forward
         out["front_load_bent"] = (
-            out["front_load"][0] + [("flex", f"forearm.{s}", 90.0) for s in zoo.SIDES],
-            zoo.SIDES, hold, 0,
+            [("flex", f"forearm.{s}", 90.0) for s in zoo.SIDES], zoo.SIDES, hold, 0,
         )
         out["arm_out"] = ([("rotate", "upper_arm.L", "forward", 90.0)], zoo.SIDES, [], 0)
         out["side_load"] = ([], zoo.SIDES, [("hand.L", _side_point, 20.0)], 12)
@@ -170,6 +170,21 @@ def _read_all(res, obj, truth, poses):
             res.report = r.report_text()
 
 
+@pytest.fixture(autouse=True)
+def empty_scene():
+    """Overrides conftest's: most tests here only read numbers cached in Python (each rig
+    is built in an emptied file, rig_result); the tests that build call _fresh()."""
+    from halfjoint_fatigue import evaluation
+
+    evaluation.invalidate_all()
+    yield
+    evaluation.invalidate_all()
+
+
+def _fresh():
+    bpy.ops.wm.read_homefile(use_empty=True)
+
+
 def _get(rig):
     res = rig_result(*rig)
     if res.error is not None:
@@ -197,7 +212,8 @@ class Problems:
             self.items.append(text)
 
     def done(self):
-        assert not self.items, f"{_ids(self.rig)}:\n  " + "\n  ".join(self.items)
+        if self.items:
+            pytest.fail(f"{_ids(self.rig)}:\n  " + "\n  ".join(self.items), pytrace=False)
 
 
 def _fmt(v):
@@ -320,14 +336,28 @@ FRONT_RIGS = [(r, "front_load") for r in T_RIGS] + [
 ]
 
 
-@pytest.mark.parametrize("rig, pose", FRONT_RIGS, ids=lambda x: _ids(x) if isinstance(x, tuple) else x)
-def test_load_in_front_moments_and_flexors(rig, pose):
+def _pose_ids(x):
+    return _ids(x) if isinstance(x, tuple) else x
+
+
+@pytest.mark.parametrize("rig, pose", FRONT_RIGS, ids=_pose_ids)
+def test_load_in_front_moments_are_the_arms_and_loads_weight(rig, pose):
+    res = _get(rig)
+    p = Problems(rig)
+    got, want = res.poses[pose], res.expected[pose]
+    for s in zoo.SIDES:
+        for joint in ("shoulder", "elbow"):
+            _check_moment(p, f"{pose} {joint}.{s}", got[(joint, s)].moment, want[(joint, s)])
+    p.done()
+
+
+@pytest.mark.parametrize("rig, pose", FRONT_RIGS, ids=_pose_ids)
+def test_load_in_front_loads_shoulder_and_elbow_flexors(rig, pose):
     res = _get(rig)
     p = Problems(rig)
     got, want = res.poses[pose], res.expected[pose]
     for s in zoo.SIDES:
         for joint, action in (("shoulder", "shoulder_flexion"), ("elbow", "elbow_flexion")):
-            _check_moment(p, f"{pose} {joint}.{s}", got[(joint, s)].moment, want[(joint, s)])
             # both flexions turn the limb about the figure's right (-left) axis
             _check_action(p, f"{pose} {joint}.{s}", got[(joint, s)], action,
                           -want[(joint, s)][0])
@@ -336,11 +366,19 @@ def test_load_in_front_moments_and_flexors(rig, pose):
 
 # --------------------------------------------------------------------------- (d) arm sideways
 @pytest.mark.parametrize("rig", T_RIGS + DOWN_RIGS, ids=_ids)
-def test_arm_held_out_sideways_loads_the_shoulder_abductors(rig):
+def test_arm_held_out_sideways_moment(rig):
     res = _get(rig)
     p = Problems(rig)
     got, want = res.poses["arm_out"], res.expected["arm_out"]
     _check_moment(p, "shoulder.L", got[("shoulder", "L")].moment, want[("shoulder", "L")])
+    p.done()
+
+
+@pytest.mark.parametrize("rig", T_RIGS + DOWN_RIGS, ids=_ids)
+def test_arm_held_out_sideways_loads_the_shoulder_abductors(rig):
+    res = _get(rig)
+    p = Problems(rig)
+    got, want = res.poses["arm_out"], res.expected["arm_out"]
     # abduction of the left arm turns it about the figure's forward axis
     _check_action(p, "shoulder.L out", got[("shoulder", "L")], "shoulder_abduction",
                   want[("shoulder", "L")][1])
@@ -485,6 +523,7 @@ PARTIAL = {
 
 @pytest.mark.parametrize("case", list(PARTIAL))
 def test_partial_and_extra_limbs_map_what_is_there(case):
+    _fresh()
     obj, truth = zoo.build("mixamo", "T", "base", **PARTIAL[case])
     zoo.set_supports(obj, truth, [s for s in zoo.SIDES if truth.first_bone(f"foot.{s}", obj)])
     r = zoo_readout.Reading(obj, truth)  # no crash
@@ -568,6 +607,7 @@ SEGMENT_KEYS = ["head", "trunk"] + [f"{g}.{s}" for g in ("upper_arm", "forearm",
 
 
 def test_rigify_metarig_physics():
+    _fresh()
     obj, truth = _metarig()
     p = Problems(("rigify", "bundled", "metarig"))
     r = _read_real(obj, truth, [], zoo.SIDES)
@@ -592,7 +632,14 @@ def test_rigify_metarig_physics():
 
 
 def test_rigify_generated_rig_puts_the_body_on_its_deforming_bones():
+    _fresh()
     obj, _ = _metarig()
+    # Without the face the generator takes 2 s instead of a minute; the head stays.
+    bpy.ops.object.mode_set(mode="EDIT")
+    eb = obj.data.edit_bones
+    for b in [b for b in eb if b.name == "face" or any(p.name == "face" for p in b.parent_recursive)]:
+        eb.remove(b)
+    bpy.ops.object.mode_set(mode="OBJECT")
     try:
         bpy.ops.pose.rigify_generate()
     except Exception as exc:  # noqa: BLE001 - the generator's own failure is not ours
@@ -607,6 +654,8 @@ def test_rigify_generated_rig_puts_the_body_on_its_deforming_bones():
     for b in rig.data.bones:  # every other bone is rig machinery
         if not b.name.startswith("DEF-"):
             truth.bones[b.name] = None
+        elif any(k in b.name for k in ("f_", "thumb", "palm")):
+            truth.bones[b.name] = f"fingers.{b.name[-1]}"
     zoo.set_supports(rig, truth, zoo.SIDES)
     r = zoo_readout.Reading(rig, truth)
     p = Problems(("rigify", "bundled", "generated"))
@@ -665,7 +714,8 @@ def _de_leva_com_forward_of_ankles(obj, truth):
 
 @pytest.mark.skipif(not os.path.exists(CMU), reason="assimp-testmodels not installed")
 def test_cmu_01_01_standing_loads_plantarflexors_and_every_segment_has_mass():
-    obj = zoo.import_bvh(CMU)
+    _fresh()
+    obj = zoo.import_bvh(CMU, global_scale=0.056444)
     truth = zoo.truth_by_names(obj, CMU_NAMES, (1, 0, 0), (0, -1, 0), (0, 0, 1))
     zoo.set_supports(obj, truth, zoo.SIDES)
     p = Problems(("cmu", "01_01.bvh", "as is"))
@@ -713,6 +763,7 @@ for _s, _side in (("L", "Left"), ("R", "Right")):
 def test_joint_named_bvh_masses_and_the_arms_statics():
     """Boxing_Toes.bvh: LeftShoulder is the upper arm. At frame 1 the shoulder's muscle
     moment is the weight moment of the upper arm, forearm and hand (de Leva on its bones)."""
+    _fresh()
     obj = zoo.import_bvh(BOXING)
     truth = zoo.truth_by_names(obj, BOXING_NAMES, (1, 0, 0), (0, -1, 0), (0, 0, 1))
     zoo.set_supports(obj, truth, zoo.SIDES)

@@ -887,8 +887,11 @@ def expected_ankles_sagittal(truth, motion, loads=()) -> float:
 
 
 # --------------------------------------------------------------------------- real rigs
-def import_bvh(path, **kw):
-    """Blender's BVH importer; on 3.4 it opens with mode 'rU', refused by Python 3.11."""
+def import_bvh(path, global_scale=0.01, **kw):
+    """Blender's BVH importer; on 3.4 it opens with mode 'rU', refused by Python 3.11.
+
+    Boxing_Toes.bvh is in centimetres (0.01). The CMU conversions (01_01.bvh) use the CMU
+    unit, (1/0.45) inch = 0.056444 m: their figure is 25 units tall."""
     real_open = builtins.open
 
     def open_no_u(file, mode="r", *a, **k):
@@ -896,7 +899,7 @@ def import_bvh(path, **kw):
 
     builtins.open = open_no_u
     try:
-        bpy.ops.import_anim.bvh(filepath=path, global_scale=0.01, **kw)
+        bpy.ops.import_anim.bvh(filepath=path, global_scale=global_scale, **kw)
     finally:
         builtins.open = real_open
     return bpy.context.view_layer.objects.active
