@@ -26,6 +26,7 @@ in Python (the scene is emptied between tests).
 
 import math
 import os
+import re
 
 import bpy
 import numpy as np
@@ -38,8 +39,9 @@ BOXING = "/usr/share/assimp/models/BVH/Boxing_Toes.bvh"
 MOMENT_TOL = 0.05  # model vs de Leva statics on the canonical landmarks (rig bone ends differ
 # from de Leva's landmarks at the foot (heel) and in how the trunk is split)
 SAME_TOL = 0.02  # the same body in another rig: the issue's 2 %
-READ_JOINTS = [(j, s) for j in ("hip", "knee", "ankle", "shoulder", "elbow", "wrist")
-               for s in zoo.SIDES]
+READ_JOINTS = [
+    (j, s) for j in ("hip", "knee", "ankle", "shoulder", "elbow", "wrist") for s in zoo.SIDES
+]
 
 # --------------------------------------------------------------------------- the poses
 GRIP = 0.5  # a held load sits half-way from the wrist to the knuckles
@@ -65,13 +67,20 @@ def pose_table(arms):
         "rest": ([], zoo.SIDES, [], 0),
         "raise_thigh": ([("rotate", "thigh.L", "left", -45.0)], ("R",), [], 0),
         "lean": (
-            [("rotate", "trunk", "left", 10.0), ("rotate", "foot.L", "left", -10.0),
-             ("rotate", "foot.R", "left", -10.0)],
-            zoo.SIDES, [], 0,
+            [
+                ("rotate", "trunk", "left", 10.0),
+                ("rotate", "foot.L", "left", -10.0),
+                ("rotate", "foot.R", "left", -10.0),
+            ],
+            zoo.SIDES,
+            [],
+            0,
         ),
         "front_load": (
             [("aim", f"upper_arm.{s}", "forward", "minus_left") for s in zoo.SIDES],
-            zoo.SIDES, hold, 0,
+            zoo.SIDES,
+            hold,
+            0,
         ),
     }
     if arms == "T":
@@ -79,7 +88,10 @@ def pose_table(arms):
     else:
         # elbows at 90 deg: upper arms hanging, forearms flexed to the horizontal, forward
         out["front_load_bent"] = (
-            [("flex", f"forearm.{s}", 90.0) for s in zoo.SIDES], zoo.SIDES, hold, 0,
+            [("flex", f"forearm.{s}", 90.0) for s in zoo.SIDES],
+            zoo.SIDES,
+            hold,
+            0,
         )
         out["arm_out"] = ([("rotate", "upper_arm.L", "forward", 90.0)], zoo.SIDES, [], 0)
         out["side_load"] = ([], zoo.SIDES, [("hand.L", _side_point, 20.0)], 12)
@@ -119,8 +131,9 @@ def _expected(truth, motion, pose, loads_rest):
     e[("hip", "L")] = b(zoo.expected_free_moment(truth, motion, "thigh.L"))
     e[("knee", "L")] = b(zoo.expected_free_moment(truth, motion, "shank.L"))
     for s in zoo.SIDES:
-        e[("shoulder", s)] = b(zoo.expected_free_moment(truth, motion, f"upper_arm.{s}",
-                                                        loads_rest))
+        e[("shoulder", s)] = b(
+            zoo.expected_free_moment(truth, motion, f"upper_arm.{s}", loads_rest)
+        )
         e[("elbow", s)] = b(zoo.expected_free_moment(truth, motion, f"forearm.{s}", loads_rest))
     e["ankles_sagittal"] = zoo.expected_ankles_sagittal(truth, motion, loads_rest)
     return e
@@ -264,10 +277,14 @@ def test_every_segment_carries_its_de_leva_mass(rig):
             want = pct / 100.0 * zoo.BODY_MASS
             got = res.masses.get(key, 0.0)
             p.check(got > 0.0, f"{key}: no mass on its bones")
-            p.check(abs(got - want) <= 0.05 * want,
-                    f"{key}: {got:.2f} kg on its bones, de Leva {want:.2f} kg")
-    p.check(res.masses.get(None, 0.0) == 0.0,
-            f"{res.masses.get(None, 0.0):.2f} kg on bones that are not the body (helpers)")
+            p.check(
+                abs(got - want) <= 0.05 * want,
+                f"{key}: {got:.2f} kg on its bones, de Leva {want:.2f} kg",
+            )
+    p.check(
+        res.masses.get(None, 0.0) == 0.0,
+        f"{res.masses.get(None, 0.0):.2f} kg on bones that are not the body (helpers)",
+    )
     p.done()
 
 
@@ -289,12 +306,13 @@ def test_raised_thigh_loads_hip_flexors_knee_extensors_stance_abductors(rig):
     got, want = res.poses["raise_thigh"], res.expected["raise_thigh"]
     # Flexion of the hip turns the thigh about the figure's right (-left) axis.
     _check_action(p, "hip.L raised", got[("hip", "L")], "hip_flexion", -want[("hip", "L")][0])
-    _check_action(p, "knee.L raised", got[("knee", "L")], "knee_extension",
-                  -want[("knee", "L")][0])
+    _check_action(p, "knee.L raised", got[("knee", "L")], "knee_extension", -want[("knee", "L")][0])
     _check_action(p, "ankle.L raised", got[("ankle", "L")], "ankle_dorsiflexion")
     j = got[("hip", "R")]
-    p.check(j.actions.get("hip_abduction", 0.0) > 5.0,
-            f"stance hip.R ({j.bone}): the abductors hold the pelvis level; carried {_acts(j)}")
+    p.check(
+        j.actions.get("hip_abduction", 0.0) > 5.0,
+        f"stance hip.R ({j.bone}): the abductors hold the pelvis level; carried {_acts(j)}",
+    )
     p.done()
 
 
@@ -302,12 +320,15 @@ def test_raised_thigh_loads_hip_flexors_knee_extensors_stance_abductors(rig):
 @pytest.mark.parametrize("rig", T_RIGS, ids=_ids)
 def test_leaning_forward_moment_at_the_ankles(rig):
     res = _get(rig)
+    p = Problems(rig)
     got, want = res.poses["lean"], res.expected["lean"]["ankles_sagittal"]
     total = got[("ankle", "L")].moment[0] + got[("ankle", "R")].moment[0]
-    assert abs(total - want) <= MOMENT_TOL * abs(want) + 0.2, (
-        f"{_ids(rig)}: both ankles hold {total:.1f} N m of plantarflexion (about the left "
-        f"axis), statics of the body above the feet say {want:.1f}"
+    p.check(
+        abs(total - want) <= MOMENT_TOL * abs(want) + 0.2,
+        f"both ankles hold {total:.1f} N m of plantarflexion (about the left axis), the "
+        f"statics of the body above the feet say {want:.1f}",
     )
+    p.done()
 
 
 @pytest.mark.parametrize("rig", T_RIGS, ids=_ids)
@@ -318,15 +339,21 @@ def test_leaning_forward_loads_plantarflexors_and_extensors_not_dorsiflexors(rig
     for s in zoo.SIDES:
         a = got[("ankle", s)]
         _check_action(p, f"ankle.{s}", a, "ankle_plantarflexion")
-        p.check(a.actions.get("ankle_dorsiflexion", 0.0) <= 0.3,
-                f"ankle.{s} ({a.bone}): dorsiflexors carry "
-                f"{a.actions.get('ankle_dorsiflexion', 0.0):.1f} N m leaning forward")
+        p.check(
+            a.actions.get("ankle_dorsiflexion", 0.0) <= 0.3,
+            f"ankle.{s} ({a.bone}): dorsiflexors carry "
+            f"{a.actions.get('ankle_dorsiflexion', 0.0):.1f} N m leaning forward",
+        )
         h = got[("hip", s)]
-        p.check(h.top() == "hip_extension",
-                f"hip.{s} ({h.bone}): the extensors hold the trunk; carried {_acts(h)}")
+        p.check(
+            h.top() == "hip_extension",
+            f"hip.{s} ({h.bone}): the extensors hold the trunk; carried {_acts(h)}",
+        )
     lum = got["lumbar"]
-    p.check(lum.top() == "trunk_extension",
-            f"lumbar ({lum.bone}): the back extensors hold the upper body; carried {_acts(lum)}")
+    p.check(
+        lum.top() == "trunk_extension",
+        f"lumbar ({lum.bone}): the back extensors hold the upper body; carried {_acts(lum)}",
+    )
     p.done()
 
 
@@ -359,8 +386,7 @@ def test_load_in_front_loads_shoulder_and_elbow_flexors(rig, pose):
     for s in zoo.SIDES:
         for joint, action in (("shoulder", "shoulder_flexion"), ("elbow", "elbow_flexion")):
             # both flexions turn the limb about the figure's right (-left) axis
-            _check_action(p, f"{pose} {joint}.{s}", got[(joint, s)], action,
-                          -want[(joint, s)][0])
+            _check_action(p, f"{pose} {joint}.{s}", got[(joint, s)], action, -want[(joint, s)][0])
     p.done()
 
 
@@ -380,8 +406,13 @@ def test_arm_held_out_sideways_loads_the_shoulder_abductors(rig):
     p = Problems(rig)
     got, want = res.poses["arm_out"], res.expected["arm_out"]
     # abduction of the left arm turns it about the figure's forward axis
-    _check_action(p, "shoulder.L out", got[("shoulder", "L")], "shoulder_abduction",
-                  want[("shoulder", "L")][1])
+    _check_action(
+        p,
+        "shoulder.L out",
+        got[("shoulder", "L")],
+        "shoulder_abduction",
+        want[("shoulder", "L")][1],
+    )
     p.done()
 
 
@@ -402,12 +433,16 @@ def test_knee_and_elbow_ab_adduction_are_passive(rig):
         for s in zoo.SIDES:
             j = got[(joint, s)]
             for axis, pair, tau, f_plus, f_minus in _frontal_dofs(j):
-                p.check(all("passive" in a for a in pair),
-                        f"{joint}.{s} ({j.bone}) dof about {_fmt(axis)}: ab/adduction is "
-                        f"driven by no muscle group, labelled {pair}")
-                p.check(max(f_plus, f_minus) == 0.0,
-                        f"{joint}.{s} ({j.bone}): passive dof fatigued to "
-                        f"{max(f_plus, f_minus):.3f} holding 20 kg to the side")
+                p.check(
+                    all("passive" in a for a in pair),
+                    f"{joint}.{s} ({j.bone}) dof about {_fmt(axis)}: ab/adduction is "
+                    f"driven by no muscle group, labelled {pair}",
+                )
+                p.check(
+                    max(f_plus, f_minus) == 0.0,
+                    f"{joint}.{s} ({j.bone}): passive dof fatigued to "
+                    f"{max(f_plus, f_minus):.3f} holding 20 kg to the side",
+                )
                 if joint == "elbow" and s == "L":
                     elbow_frontal = abs(tau)
     # the load hangs 0.1 m outside the hand: the elbow's frontal dof does carry torque
@@ -422,11 +457,15 @@ def test_two_feet_share_a_side_load_without_free_moments(rig):
     ankle needs an ab/adduction (inversion/eversion) moment; the old segment-only split gave
     29 N m free moments on every frontal dof."""
     res = _get(rig)
-    got = res.poses["side_load"]
-    frontal = {s: got[("ankle", s)].moment[1] for s in zoo.SIDES}
-    assert all(abs(v) < 2.0 for v in frontal.values()), (
-        f"{_ids(rig)}: ankle frontal moments {frontal} N m holding 20 kg 0.3 m to the left"
-    )
+    p = Problems(rig)
+    for s in zoo.SIDES:
+        j = res.poses["side_load"][("ankle", s)]
+        p.check(
+            abs(j.moment[1]) < 2.0,
+            f"ankle.{s} ({j.bone}): frontal (about forward) moment {j.moment[1]:+.1f} N m "
+            f"holding 20 kg 0.3 m to the left; the foot's reaction is under the ankle",
+        )
+    p.done()
 
 
 # --------------------------------------------------------------------------- the same everywhere
@@ -441,15 +480,18 @@ def _compare(rig, ref_rig, poses):
             g = res.poses[pose][key]
             scale = max(np.linalg.norm(r.moment), 1.0)
             if key != "lumbar":  # the lumbar joint's mass above differs by how the spine splits
-                p.check(np.linalg.norm(g.moment - r.moment) <= SAME_TOL * scale + 0.1,
-                        f"{pose} {key}: moment {_fmt(g.moment)} vs {_fmt(r.moment)} on "
-                        f"{_ids(ref_rig)}")
+                p.check(
+                    np.linalg.norm(g.moment - r.moment) <= SAME_TOL * scale + 0.1,
+                    f"{pose} {key}: moment {_fmt(g.moment)} vs {_fmt(r.moment)} on {_ids(ref_rig)}",
+                )
             total = max(r.total(), 1.0)
             for a in set(r.actions) | set(g.actions):
                 x, y = g.actions.get(a, 0.0), r.actions.get(a, 0.0)
-                p.check(abs(x - y) <= SAME_TOL * total + 0.1,
-                        f"{pose} {key} ({g.bone}): {a} {x:.1f} N m vs {y:.1f} on "
-                        f"{_ids(ref_rig)} ({r.bone})")
+                p.check(
+                    abs(x - y) <= SAME_TOL * total + 0.1,
+                    f"{pose} {key} ({g.bone}): {a} {x:.1f} N m vs {y:.1f} on "
+                    f"{_ids(ref_rig)} ({r.bone})",
+                )
     p.done()
 
 
@@ -459,7 +501,8 @@ def test_variant_gives_the_numbers_of_its_base_rig(rig):
 
 
 @pytest.mark.parametrize(
-    "rig", [(c, a, "base") for a in ("T", "down") for c in CONVENTIONS if c != "mixamo"],
+    "rig",
+    [(c, a, "base") for a in ("T", "down") for c in CONVENTIONS if c != "mixamo"],
     ids=_ids,
 )
 def test_convention_gives_the_numbers_of_mixamo(rig):
@@ -468,8 +511,9 @@ def test_convention_gives_the_numbers_of_mixamo(rig):
 
 
 # --------------------------------------------------------------------------- labels, strength
-@pytest.mark.parametrize("rig", [(c, "T", v) for c in CONVENTIONS for v in ("base", "mix")],
-                         ids=_ids)
+@pytest.mark.parametrize(
+    "rig", [(c, "T", v) for c in CONVENTIONS for v in ("base", "mix")], ids=_ids
+)
 def test_toes_fingers_clavicles_are_not_ankle_wrist_trunk(rig):
     res = _get(rig)
     p = Problems(rig)
@@ -491,8 +535,9 @@ def _anderson(c1, c2, c3, theta, mass=75.0, height=1.75, floor=0.1):
 PLANTAR_NEUTRAL = _anderson(0.095, 1.391, 23.3767, 0.0)
 
 
-@pytest.mark.parametrize("rig", [(c, "T", v) for c in CONVENTIONS for v in ("base", "mix")],
-                         ids=_ids)
+@pytest.mark.parametrize(
+    "rig", [(c, "T", v) for c in CONVENTIONS for v in ("base", "mix")], ids=_ids
+)
 def test_flat_foot_reads_neutral_plantarflexion_strength(rig):
     """The canonical shank is vertical and the sole horizontal: ankle angle 0, whatever
     direction the foot bone (ankle -> ball) points."""
@@ -501,9 +546,11 @@ def test_flat_foot_reads_neutral_plantarflexion_strength(rig):
     for s in zoo.SIDES:
         j = res.poses["rest"][("ankle", s)]
         st = j.strength.get("ankle_plantarflexion")
-        p.check(st is not None and abs(st - PLANTAR_NEUTRAL) <= 0.03 * PLANTAR_NEUTRAL,
-                f"ankle.{s} ({j.bone}): plantarflexion strength at rest {st}, "
-                f"neutral is {PLANTAR_NEUTRAL:.1f} N m")
+        p.check(
+            st is not None and abs(st - PLANTAR_NEUTRAL) <= 0.03 * PLANTAR_NEUTRAL,
+            f"ankle.{s} ({j.bone}): plantarflexion strength at rest {st}, "
+            f"neutral is {PLANTAR_NEUTRAL:.1f} N m",
+        )
     p.done()
 
 
@@ -514,8 +561,9 @@ PARTIAL = {
     "extra_limb": dict(
         extra=[
             zoo.BoneSpec("tail", "mixamorig:Hips", "pelvis", ("pelvis", (0, 0.5, -0.3)), None),
-            zoo.BoneSpec("tail.001", "tail", ("pelvis", (0, 0.5, -0.3)),
-                         ("pelvis", (0, 0.9, -0.5)), None),
+            zoo.BoneSpec(
+                "tail.001", "tail", ("pelvis", (0, 0.5, -0.3)), ("pelvis", (0, 0.9, -0.5)), None
+            ),
         ]
     ),
 }
@@ -535,19 +583,28 @@ def test_partial_and_extra_limbs_map_what_is_there(case):
         group = zoo.MASS_GROUP[base]
         key = group if group in ("head", "trunk") else f"{group}.{side[0]}"
         p.check(masses.get(key, 0.0) > 0.0, f"{seg}: present but its bones have no mass")
-    text = r.report_text().lower()
+    text = r.report_text()
+    lines = text.splitlines()
     if case == "one_arm":
-        p.check(any(w in text for w in ("upper_arm.l", "upper_arm_l", "left upper arm",
-                                        "arm.l", "left arm")),
-                f"the missing left arm is named nowhere in the rig's report:\n{text[:600]}")
+        named = any("arm" in ln and ("left" in ln or re.search(r"[._ (\[]l\b", ln)) for ln in lines)
+        p.check(named, f"the missing left arm is named nowhere in the rig's report:\n{text[:800]}")
     if case == "no_legs":
-        p.check(("thigh" in text) and ("foot" in text or "leg" in text),
-                f"the missing legs are named nowhere in the rig's report:\n{text[:600]}")
+        p.check(
+            "thigh" in text and ("foot" in text or "shank" in text or "leg" in text),
+            f"the missing legs are named nowhere in the rig's report:\n{text[:800]}",
+        )
     if case == "extra_limb":
-        p.check(masses.get(None, 0.0) == 0.0 or "tail" in text,
-                "the extra limb got mass silently (neither massless nor reported)")
-        p.check(abs(sum(masses.values()) - zoo.BODY_MASS) <= 0.01 * zoo.BODY_MASS,
-                f"total mass {sum(masses.values()):.2f} with an extra limb")
+        for name in ("tail", "tail.001"):
+            mass = r.rig.bones[r.index[name]].mass
+            p.check(
+                mass == 0.0 or "tail" in text or r.bone_notes(name).strip(),
+                f"{name} (an extra limb) got {mass:.2f} kg silently",
+            )
+        total = sum(masses.values())
+        p.check(
+            abs(total - zoo.BODY_MASS) <= 0.01 * zoo.BODY_MASS,
+            f"total mass {total:.2f} kg with an extra limb",
+        )
     p.done()
 
 
@@ -555,19 +612,40 @@ def test_partial_and_extra_limbs_map_what_is_there(case):
 def _enable_rigify():
     import addon_utils
 
-    addon_utils.enable("rigify", default_set=True, handle_error=lambda e: (_ for _ in ()).throw(e))
+    if not any(m.__name__ == "rigify" for m in addon_utils.modules()):
+        pytest.skip("this Blender has no bundled Rigify add-on")
+
+    def raise_(exc):
+        raise exc
+
+    addon_utils.enable("rigify", default_set=True, handle_error=raise_)
 
 
-RIGIFY_NAMES = {"spine": "trunk", "spine.001": "trunk", "spine.002": "trunk",
-                "spine.003": "trunk", "spine.004": "neck", "spine.005": "neck",
-                "spine.006": "head"}
+RIGIFY_NAMES = {
+    "spine": "trunk",
+    "spine.001": "trunk",
+    "spine.002": "trunk",
+    "spine.003": "trunk",
+    "spine.004": "neck",
+    "spine.005": "neck",
+    "spine.006": "head",
+}
 for _s in zoo.SIDES:
-    RIGIFY_NAMES.update({
-        f"pelvis.{_s}": "trunk", f"breast.{_s}": "trunk", f"shoulder.{_s}": f"clavicle.{_s}",
-        f"upper_arm.{_s}": f"upper_arm.{_s}", f"forearm.{_s}": f"forearm.{_s}",
-        f"hand.{_s}": f"hand.{_s}", f"thigh.{_s}": f"thigh.{_s}", f"shin.{_s}": f"shank.{_s}",
-        f"foot.{_s}": f"foot.{_s}", f"toe.{_s}": f"toes.{_s}", f"heel.02.{_s}": f"foot.{_s}",
-    })
+    RIGIFY_NAMES.update(
+        {
+            f"pelvis.{_s}": "trunk",
+            f"breast.{_s}": "trunk",
+            f"shoulder.{_s}": f"clavicle.{_s}",
+            f"upper_arm.{_s}": f"upper_arm.{_s}",
+            f"forearm.{_s}": f"forearm.{_s}",
+            f"hand.{_s}": f"hand.{_s}",
+            f"thigh.{_s}": f"thigh.{_s}",
+            f"shin.{_s}": f"shank.{_s}",
+            f"foot.{_s}": f"foot.{_s}",
+            f"toe.{_s}": f"toes.{_s}",
+            f"heel.02.{_s}": f"foot.{_s}",
+        }
+    )
 
 
 def _metarig():
@@ -601,9 +679,11 @@ def _real_masses(p, r, segments):
         p.check(m.get(key, 0.0) > 0.0, f"{key}: no mass on its bones ({m.get(key, 0.0)})")
 
 
-SEGMENT_KEYS = ["head", "trunk"] + [f"{g}.{s}" for g in ("upper_arm", "forearm", "hand",
-                                                             "thigh", "shank", "foot")
-                                    for s in zoo.SIDES]
+SEGMENT_KEYS = ["head", "trunk"] + [
+    f"{g}.{s}"
+    for g in ("upper_arm", "forearm", "hand", "thigh", "shank", "foot")
+    for s in zoo.SIDES
+]
 
 
 def test_rigify_metarig_physics():
@@ -616,9 +696,16 @@ def test_rigify_metarig_physics():
     j = r.joint("hip", "L")
     p.check(j.moment[0] < -10.0, f"raised thigh: hip moment {_fmt(j.moment)} not flexing")
     p.check(j.top() == "hip_flexion", f"raised thigh.L: hip flexors should hold it: {_acts(j)}")
-    r = _read_real(obj, truth, [("rotate", "trunk", "left", 10.0),
-                                ("rotate", "foot.L", "left", -10.0),
-                                ("rotate", "foot.R", "left", -10.0)], zoo.SIDES)
+    r = _read_real(
+        obj,
+        truth,
+        [
+            ("rotate", "trunk", "left", 10.0),
+            ("rotate", "foot.L", "left", -10.0),
+            ("rotate", "foot.R", "left", -10.0),
+        ],
+        zoo.SIDES,
+    )
     for s in zoo.SIDES:
         a = r.joint("ankle", s)
         p.check(a.moment[0] > 10.0, f"lean: ankle.{s} moment {_fmt(a.moment)}")
@@ -637,7 +724,9 @@ def test_rigify_generated_rig_puts_the_body_on_its_deforming_bones():
     # Without the face the generator takes 2 s instead of a minute; the head stays.
     bpy.ops.object.mode_set(mode="EDIT")
     eb = obj.data.edit_bones
-    for b in [b for b in eb if b.name == "face" or any(p.name == "face" for p in b.parent_recursive)]:
+    for b in [
+        b for b in eb if b.name == "face" or any(p.name == "face" for p in b.parent_recursive)
+    ]:
         eb.remove(b)
     bpy.ops.object.mode_set(mode="OBJECT")
     try:
@@ -665,24 +754,41 @@ def test_rigify_generated_rig_puts_the_body_on_its_deforming_bones():
     p.done()
 
 
-CMU_NAMES = {"Hips": "trunk", "LHipJoint": "trunk", "RHipJoint": "trunk", "LowerBack": "trunk",
-             "Spine": "trunk", "Spine1": "trunk", "Neck": "neck", "Neck1": "neck",
-             "Head": "head"}
+CMU_NAMES = {
+    "Hips": "trunk",
+    "LHipJoint": "trunk",
+    "RHipJoint": "trunk",
+    "LowerBack": "trunk",
+    "Spine": "trunk",
+    "Spine1": "trunk",
+    "Neck": "neck",
+    "Neck1": "neck",
+    "Head": "head",
+}
 for _s, _side in (("L", "Left"), ("R", "Right")):
-    CMU_NAMES.update({
-        f"{_side}UpLeg": f"thigh.{_s}", f"{_side}Leg": f"shank.{_s}",
-        f"{_side}Foot": f"foot.{_s}", f"{_side}ToeBase": f"toes.{_s}",
-        f"{_side}Shoulder": f"clavicle.{_s}", f"{_side}Arm": f"upper_arm.{_s}",
-        f"{_side}ForeArm": f"forearm.{_s}", f"{_side}Hand": f"hand.{_s}",
-        f"{_side}FingerBase": f"fingers.{_s}", f"{_s}Fingers": f"fingers.{_s}",
-        f"{_s}Thumb": f"fingers.{_s}",
-    })
+    CMU_NAMES.update(
+        {
+            f"{_side}UpLeg": f"thigh.{_s}",
+            f"{_side}Leg": f"shank.{_s}",
+            f"{_side}Foot": f"foot.{_s}",
+            f"{_side}ToeBase": f"toes.{_s}",
+            f"{_side}Shoulder": f"clavicle.{_s}",
+            f"{_side}Arm": f"upper_arm.{_s}",
+            f"{_side}ForeArm": f"forearm.{_s}",
+            f"{_side}Hand": f"hand.{_s}",
+            f"{_side}FingerBase": f"fingers.{_s}",
+            f"{_s}Fingers": f"fingers.{_s}",
+            f"{_s}Thumb": f"fingers.{_s}",
+        }
+    )
 
 
 def _de_leva_com_forward_of_ankles(obj, truth):
     """Forward distance (m) of the body's CoM (de Leva on the posed bones) from the ankles."""
-    pts = {b.name: (np.array(obj.pose.bones[b.name].head), np.array(obj.pose.bones[b.name].tail))
-           for b in obj.data.bones}
+    pts = {
+        b.name: (np.array(obj.pose.bones[b.name].head), np.array(obj.pose.bones[b.name].tail))
+        for b in obj.data.bones
+    }
     mw = np.array(obj.matrix_world)
 
     def w(v):
@@ -693,7 +799,7 @@ def _de_leva_com_forward_of_ankles(obj, truth):
         if seg and truth.first_bone(seg, obj) == name:
             seg_line[seg] = name
     total, moment = 0.0, 0.0
-    for seg, a, b, com, pct in zoo.DE_LEVA:
+    for seg, _a, _b, com, pct in zoo.DE_LEVA:
         for key in [seg] if seg in ("head", "trunk") else [f"{seg}.{s}" for s in zoo.SIDES]:
             name = seg_line.get(key if seg != "trunk" else "trunk")
             if seg == "trunk":
@@ -730,33 +836,46 @@ def test_cmu_01_01_standing_loads_plantarflexors_and_every_segment_has_mass():
         if checked == 0:
             _real_masses(p, r, SEGMENT_KEYS)
             labels = {b.name: [a for pair in b.actions for a in pair] for b in r.rig.bones}
-            for bone, wrong in (("LeftShoulder", "trunk_"), ("LeftToeBase", "ankle_"),
-                                ("LeftFingerBase", "wrist_")):
+            for bone, wrong in (
+                ("LeftShoulder", "trunk_"),
+                ("LeftToeBase", "ankle_"),
+                ("LeftFingerBase", "wrist_"),
+            ):
                 bad = [a for a in labels.get(bone, []) if a.startswith(wrong)]
                 p.check(not bad, f"{bone} labelled {sorted(set(bad))}")
         for s in zoo.SIDES:
             a = r.joint("ankle", s)
             plantar += a.actions.get("ankle_plantarflexion", 0.0)
             dorsi += a.actions.get("ankle_dorsiflexion", 0.0)
-            p.check(a.moment[0] > 0.0,
-                    f"frame {frame} ankle.{s}: CoM {ahead * 100:.1f} cm ahead of the ankles but "
-                    f"the muscle moment {_fmt(a.moment)} is not plantarflexion")
+            p.check(
+                a.moment[0] > 0.0,
+                f"frame {frame} ankle.{s}: CoM {ahead * 100:.1f} cm ahead of the ankles but "
+                f"the muscle moment {_fmt(a.moment)} is not plantarflexion",
+            )
         checked += 1
     p.check(checked >= 2, f"only {checked} standing frames with the CoM ahead of the ankles")
-    p.check(plantar > 5.0 * max(dorsi, 1e-9) and plantar > 10.0,
-            f"standing: plantarflexors carry {plantar:.1f} N m, dorsiflexors {dorsi:.1f} "
-            f"(summed over {checked} frames and both ankles)")
+    p.check(
+        plantar > 5.0 * max(dorsi, 1e-9) and plantar > 10.0,
+        f"standing: plantarflexors carry {plantar:.1f} N m, dorsiflexors {dorsi:.1f} "
+        f"(summed over {checked} frames and both ankles)",
+    )
     p.done()
 
 
 BOXING_NAMES = {"Hips": "trunk", "Ab": "trunk", "Chest": "trunk", "Neck": "neck", "Head": "head"}
 for _s, _side in (("L", "Left"), ("R", "Right")):
-    BOXING_NAMES.update({
-        f"{_side}Collar": f"clavicle.{_s}", f"{_side}Shoulder": f"upper_arm.{_s}",
-        f"{_side}Elbow": f"forearm.{_s}", f"{_side}Wrist": f"hand.{_s}",
-        f"{_side}Hip": f"thigh.{_s}", f"{_side}Knee": f"shank.{_s}",
-        f"{_side}Ankle": f"foot.{_s}", f"{_side}Toes": f"toes.{_s}",
-    })
+    BOXING_NAMES.update(
+        {
+            f"{_side}Collar": f"clavicle.{_s}",
+            f"{_side}Shoulder": f"upper_arm.{_s}",
+            f"{_side}Elbow": f"forearm.{_s}",
+            f"{_side}Wrist": f"hand.{_s}",
+            f"{_side}Hip": f"thigh.{_s}",
+            f"{_side}Knee": f"shank.{_s}",
+            f"{_side}Ankle": f"foot.{_s}",
+            f"{_side}Toes": f"toes.{_s}",
+        }
+    )
 
 
 @pytest.mark.skipif(not os.path.exists(BOXING), reason="assimp-testmodels not installed")
@@ -775,8 +894,11 @@ def test_joint_named_bvh_masses_and_the_arms_statics():
     for s, side in (("L", "Left"), ("R", "Right")):
         o = (mw @ np.append(np.array(obj.pose.bones[f"{side}Shoulder"].head), 1))[:3]
         want = np.zeros(3)
-        for bone, seg in ((f"{side}Shoulder", "upper_arm"), (f"{side}Elbow", "forearm"),
-                          (f"{side}Wrist", "hand")):
+        for bone, seg in (
+            (f"{side}Shoulder", "upper_arm"),
+            (f"{side}Elbow", "forearm"),
+            (f"{side}Wrist", "hand"),
+        ):
             pb = obj.pose.bones[bone]
             h = (mw @ np.append(np.array(pb.head), 1))[:3]
             t = (mw @ np.append(np.array(pb.tail), 1))[:3]

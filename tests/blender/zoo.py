@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import bpy
 import numpy as np
-from mathutils import Matrix, Quaternion, Vector
+from mathutils import Matrix, Vector
 
 G = 9.81
 BODY_MASS = 75.0
@@ -215,7 +215,9 @@ def _limbs(n, s, finger_bones=3, toe_bones=1):
 def _spine(names, points, segments, first_parent=None):
     out = []
     parent = first_parent
-    for name, (a, b), seg in zip(names, zip(points, points[1:]), segments, strict=True):
+    for name, (a, b), seg in zip(
+        names, zip(points, points[1:], strict=False), segments, strict=True
+    ):
         out.append(BoneSpec(name, parent, a, b, seg))
         parent = name
     return out
@@ -246,10 +248,16 @@ def rigify_metarig():
         x = 1.0 if s == "L" else -1.0
         bones += [
             BoneSpec(f"pelvis.{s}", "spine", "pelvis", f"iliac.{s}", "trunk"),
-            BoneSpec(f"breast.{s}", "spine.003", f"breast.{s}", (f"breast.{s}", (0, -0.08, 0)),
-                     "trunk"),
-            BoneSpec(f"heel.02.{s}", f"foot.{s}", (f"heel.{s}", (-0.02 * x, 0, 0.01)),
-                     (f"heel.{s}", (0.02 * x, 0, 0.01)), f"foot.{s}"),
+            BoneSpec(
+                f"breast.{s}", "spine.003", f"breast.{s}", (f"breast.{s}", (0, -0.08, 0)), "trunk"
+            ),
+            BoneSpec(
+                f"heel.02.{s}",
+                f"foot.{s}",
+                (f"heel.{s}", (-0.02 * x, 0, 0.01)),
+                (f"heel.{s}", (0.02 * x, 0, 0.01)),
+                f"foot.{s}",
+            ),
         ]
     return bones
 
@@ -269,7 +277,7 @@ def rigify_def():
     )
     for s in SIDES:
 
-        def two(name, parent, a, b, seg):
+        def two(name, parent, a, b, seg, s=s):
             mid = (a, b, 0.5)
             return [
                 BoneSpec(f"DEF-{name}.{s}", parent, a, mid, seg),
@@ -282,24 +290,36 @@ def rigify_def():
         bones.append(
             BoneSpec(f"DEF-foot.{s}", f"DEF-shin.{s}.001", f"ankle.{s}", f"ball.{s}", f"foot.{s}")
         )
-        bones.append(BoneSpec(f"DEF-toe.{s}", f"DEF-foot.{s}", f"ball.{s}", f"toetip.{s}",
-                              f"toes.{s}"))
-        bones.append(BoneSpec(f"DEF-shoulder.{s}", "DEF-spine.003", f"sc.{s}", f"shoulder.{s}",
-                              f"clavicle.{s}"))
-        bones += two("upper_arm", f"DEF-shoulder.{s}", f"shoulder.{s}", f"elbow.{s}",
-                     f"upper_arm.{s}")
-        bones += two("forearm", f"DEF-upper_arm.{s}.001", f"elbow.{s}", f"wrist.{s}",
-                     f"forearm.{s}")
-        bones.append(BoneSpec(f"DEF-hand.{s}", f"DEF-forearm.{s}.001", f"wrist.{s}",
-                              f"knuckle.{s}", f"hand.{s}"))
+        bones.append(
+            BoneSpec(f"DEF-toe.{s}", f"DEF-foot.{s}", f"ball.{s}", f"toetip.{s}", f"toes.{s}")
+        )
+        bones.append(
+            BoneSpec(
+                f"DEF-shoulder.{s}", "DEF-spine.003", f"sc.{s}", f"shoulder.{s}", f"clavicle.{s}"
+            )
+        )
+        bones += two(
+            "upper_arm", f"DEF-shoulder.{s}", f"shoulder.{s}", f"elbow.{s}", f"upper_arm.{s}"
+        )
+        bones += two(
+            "forearm", f"DEF-upper_arm.{s}.001", f"elbow.{s}", f"wrist.{s}", f"forearm.{s}"
+        )
+        bones.append(
+            BoneSpec(
+                f"DEF-hand.{s}", f"DEF-forearm.{s}.001", f"wrist.{s}", f"knuckle.{s}", f"hand.{s}"
+            )
+        )
         parent = f"DEF-hand.{s}"
         for i in range(3):
             a = (f"knuckle.{s}", f"fingertip.{s}", i / 3)
             b = (f"knuckle.{s}", f"fingertip.{s}", (i + 1) / 3)
             bones.append(BoneSpec(f"DEF-f_index.{i + 1:02d}.{s}", parent, a, b, f"fingers.{s}"))
             parent = f"DEF-f_index.{i + 1:02d}.{s}"
-        bones.append(BoneSpec(f"DEF-thumb.01.{s}", f"DEF-hand.{s}", f"thumb0.{s}",
-                              f"thumb1.{s}", f"fingers.{s}"))
+        bones.append(
+            BoneSpec(
+                f"DEF-thumb.01.{s}", f"DEF-hand.{s}", f"thumb0.{s}", f"thumb1.{s}", f"fingers.{s}"
+            )
+        )
         # Not the body: originals and mechanism bones lying on the limbs, not deforming.
         bones += [
             BoneSpec(f"ORG-thigh.{s}", "root", f"hip.{s}", f"knee.{s}", None, False),
@@ -316,8 +336,9 @@ def mixamo():
         ["pelvis", "lumbar", "t12", "chest", "c7", "skull", "vertex"],
         ["trunk"] * 4 + ["neck", "head"],
     )
-    bones.append(BoneSpec(p + "HeadTop_End", p + "Head", "vertex", ("vertex", (0, 0, 0.05)),
-                          "head"))
+    bones.append(
+        BoneSpec(p + "HeadTop_End", p + "Head", "vertex", ("vertex", (0, 0, 0.05)), "head")
+    )
     for s, side in (("L", "Left"), ("R", "Right")):
         n = {
             "chest": p + "Spine2",
@@ -334,8 +355,15 @@ def mixamo():
             "toe": lambda i, side=side: f"{p}{side}ToeBase",
         }
         bones += _limbs(n, s)
-        bones.append(BoneSpec(f"{p}{side}Toe_End", f"{p}{side}ToeBase", f"toetip.{s}",
-                              (f"toetip.{s}", (0, -0.04, 0)), f"toes.{s}"))
+        bones.append(
+            BoneSpec(
+                f"{p}{side}Toe_End",
+                f"{p}{side}ToeBase",
+                f"toetip.{s}",
+                (f"toetip.{s}", (0, -0.04, 0)),
+                f"toes.{s}",
+            )
+        )
     return bones
 
 
@@ -434,8 +462,9 @@ def unreal():
             ("thigh_twist_01", "thigh", f"hip.{s}", f"knee.{s}", "thigh"),
             ("calf_twist_01", "calf", f"knee.{s}", f"ankle.{s}", "shank"),
         ):
-            bones.append(BoneSpec(f"{name}_{s_}", f"{parent}_{s_}", (a, b, 0.5), (a, b, 0.75),
-                                  f"{seg}.{s}"))
+            bones.append(
+                BoneSpec(f"{name}_{s_}", f"{parent}_{s_}", (a, b, 0.5), (a, b, 0.75), f"{seg}.{s}")
+            )
         bones += [
             BoneSpec(f"ik_foot_{s_}", "ik_foot_root", f"ankle.{s}", f"ball.{s}", None),
             BoneSpec(f"ik_hand_{s_}", "ik_hand_gun", f"wrist.{s}", f"knuckle.{s}", None),
@@ -447,15 +476,36 @@ def mpfb():
     """MakeHuman / MPFB default rig: root is the pelvis, spine05 (low) .. spine01, neck01..03,
     clavicle + shoulder01, two bones per long segment, wrist + metacarpal, toe1-1/toe1-2."""
     bones = _spine(
-        ["root", "spine05", "spine04", "spine03", "spine02", "spine01", "neck01", "neck02",
-         "neck03", "head"],
-        ["pelvis", "lumbar", ("lumbar", "t12", 0.5), "t12", "chest", ("chest", "c7", 0.5),
-         "c7", "neck_mid", ("neck_mid", "skull", 0.5), "skull", "vertex"],
+        [
+            "root",
+            "spine05",
+            "spine04",
+            "spine03",
+            "spine02",
+            "spine01",
+            "neck01",
+            "neck02",
+            "neck03",
+            "head",
+        ],
+        [
+            "pelvis",
+            "lumbar",
+            ("lumbar", "t12", 0.5),
+            "t12",
+            "chest",
+            ("chest", "c7", 0.5),
+            "c7",
+            "neck_mid",
+            ("neck_mid", "skull", 0.5),
+            "skull",
+            "vertex",
+        ],
         ["trunk"] * 6 + ["neck"] * 3 + ["head"],
     )
     for s in SIDES:
 
-        def two(n1, n2, parent, a, b, seg):
+        def two(n1, n2, parent, a, b, seg, s=s):
             mid = (a, b, 0.5)
             return [
                 BoneSpec(f"{n1}.{s}", parent, a, mid, seg),
@@ -467,10 +517,22 @@ def mpfb():
             BoneSpec(f"clavicle.{s}", "spine01", f"sc.{s}", sh, f"clavicle.{s}"),
             BoneSpec(f"shoulder01.{s}", f"clavicle.{s}", sh, f"shoulder.{s}", f"clavicle.{s}"),
         ]
-        bones += two("upperarm01", "upperarm02", f"shoulder01.{s}", f"shoulder.{s}",
-                     f"elbow.{s}", f"upper_arm.{s}")
-        bones += two("lowerarm01", "lowerarm02", f"upperarm02.{s}", f"elbow.{s}",
-                     f"wrist.{s}", f"forearm.{s}")
+        bones += two(
+            "upperarm01",
+            "upperarm02",
+            f"shoulder01.{s}",
+            f"shoulder.{s}",
+            f"elbow.{s}",
+            f"upper_arm.{s}",
+        )
+        bones += two(
+            "lowerarm01",
+            "lowerarm02",
+            f"upperarm02.{s}",
+            f"elbow.{s}",
+            f"wrist.{s}",
+            f"forearm.{s}",
+        )
         w1 = (f"wrist.{s}", f"knuckle.{s}", 0.3)
         bones += [
             BoneSpec(f"wrist.{s}", f"lowerarm02.{s}", f"wrist.{s}", w1, f"hand.{s}"),
@@ -482,15 +544,19 @@ def mpfb():
             b = (f"knuckle.{s}", f"fingertip.{s}", (i + 1) / 3)
             bones.append(BoneSpec(f"finger2-{i + 1}.{s}", parent, a, b, f"fingers.{s}"))
             parent = f"finger2-{i + 1}.{s}"
-        bones.append(BoneSpec(f"finger1-1.{s}", f"wrist.{s}", f"thumb0.{s}", f"thumb1.{s}",
-                              f"fingers.{s}"))
+        bones.append(
+            BoneSpec(f"finger1-1.{s}", f"wrist.{s}", f"thumb0.{s}", f"thumb1.{s}", f"fingers.{s}")
+        )
         bones.append(BoneSpec(f"pelvis.{s}", "root", "pelvis", f"hip.{s}", "trunk"))
-        bones += two("upperleg01", "upperleg02", f"pelvis.{s}", f"hip.{s}", f"knee.{s}",
-                     f"thigh.{s}")
-        bones += two("lowerleg01", "lowerleg02", f"upperleg02.{s}", f"knee.{s}", f"ankle.{s}",
-                     f"shank.{s}")
-        bones.append(BoneSpec(f"foot.{s}", f"lowerleg02.{s}", f"ankle.{s}", f"ball.{s}",
-                              f"foot.{s}"))
+        bones += two(
+            "upperleg01", "upperleg02", f"pelvis.{s}", f"hip.{s}", f"knee.{s}", f"thigh.{s}"
+        )
+        bones += two(
+            "lowerleg01", "lowerleg02", f"upperleg02.{s}", f"knee.{s}", f"ankle.{s}", f"shank.{s}"
+        )
+        bones.append(
+            BoneSpec(f"foot.{s}", f"lowerleg02.{s}", f"ankle.{s}", f"ball.{s}", f"foot.{s}")
+        )
         bones += two("toe1-1", "toe1-2", f"foot.{s}", f"ball.{s}", f"toetip.{s}", f"toes.{s}")
     return bones
 
@@ -806,8 +872,8 @@ def add_load(obj, truth, bone, point_data, kg, name="Load"):
     ob.matrix_parent_inverse = Matrix.Identity(4)
     b = obj.data.bones[bone]
     tail = Matrix.Translation((0.0, b.length, 0.0))
-    ob.matrix_basis = tail.inverted() @ b.matrix_local.inverted() @ Matrix.Translation(
-        Vector(point_data)
+    ob.matrix_basis = (
+        tail.inverted() @ b.matrix_local.inverted() @ Matrix.Translation(Vector(point_data))
     )
     ob["halfjoint_load_kg"] = float(kg)
     return ob
@@ -923,8 +989,14 @@ def truth_by_names(obj, names: dict, left, forward, up) -> Truth:
                 break
             p = p.parent
         bones[b.name] = seg
-    t = Truth(bones=bones, centres={}, hinges={}, left=np.asarray(left, float),
-              forward=np.asarray(forward, float), up=np.asarray(up, float))
+    t = Truth(
+        bones=bones,
+        centres={},
+        hinges={},
+        left=np.asarray(left, float),
+        forward=np.asarray(forward, float),
+        up=np.asarray(up, float),
+    )
     for seg in set(v for v in bones.values() if v):
         name = t.first_bone(seg, obj)
         if name is not None:

@@ -15,9 +15,8 @@ from dataclasses import dataclass
 
 import bpy
 import numpy as np
-from halfjoint_fatigue import rig_mapping, simulation_builder
-
 import zoo
+from halfjoint_fatigue import rig_mapping, simulation_builder
 
 
 @dataclass
@@ -110,9 +109,11 @@ class Reading:
         """The trunk bone turning about the lumbar landmark (L3 level)."""
         c = self.truth.points["lumbar"]
         for name, seg in self.truth.bones.items():
-            if seg == "trunk" and np.linalg.norm(
-                np.array(self.obj.data.bones[name].head_local) - c
-            ) < 1e-6 / self.truth.unit:
+            if (
+                seg == "trunk"
+                and np.linalg.norm(np.array(self.obj.data.bones[name].head_local) - c)
+                < 1e-6 / self.truth.unit
+            ):
                 return self.bone(name)
         raise AssertionError("no trunk bone at the lumbar landmark")
 
@@ -132,14 +133,15 @@ class Reading:
         return out
 
     def report_text(self) -> str:
-        """Everything the rig model says about itself, except its bones' names."""
-        parts = [repr(self.rig.missing_segments), repr(self.rig.unmapped),
-                 repr(self.rig.strength_notes)]
+        """What the rig model says about the rig as a whole (missing segments, unmapped
+        bones, notes, whatever fields the body map adds), lowercase, without the bones."""
+        parts = []
         for k, v in vars(self.rig).items():
             if k in ("bones", "loads", "supports", "tasks", "armature"):
                 continue
             parts.append(f"{k}={v!r}")
-        for b in self.rig.bones:
-            for k in ("segment", "role", "mass_note"):
-                parts.append(f"{b.name}:{k}={getattr(b, k, '')}")
-        return "\n".join(parts)
+        return "\n".join(parts).lower()
+
+    def bone_notes(self, name) -> str:
+        b = self.rig.bones[self.index[name]]
+        return " ".join(str(getattr(b, k, "")) for k in ("segment", "role", "mass_note")).lower()
