@@ -122,6 +122,7 @@ class RigResult:
         self.labels = {}  # bone -> (segment, actions)
         self.poses = {}  # pose -> {(joint, side) | "lumbar": JointReading}
         self.expected = {}  # pose -> {key: expected moment in figure axes}
+        self.dirs = {}  # pose -> segment -> direction of its first bone, figure axes
         self.error = None
 
 
@@ -137,6 +138,17 @@ def _expected(truth, motion, pose, loads_rest):
         e[("elbow", s)] = b(zoo.expected_free_moment(truth, motion, f"forearm.{s}", loads_rest))
     e["ankles_sagittal"] = zoo.expected_ankles_sagittal(truth, motion, loads_rest)
     return e
+
+
+def _directions(obj, truth):
+    """Blender's own evaluated pose: unit head -> tail of each segment's first bone."""
+    mw = np.array(obj.matrix_world)
+    out = {}
+    for seg in set(v for v in truth.bones.values() if v):
+        pb = obj.pose.bones[truth.first_bone(seg, obj)]
+        d = mw[:3, :3] @ (np.array(pb.tail) - np.array(pb.head))
+        out[seg] = truth.body(d / np.linalg.norm(d))
+    return out
 
 
 def rig_result(convention, arms, variant) -> RigResult:
@@ -173,6 +185,7 @@ def _read_all(res, obj, truth, poses):
         got["lumbar"] = r.lumbar()
         res.poses[name] = got
         res.expected[name] = _expected(truth, motion, name, loads_rest)
+        res.dirs[name] = _directions(obj, truth)
         if name == "rest":
             res.masses = r.segment_masses()
             res.total_mass = float(sum(b.mass for b in r.rig.bones))
@@ -261,6 +274,47 @@ def _check_action(p, what, j, action, magnitude=None, tol=MOMENT_TOL):
         others <= 0.05 * max(carried, magnitude or 0.0) + 0.3,
         f"{what} ({j.bone}): {others:.1f} N m on other actions than {action}: {_acts(j)}",
     )
+
+
+# --------------------------------------------------------------------------- the zoo itself
+def _deg(a, b):
+    return math.degrees(math.acos(max(-1.0, min(1.0, float(np.dot(a, b))))))
+
+
+@pytest.mark.parametrize("rig", T_RIGS + DOWN_RIGS, ids=_ids)
+def test_zoo_poses_are_the_physical_poses(rig):
+    """The posing helper, checked on Blender's evaluated pose bones (not on the add-on):
+    every rig of the zoo stands in the same physical pose whatever its convention."""
+    res = _get(rig)
+    p = Problems(rig)
+    left, fwd, up, down = (np.eye(3)[0], np.eye(3)[1], np.eye(3)[2], -np.eye(3)[2])
+    d = res.dirs
+    thigh = d["raise_thigh"]["thigh.L"]
+    p.check(abs(_deg(thigh, down) - 45.0) < 3.0 and thigh[1] > 0.6, f"raised thigh {thigh}")
+    p.check(_deg(d["lean"]["toes.L"], fwd) < 0.5, f"lean: toes {d['lean']['toes.L']} not flat")
+    for seg in ("thigh.L", "shank.R"):  # the legs tilt 10 deg forward with the body
+        tilt = _deg(d["lean"][seg], d["rest"][seg])
+        back = d["lean"][seg][1] < d["rest"][seg][1]  # the knee and ankle go back
+        p.check(abs(tilt - 10.0) < 0.5 and back, f"lean: {seg} turned {tilt:.1f} deg")
+    for s in zoo.SIDES:
+        p.check(
+            _deg(d["front_load"][f"upper_arm.{s}"], fwd) < 5.0,
+            f"front_load: upper_arm.{s} {d['front_load'][f'upper_arm.{s}']} not forward",
+        )
+        if "front_load_bent" in d:
+            p.check(
+                _deg(d["front_load_bent"][f"forearm.{s}"], fwd) < 10.0,
+                f"front_load_bent: forearm.{s} {d['front_load_bent'][f'forearm.{s}']}",
+            )
+    p.check(
+        _deg(d["arm_out"]["upper_arm.L"], left) < 5.0,
+        f"arm_out: upper_arm.L {d['arm_out']['upper_arm.L']} not out to the left",
+    )
+    p.check(
+        _deg(d["rest"]["shank.L"], down) < 5.0 and _deg(d["rest"]["trunk"], up) < 1.0,
+        "rest: not standing",
+    )
+    p.done()
 
 
 # --------------------------------------------------------------------------- masses
