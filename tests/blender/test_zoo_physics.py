@@ -549,9 +549,13 @@ def _compare(rig, ref_rig, poses):
     p.done()
 
 
-@pytest.mark.parametrize("rig", [r for r in T_RIGS if r[2] != "base"], ids=_ids)
+DOWN_POSES_COMPARED = ("front_load", "front_load_bent", "arm_out", "side_load")
+
+
+@pytest.mark.parametrize("rig", [r for r in T_RIGS + DOWN_RIGS if r[2] != "base"], ids=_ids)
 def test_variant_gives_the_numbers_of_its_base_rig(rig):
-    _compare(rig, (rig[0], rig[1], "base"), POSES_COMPARED)
+    poses = POSES_COMPARED if rig[1] == "T" else DOWN_POSES_COMPARED
+    _compare(rig, (rig[0], rig[1], "base"), poses)
 
 
 @pytest.mark.parametrize(
@@ -560,7 +564,7 @@ def test_variant_gives_the_numbers_of_its_base_rig(rig):
     ids=_ids,
 )
 def test_convention_gives_the_numbers_of_mixamo(rig):
-    poses = POSES_COMPARED if rig[1] == "T" else ("front_load", "front_load_bent", "arm_out")
+    poses = POSES_COMPARED if rig[1] == "T" else DOWN_POSES_COMPARED
     _compare(rig, ("mixamo", rig[1], "base"), poses)
 
 

@@ -958,6 +958,10 @@ def import_bvh(path, global_scale=0.01, **kw):
 
     Boxing_Toes.bvh is in centimetres (0.01). The CMU conversions (01_01.bvh) use the CMU
     unit, (1/0.45) inch = 0.056444 m: their figure is 25 units tall."""
+    import addon_utils
+
+    if not hasattr(bpy.types, "IMPORT_ANIM_OT_bvh"):
+        addon_utils.enable("io_anim_bvh", default_set=True)
     real_open = builtins.open
 
     def open_no_u(file, mode="r", *a, **k):
