@@ -533,11 +533,12 @@ def _compare(rig, ref_rig, poses):
         for key, r in ref.poses[pose].items():
             g = res.poses[pose][key]
             scale = max(np.linalg.norm(r.moment), 1.0)
-            if key != "lumbar":  # the lumbar joint's mass above differs by how the spine splits
-                p.check(
-                    np.linalg.norm(g.moment - r.moment) <= SAME_TOL * scale + 0.1,
-                    f"{pose} {key}: moment {_fmt(g.moment)} vs {_fmt(r.moment)} on {_ids(ref_rig)}",
-                )
+            # the lumbar joint sits at the same body point in every rig: the body above it
+            # weighs the same however the rig splits its spine
+            p.check(
+                np.linalg.norm(g.moment - r.moment) <= SAME_TOL * scale + 0.1,
+                f"{pose} {key}: moment {_fmt(g.moment)} vs {_fmt(r.moment)} on {_ids(ref_rig)}",
+            )
             total = max(r.total(), 1.0)
             for a in set(r.actions) | set(g.actions):
                 x, y = g.actions.get(a, 0.0), r.actions.get(a, 0.0)
@@ -591,23 +592,36 @@ def _anderson(c1, c2, c3, theta, mass=75.0, height=1.75, floor=0.1):
 # Plantarflexion at neutral (foot square to the shank), Anderson 2007 young men:
 # 0.095 m g h cos(1.391 (0 - 23.3767 deg)) = 103 N m (native/data/strength_table.csv).
 PLANTAR_NEUTRAL = _anderson(0.095, 1.391, 23.3767, 0.0)
+# The canonical knee stands 2 cm ahead of the ankle: the shank leans 2.7 deg forward over the
+# flat foot, a dorsiflexion of 2.7 deg measured from the sole (107 N m); a body map that takes
+# the flat rest pose as neutral reads 0 deg (103 N m). Either is right; 55 N m is not.
+_LM = zoo.landmarks("T")
+_SHANK = _LM["knee.L"] - _LM["ankle.L"]
+_SOLE = _LM["toetip.L"] - _LM["heel.L"]
+REST_DORSIFLEXION = 90.0 - math.degrees(
+    math.acos(_SHANK @ _SOLE / np.linalg.norm(_SHANK) / np.linalg.norm(_SOLE))
+)
+PLANTAR_REST = _anderson(0.095, 1.391, 23.3767, REST_DORSIFLEXION)
 
 
 @pytest.mark.parametrize(
     "rig", [(c, "T", v) for c in CONVENTIONS for v in ("base", "mix")], ids=_ids
 )
 def test_flat_foot_reads_neutral_plantarflexion_strength(rig):
-    """The canonical shank is vertical and the sole horizontal: ankle angle 0, whatever
+    """Feet flat (sole horizontal), shank near vertical: the ankle is at neutral, whatever
     direction the foot bone (ankle -> ball) points."""
     res = _get(rig)
     p = Problems(rig)
+    low = 0.97 * min(PLANTAR_NEUTRAL, PLANTAR_REST)
+    high = 1.03 * max(PLANTAR_NEUTRAL, PLANTAR_REST)
     for s in zoo.SIDES:
         j = res.poses["rest"][("ankle", s)]
         st = j.strength.get("ankle_plantarflexion")
         p.check(
-            st is not None and abs(st - PLANTAR_NEUTRAL) <= 0.03 * PLANTAR_NEUTRAL,
-            f"ankle.{s} ({j.bone}): plantarflexion strength at rest {st}, "
-            f"neutral is {PLANTAR_NEUTRAL:.1f} N m",
+            st is not None and low <= st <= high,
+            f"ankle.{s} ({j.bone}): plantarflexion strength at rest {st}, neutral is "
+            f"{PLANTAR_NEUTRAL:.1f} N m ({PLANTAR_REST:.1f} at the rest pose's "
+            f"{REST_DORSIFLEXION:.1f} deg of dorsiflexion)",
         )
     p.done()
 
