@@ -129,7 +129,7 @@ def landmarks(arms="T") -> dict:
                 f"hip.{s}": (0.09 * x, 0.0, 0.92),
                 f"knee.{s}": (0.09 * x, -0.02, 0.50),  # knee ahead of hip-ankle: 2.7 deg bent
                 f"ankle.{s}": (0.09 * x, 0.0, 0.08),
-                f"heel.{s}": (0.09 * x, 0.05, 0.0),
+                f"heel.{s}": (0.09 * x, 0.05, 0.02),  # heel -> toe tip: the sole line
                 f"ball.{s}": (0.09 * x, -0.13, 0.02),
                 f"toetip.{s}": (0.09 * x, -0.20, 0.02),
                 f"sc.{s}": (0.02 * x, -0.02, 1.45),
