@@ -917,6 +917,16 @@ def test_cmu_01_01_standing_loads_plantarflexors_and_every_segment_has_mass():
                 p.check(not bad, f"{bone} labelled {sorted(set(bad))}")
         for s in zoo.SIDES:
             a = r.joint("ankle", s)
+            # The torque standing is the plantarflexors': the strength it is divided by is
+            # theirs, at least 72 N m over -15..15 deg (Anderson 2007: 122 cos(1.391 (theta
+            # - 23.4))), not the dorsiflexors' 43 N m peak nor the generic 50.
+            top = a.top()
+            st = a.strength.get(top, 0.0)
+            p.check(
+                st > 60.0,
+                f"frame {frame} ankle.{s} ({a.bone}): the standing torque is divided by "
+                f"{st:.1f} N m ({top}); carried {_acts(a)}",
+            )
             plantar += a.actions.get("ankle_plantarflexion", 0.0)
             dorsi += a.actions.get("ankle_dorsiflexion", 0.0)
             p.check(

@@ -1,8 +1,8 @@
 """A zoo of humanoid armatures built by code, with the ground truth kept by the builder.
 
 One canonical body (a 1.75 m, 75 kg man, metres, standing, feet flat: the sole from heel to
-toe tip horizontal, knees and elbows bent 2-3 degrees like real rigs so that their hinge is
-defined by the rest geometry) is rigged in the naming and structure conventions users meet:
+toe tip horizontal, knees bent 5.5 and elbows 8.5 degrees like real rigs so that their hinge
+is defined by the rest geometry) is rigged in the naming and structure conventions users meet:
 Rigify metarig, Rigify DEF bones with twist bones, Mixamo, CMU-converted BVH, joint-named BVH,
 the Unreal mannequin, MakeHuman/MPFB and bare ``Bone.001`` names. Two arm rest poses:
 
@@ -127,7 +127,7 @@ def landmarks(arms="T") -> dict:
             {
                 f"iliac.{s}": (0.11 * x, -0.03, 1.05),
                 f"hip.{s}": (0.09 * x, 0.0, 0.92),
-                f"knee.{s}": (0.09 * x, -0.02, 0.50),  # knee ahead of hip-ankle: 2.7 deg bent
+                f"knee.{s}": (0.09 * x, -0.02, 0.50),  # knee ahead of hip-ankle: 5.5 deg bent
                 f"ankle.{s}": (0.09 * x, 0.0, 0.08),
                 f"heel.{s}": (0.09 * x, 0.05, 0.02),  # heel -> toe tip: the sole line
                 f"ball.{s}": (0.09 * x, -0.13, 0.02),

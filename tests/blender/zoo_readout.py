@@ -27,6 +27,7 @@ class JointReading:
     dofs: list  # per dof: (axis in figure axes, (action d+, action d-), tau_m, fatigue +, -)
     fatigue: dict  # action -> max fatigue over its half-joints (after steps)
     strength: dict  # action -> st0 of its first half-joint (N m, before fatigue)
+    normalized: dict  # action -> largest normalized torque T = tau / st of its half-joints
 
     def top(self) -> str | None:
         """The action carrying the most torque."""
@@ -73,13 +74,15 @@ class Reading:
         dofs = self.dofs_of.get(i, [])
         torque, fatigue = self.out["torque"], self.out["fatigue"]
         st0 = self.out["st0"]
-        actions, fat, rows, strength = {}, {}, [], {}
+        ntq = self.out["normalized_torque"]
+        actions, fat, rows, strength, normalized = {}, {}, [], {}, {}
         for k, d in enumerate(dofs):
             pair = tuple(b.actions[k]) if k < len(b.actions) else ("?", "?")
             for side, h in ((0, 2 * d), (1, 2 * d + 1)):
                 actions[pair[side]] = actions.get(pair[side], 0.0) + float(torque[h])
                 fat[pair[side]] = max(fat.get(pair[side], 0.0), float(fatigue[h]))
                 strength.setdefault(pair[side], float(st0[h]))
+                normalized[pair[side]] = max(normalized.get(pair[side], 0.0), float(ntq[h]))
             rows.append(
                 (
                     self.truth.body(self.axes_world[d]),
@@ -96,7 +99,7 @@ class Reading:
             moment = self.truth.body(m) if len(dofs) == 3 else np.full(3, np.nan)
         else:
             moment = np.full(3, np.nan)
-        return JointReading(name, actions, moment, rows, fat, strength)
+        return JointReading(name, actions, moment, rows, fat, strength, normalized)
 
     def joint(self, joint, side=None) -> JointReading:
         seg = zoo.JOINT_SEGMENT[joint] + (f".{side}" if side else "")
