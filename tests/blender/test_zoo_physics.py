@@ -239,7 +239,10 @@ class Problems:
 
     def done(self):
         if self.items:
-            pytest.fail(f"{_ids(self.rig)}:\n  " + "\n  ".join(self.items), pytrace=False)
+            msg = f"{_ids(self.rig)}:\n  " + "\n  ".join(self.items)
+            if os.environ.get("HALFJOINT_ZOO_PRINT"):
+                print("ZOO-FAIL", msg)
+            pytest.fail(msg, pytrace=False)
 
 
 def _fmt(v):

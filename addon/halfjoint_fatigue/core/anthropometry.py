@@ -101,14 +101,12 @@ def map_masses(bones: list, body: BodyMap, body_mass: float, sex: str = "male") 
         c_m, c_f, from_top = DE_LEVA[seg][2:5]
         seg_mass = body_mass_pct * DE_LEVA[seg][col]
         com = (c_m, c_f)[col] / 100.0
-        lengths = [_length(bones[i]) for i in idx]
-        total = sum(lengths) or 1.0
-        for i, ln in zip(idx, lengths, strict=True):
-            out[i].mass = seg_mass * (ln / total if len(idx) > 1 else 1.0)
-            c = com if len(idx) == 1 else 0.5  # a split segment: each piece at its middle
-            if from_top and _up(bones[i], up):
-                c = 1.0 - c
-            out[i].com = c
+        if len(idx) == 1:
+            i = idx[0]
+            out[i].mass = seg_mass
+            out[i].com = 1.0 - com if from_top and _up(bones[i], up) else com
+            continue
+        _split_segment(bones, out, idx, seg_mass, com, from_top, up)
     for bm in out:
         if bm.role == "auxiliary" and not bm.note:
             bm.note = f"mass counted in {bm.segment}"
@@ -117,6 +115,38 @@ def map_masses(bones: list, body: BodyMap, body_mass: float, sex: str = "male") 
     ]
     mapping.missing_segments = list(body.missing)
     return mapping
+
+
+def _split_segment(bones, out, idx, seg_mass, com, from_top, up):
+    """A segment carried by a chain of bones (twist bones: DEF-thigh.L, DEF-thigh.L.001):
+    the whole mass goes to the piece holding de Leva's centre of mass, at its place in that
+    piece, so mass and centre of mass (all the statics needs) are de Leva's exactly."""
+    chain = sorted(idx, key=lambda i: _depth(bones, i))
+    lengths = [_length(bones[i]) for i in chain]
+    total = sum(lengths)
+    if total <= 0.0:
+        out[chain[0]].mass = seg_mass
+        return
+    frac = 1.0 - com if from_top and _up(bones[chain[0]], up) else com
+    at = frac * total
+    start = 0.0
+    for k, (i, ln) in enumerate(zip(chain, lengths, strict=True)):
+        if at <= start + ln or k == len(chain) - 1:
+            out[i].mass = seg_mass
+            out[i].com = (at - start) / ln if ln > 0.0 else 0.5
+            for j in chain:
+                if j != i:
+                    out[j].note = f"mass counted in {bones[i].name} (same segment)"
+            return
+        start += ln
+
+
+def _depth(bones, i) -> int:
+    d = 0
+    while bones[i].parent >= 0:
+        i = bones[i].parent
+        d += 1
+    return d
 
 
 def _up(b: BoneIn, up) -> bool:

@@ -196,6 +196,18 @@ class _Tree:
         pts = [p for x in self.branch(v, u) for p in (self.head[x], self.tail[x])]
         return max(float(np.linalg.norm(p - o)) for p in pts)
 
+    def along(self, parent, child) -> bool:
+        """A child lying along its parent (a twist bone: head on the parent, same way)."""
+        a, b = self.head[parent], self.tail[parent]
+        d = b - a
+        n = float(d @ d)
+        if n <= 0.0:
+            return False
+        t = float((self.head[child] - a) @ d) / n
+        off = np.linalg.norm(self.head[child] - (a + t * d))
+        cdir = _unit(self.tail[child] - self.head[child])
+        return -0.05 < t < 0.95 and off < 0.1 * np.sqrt(n) and cdir @ _unit(d) > np.cos(np.radians(15))
+
     def main_path(self, hub, first) -> list:
         """From ``first`` (a neighbour of hub) on to the farthest-reaching branch each time."""
         path, prev, cur = [first], hub, first
@@ -395,14 +407,15 @@ def _read_leg(tree, path, up) -> dict:
     drop = max(depth)
     out = {}
     k = 0
-    # A pelvis bone: a first bone from the pelvis to the hip joint (CMU's LHipJoint),
-    # short next to the thigh and not in line with it (a twist bone splitting the thigh is
-    # in line and as long as the rest of it).
+    # A pelvis bone: a first bone from the pelvis to the hip joint (CMU's LHipJoint,
+    # MPFB's pelvis.L), short next to the rest of the leg and not in line with the next
+    # bone (a twist bone splitting the thigh is in line with it).
     if len(path) >= 3:
         first = pts[1] - pts[0]
         second = pts[2] - pts[1]
-        ratio = np.linalg.norm(first) / max(np.linalg.norm(second), 1e-12)
-        if ratio < 0.5 and _unit(first) @ _unit(second) < np.cos(np.radians(20.0)):
+        rest = sum(float(np.linalg.norm(pts[j + 1] - pts[j])) for j in range(1, len(path)))
+        short = np.linalg.norm(first) < 0.35 * rest
+        if short and _unit(first) @ _unit(second) < np.cos(np.radians(20.0)):
             out[path[0]] = "hip_bone"
             k = 1
     foot = next((j for j in range(k + 1, len(path)) if depth[j] >= (1.0 - FOOT_ZONE) * drop), None)
@@ -473,7 +486,8 @@ def _read_arm(tree, path, up) -> dict:
     seg = [float(np.linalg.norm(pts[j + 1] - pts[j])) for j in range(len(path))]
     hand = None
     for j, i in enumerate(path[2:], start=2):
-        if len([y for y in tree.nbrs[i] if y != path[j - 1]]) >= 2:
+        kids = [y for y in tree.nbrs[i] if y != path[j - 1] and not tree.along(i, y)]
+        if len(kids) >= 2:
             hand = j
             break
     hands = [hand] if hand is not None else list(range(2, len(path) + 1))
