@@ -222,7 +222,7 @@ class BakeJob:
     def record(self) -> BakeRecord:
         """The bake's numbers for the reports (CSV, JSON, PNG)."""
         arrays = {}
-        for key in evaluation.HALF_JOINT_KEYS:
+        for key in (*evaluation.HALF_JOINT_KEYS, "tipping", "support_t_unclamped"):
             if self.outputs and key in self.outputs[0]:
                 arrays[key] = np.array([o[key] for o in self.outputs], dtype=float)
         task_errors = None

@@ -91,6 +91,25 @@ class HALFJOINT_PG_scene(bpy.types.PropertyGroup):
         default="exact",
         update=_invalidate,
     )
+    # The native table kSupportSplits (static_torques.hpp; halfjoint.SUPPORT_SPLITS).
+    support_split: EnumProperty(
+        name="Two-foot split",
+        items=[
+            (
+                "resultant",
+                "Resultant",
+                "Share the floor's reaction between two feet by where the resultant of all "
+                "vertical forces (segment weights, loads, external forces) meets the floor",
+            ),
+            (
+                "segment_mass",
+                "Segment mass",
+                "Share it by the segments' centre of mass only, loads ignored (the first rule)",
+            ),
+        ],
+        default="resultant",
+        update=_invalidate,
+    )
     w_rest: FloatProperty(name="Window at rest (s)", default=120.0, min=0.1, update=_invalidate)
     w_load: FloatProperty(name="Window under load (s)", default=10.0, min=0.1, update=_invalidate)
     guards: BoolProperty(name="Fatigue guards", default=True, update=_invalidate)

@@ -22,6 +22,7 @@ OPTION_NAMES = (
     "v_max",
     "guards",
     "comfort",
+    "support_split",
 )
 
 # Actions whose angle is Chaffin's (upper arm, forearm) pair: bones = (the bone, its child).

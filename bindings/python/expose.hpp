@@ -9,5 +9,6 @@ void expose_fatigue(pybind11::module_& m);     // eq. (1)-(4), alternatives, sim
 void expose_strength(pybind11::module_& m);    // strength table, profiles, percent capable
 void expose_simulation(pybind11::module_& m);  // prioritized IK and the per-frame loop
 void expose_overlay(pybind11::module_& m);     // fatigue arc geometry for drawing
+void expose_dynamics(pybind11::module_& m);    // inverse dynamics, smoothing differentiator
 
 }  // namespace halfjoint::python

@@ -80,6 +80,8 @@ SimulationOptions parse_options(const py::kwargs& kw) {
       o.comfort = v.cast<bool>();
     else if (key == "guard_activation")
       o.guard_activation = parse_guard_activation(str());
+    else if (key == "support_split")
+      o.support_split = parse_support_split(str());
     else if (key == "max_iterations")
       o.max_iterations = v.cast<int>();
     else if (key == "tolerance")
@@ -254,6 +256,9 @@ py::dict frame_dict(const SimulationFrame& f) {
   d["converged"] = f.converged;
   d["time"] = f.time;
   d["active_guards"] = py::array_t<int>(f.active_guards.size(), f.active_guards.data());
+  d["support_t"] = f.support_t;
+  d["support_t_unclamped"] = f.support_t_unclamped;
+  d["tipping"] = f.tipping;
   return d;
 }
 
@@ -302,7 +307,7 @@ void expose_simulation(py::module_& m) {
            "comfort_k, v_max (rad/s of animation time), guards, comfort, guard_activation "
            "('inequality' or 'raise'), max_iterations, tolerance, damping, rank_tolerance, "
            "comfort_gain, comfort_max_step, max_step, max_position_error, "
-           "max_orientation_error.")
+           "max_orientation_error, support_split ('resultant' or 'segment_mass').")
       .def(
           "add_position_task",
           [](Simulation& sim, const py::handle& bone, const py::handle& point, int priority,

@@ -21,8 +21,9 @@ RowMatrix3X stack(const std::vector<Vec3>& vectors) {
 }
 
 LoadCase to_load_case(const Skeleton& model, const py::iterable& loads, const py::handle& gravity,
-                      const py::iterable& supports) {
+                      const py::iterable& supports, const std::string& split = "resultant") {
   LoadCase lc;
+  lc.split = parse_support_split(split);
   lc.gravity = to_vec3(gravity, "gravity");
   size_t k = 0;
   for (const py::handle& item : loads) {
@@ -84,8 +85,8 @@ void expose_skeleton(py::module_& m) {
                              "evaluated at the angles last set (MODEL.md 8).")
       .def(py::init<>())
       .def("add_bone", &add_bone, py::arg("name"), py::arg("parent"), py::arg("head"),
-           py::arg("tail"), py::arg("axes"), py::arg("limits") = py::none(),
-           py::arg("mass") = 0.0, py::arg("com") = 0.5,
+           py::arg("tail"), py::arg("axes"), py::arg("limits") = py::none(), py::arg("mass") = 0.0,
+           py::arg("com") = 0.5,
            "Adds a bone; returns its index. Axes in armature space at rest, outermost first.")
       .def(
           "set_angles",
@@ -102,11 +103,14 @@ void expose_skeleton(py::module_& m) {
             sk.evaluated = false;
           },
           py::arg("bone"), py::arg("mass"), py::arg("com") = 0.5)
-      .def_property_readonly("n_bones", [](const SkeletonHandle& sk) { return sk.model.bone_count(); })
-      .def_property_readonly("n_dofs", [](const SkeletonHandle& sk) { return sk.model.dof_count(); })
+      .def_property_readonly("n_bones",
+                             [](const SkeletonHandle& sk) { return sk.model.bone_count(); })
+      .def_property_readonly("n_dofs",
+                             [](const SkeletonHandle& sk) { return sk.model.dof_count(); })
       .def_property_readonly("n_half_joints",
                              [](const SkeletonHandle& sk) { return sk.model.half_joint_count(); })
-      .def_property_readonly("total_mass", [](const SkeletonHandle& sk) { return sk.model.total_mass(); })
+      .def_property_readonly("total_mass",
+                             [](const SkeletonHandle& sk) { return sk.model.total_mass(); })
       .def_property_readonly("bone_names",
                              [](const SkeletonHandle& sk) {
                                std::vector<std::string> names;
@@ -116,25 +120,29 @@ void expose_skeleton(py::module_& m) {
       .def_property_readonly("parents",
                              [](const SkeletonHandle& sk) {
                                Eigen::VectorXi p(sk.model.bone_count());
-                               for (int b = 0; b < sk.model.bone_count(); ++b) p[b] = sk.model.bone(b).parent;
+                               for (int b = 0; b < sk.model.bone_count(); ++b)
+                                 p[b] = sk.model.bone(b).parent;
                                return p;
                              })
       .def_property_readonly("masses",
                              [](const SkeletonHandle& sk) {
                                Eigen::VectorXd m(sk.model.bone_count());
-                               for (int b = 0; b < sk.model.bone_count(); ++b) m[b] = sk.model.bone(b).mass;
+                               for (int b = 0; b < sk.model.bone_count(); ++b)
+                                 m[b] = sk.model.bone(b).mass;
                                return m;
                              })
       .def_property_readonly("dof_bones",
                              [](const SkeletonHandle& sk) {
                                Eigen::VectorXi b(sk.model.dof_count());
-                               for (int d = 0; d < sk.model.dof_count(); ++d) b[d] = sk.model.dof(d).bone;
+                               for (int d = 0; d < sk.model.dof_count(); ++d)
+                                 b[d] = sk.model.dof(d).bone;
                                return b;
                              })
       .def_property_readonly("dof_axis_index",
                              [](const SkeletonHandle& sk) {
                                Eigen::VectorXi j(sk.model.dof_count());
-                               for (int d = 0; d < sk.model.dof_count(); ++d) j[d] = sk.model.dof(d).index;
+                               for (int d = 0; d < sk.model.dof_count(); ++d)
+                                 j[d] = sk.model.dof(d).index;
                                return j;
                              })
       .def_property_readonly("limits",
@@ -148,19 +156,22 @@ void expose_skeleton(py::module_& m) {
                              })
       .def(
           "bone_index",
-          [](const SkeletonHandle& sk, const std::string& name) { return sk.model.bone_index(name); },
+          [](const SkeletonHandle& sk, const std::string& name) {
+            return sk.model.bone_index(name);
+          },
           py::arg("name"))
       // Forward kinematics results at the current angles (armature space, metres).
       .def("heads", [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().head); })
       .def("tails", [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().tail); })
-      .def("centers_of_mass", [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().com); })
+      .def("centers_of_mass",
+           [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().com); })
       .def("dof_axes", [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().axis); })
       .def("dof_origins", [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().origin); })
       .def("bone_rotations",
            [](SkeletonHandle& sk) {
              const Workspace& ws = sk.evaluated_workspace();
-             py::array_t<double> out({static_cast<py::ssize_t>(ws.rotation.size()), py::ssize_t{3},
-                                      py::ssize_t{3}});
+             py::array_t<double> out(
+                 {static_cast<py::ssize_t>(ws.rotation.size()), py::ssize_t{3}, py::ssize_t{3}});
              auto r = out.mutable_unchecked<3>();
              for (size_t b = 0; b < ws.rotation.size(); ++b)
                for (int i = 0; i < 3; ++i)
@@ -197,35 +208,94 @@ void expose_skeleton(py::module_& m) {
       .def(
           "load_torques",
           [](SkeletonHandle& sk, const py::iterable& loads, const py::handle& gravity,
-             const py::iterable& supports) {
-            const LoadCase lc = to_load_case(sk.model, loads, gravity, supports);
+             const py::iterable& supports, const std::string& split) {
+            const LoadCase lc = to_load_case(sk.model, loads, gravity, supports, split);
             Eigen::VectorXd tau(sk.model.dof_count());
             load_torques(sk.model, sk.evaluated_workspace(), lc, tau);
             return tau;
           },
           py::arg("loads") = py::list(), py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81),
-          py::arg("supports") = py::list(), "Load torque per dof (MODEL.md 2), N m.")
+          py::arg("supports") = py::list(), py::arg("split") = "resultant",
+          "Load torque per dof (MODEL.md 2), N m.")
       .def(
           "muscle_torques",
           [](SkeletonHandle& sk, const py::iterable& loads, const py::handle& gravity,
-             const py::iterable& supports) {
-            const LoadCase lc = to_load_case(sk.model, loads, gravity, supports);
+             const py::iterable& supports, const std::string& split) {
+            const LoadCase lc = to_load_case(sk.model, loads, gravity, supports, split);
             Eigen::VectorXd tau(sk.model.dof_count());
             muscle_torques(sk.model, sk.evaluated_workspace(), lc, tau);
             return tau;
           },
           py::arg("loads") = py::list(), py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81),
-          py::arg("supports") = py::list(),
+          py::arg("supports") = py::list(), py::arg("split") = "resultant",
           "Muscle torque per dof, tau_m = -tau_load (MODEL.md 2), N m. loads: [(bone, point, "
-          "force)], supports: [(bone, point)], current pose, armature space.")
+          "force)], supports: [(bone, point)], current pose, armature space. split (two "
+          "supports): 'resultant' (t from the vertical resultant of weights and loads) or "
+          "'segment_mass' (t from the segments' centre of mass).")
       .def(
           "support_shares",
-          [](SkeletonHandle& sk, const py::iterable& supports) {
-            const LoadCase lc = to_load_case(sk.model, py::list(), py::make_tuple(0.0, 0.0, -9.81),
-                                             supports);
-            return support_shares(sk.evaluated_workspace(), lc);
+          [](SkeletonHandle& sk, const py::iterable& supports, const py::iterable& loads,
+             const py::handle& gravity, const std::string& split) {
+            const LoadCase lc = to_load_case(sk.model, loads, gravity, supports, split);
+            return support_shares(sk.model, sk.evaluated_workspace(), lc);
           },
-          py::arg("supports"));
+          py::arg("supports"), py::arg("loads") = py::list(),
+          py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81), py::arg("split") = "resultant",
+          "Share of the ground reaction per support (MODEL.md 2).")
+      .def(
+          "set_inertia",
+          [](SkeletonHandle& sk, const py::handle& bone, const py::object& inertia) {
+            const int b = to_bone_index(sk.model, bone, "set_inertia");
+            if (inertia.is_none()) {
+              sk.model.set_inertia(b, std::nullopt);
+              return;
+            }
+            auto a =
+                py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(inertia);
+            if (!a || a.ndim() != 2 || a.shape(0) != 3 || a.shape(1) != 3) {
+              throw Error("set_inertia: bone '" + sk.model.bone(b).name +
+                          "': expected a 3 x 3 matrix or None");
+            }
+            Mat3 I;
+            for (int i = 0; i < 3; ++i)
+              for (int j = 0; j < 3; ++j) I(i, j) = a.at(i, j);
+            sk.model.set_inertia(b, I);
+          },
+          py::arg("bone"), py::arg("inertia"),
+          "Rotational inertia of a bone about its centre of mass, kg m^2, rest armature axes "
+          "(inverse dynamics only); None: the slender-rod default m L^2 / 12 across the bone.")
+      .def(
+          "rest_inertia",
+          [](const SkeletonHandle& sk, const py::handle& bone) {
+            return Mat3(rest_inertia(sk.model.bone(to_bone_index(sk.model, bone, "rest_inertia"))));
+          },
+          py::arg("bone"))
+      .def(
+          "support_split",
+          [](SkeletonHandle& sk, const py::iterable& supports, const py::iterable& loads,
+             const py::handle& gravity, const std::string& split) {
+            const LoadCase lc = to_load_case(sk.model, loads, gravity, supports, split);
+            const SupportShares s = split_supports(sk.model, sk.evaluated_workspace(), lc);
+            py::dict d;
+            d["shares"] = std::vector<double>(s.share.begin(), s.share.begin() + s.count);
+            d["t"] = s.t;
+            d["t_unclamped"] = s.t_unclamped;
+            d["tipping"] = s.tipping;
+            d["degenerate"] = s.degenerate;
+            d["floor_point"] = Eigen::Vector2d(s.floor_point);
+            return d;
+          },
+          py::arg("supports"), py::arg("loads") = py::list(),
+          py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81), py::arg("split") = "resultant",
+          "The two-support split (MODEL.md 2): dict of shares, t (clamped), t_unclamped, "
+          "tipping (t_unclamped outside [0, 1]: the pose would tip over), degenerate and the "
+          "floor point (x, y) t comes from. t, t_unclamped are NaN with fewer than two.");
+
+  m.attr("SUPPORT_SPLITS") = [] {
+    py::dict d;
+    for (const SupportSplitEntry& e : kSupportSplits) d[e.name] = e.doc;
+    return d;
+  }();
 
   m.def(
       "half_joint_torques",

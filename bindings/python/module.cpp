@@ -9,4 +9,5 @@ PYBIND11_MODULE(halfjoint, m) {
   halfjoint::python::expose_strength(m);
   halfjoint::python::expose_simulation(m);
   halfjoint::python::expose_overlay(m);
+  halfjoint::python::expose_dynamics(m);
 }

@@ -101,6 +101,7 @@ Simulation::Simulation(const Skeleton& model, std::optional<StrengthModel> stren
   }
   f.overloaded.setConstant(nh, false);
   f.exhausted.setConstant(nh, false);
+  current_loads_.split = rest_loads_.split = options_.support_split;
 }
 
 // ---------------------------------------------------------------------------------------
@@ -236,7 +237,8 @@ Mat3 Simulation::task_rotation(int id) {
 void Simulation::set_loads(const LoadCase& rest_loads) {
   validate(model_, rest_loads);
   rest_loads_ = rest_loads;
-  current_loads_ = rest_loads;
+  rest_loads_.split = options_.support_split;  // the option decides (simulation.hpp)
+  current_loads_ = rest_loads_;
 }
 
 void Simulation::set_angles(const Eigen::VectorXd& q) {
@@ -502,6 +504,10 @@ FatigueOutputs Simulation::fatigue_outputs() {
 void Simulation::evaluate_outputs() {
   evaluate_pose(q_);
   muscle_torques(model_, ws_, current_loads_, frame_.muscle_torque);
+  const SupportShares split = split_supports(model_, ws_, current_loads_);
+  frame_.support_t = split.t;
+  frame_.support_t_unclamped = split.t_unclamped;
+  frame_.tipping = split.tipping;
   split_half_joints(frame_.muscle_torque, frame_.torque);
   strength_.evaluate(model_, ws_, nullptr, frame_.st0.data(), nullptr, nullptr);
   frame_.angles = q_;

@@ -1,5 +1,6 @@
 #include "halfjoint/skeleton.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <limits>
 
@@ -10,6 +11,23 @@ namespace {
 
 void require_finite_vec(const Vec3& v, const std::string& what) {
   if (!v.allFinite()) throw Error(what + " must be finite");
+}
+
+// A physical rotational inertia: finite, symmetric, principal moments >= 0 that obey the
+// triangle inequality I1 + I2 >= I3 (a real mass distribution), up to round-off.
+void check_inertia(const Mat3& inertia, const std::string& who) {
+  if (!inertia.allFinite()) throw Error(who + ": inertia must be finite");
+  const double scale = inertia.cwiseAbs().maxCoeff();
+  const double tol = 1e-9 * scale;
+  if ((inertia - inertia.transpose()).cwiseAbs().maxCoeff() > tol) {
+    throw Error(who + ": inertia must be symmetric");
+  }
+  const Eigen::Vector3d moments = Eigen::SelfAdjointEigenSolver<Mat3>(inertia).eigenvalues();
+  if (moments[0] < -tol || moments[0] + moments[1] < moments[2] - tol) {
+    throw Error(who + ": inertia is not physical (principal moments " + std::to_string(moments[0]) +
+                ", " + std::to_string(moments[1]) + ", " + std::to_string(moments[2]) +
+                " kg m^2 must be >= 0 with I1 + I2 >= I3)");
+  }
 }
 
 }  // namespace
@@ -38,8 +56,9 @@ int Skeleton::add_bone(const BoneSpec& spec) {
   }
   require_finite(spec.com, who + ": com");
 
-  Bone bone{spec.name, spec.parent, spec.head, spec.tail, spec.mass, spec.com,
-            dof_count(), static_cast<int>(spec.axes.size())};
+  Bone bone{spec.name,   spec.parent, spec.head,   spec.tail,
+            spec.mass,   spec.com,    dof_count(), static_cast<int>(spec.axes.size()),
+            std::nullopt};
   std::vector<Dof> new_dofs;
   for (size_t j = 0; j < spec.axes.size(); ++j) {
     const Vec3& a = spec.axes[j];
@@ -76,6 +95,19 @@ void Skeleton::set_mass(int bone, double mass, double com) {
   total_mass_ += mass - bones_[bone].mass;
   bones_[bone].mass = mass;
   bones_[bone].com = com;
+}
+
+void Skeleton::set_inertia(int bone, const std::optional<Mat3>& inertia) {
+  check_bone_index(bone, "bone");
+  if (inertia) check_inertia(*inertia, "bone '" + bones_[bone].name + "'");
+  bones_[bone].inertia = inertia;
+}
+
+Mat3 rest_inertia(const Bone& bone) {
+  if (bone.inertia) return *bone.inertia;
+  const Vec3 along = bone.tail - bone.head;
+  const Vec3 u = along.normalized();
+  return bone.mass * along.squaredNorm() / 12.0 * (Mat3::Identity() - u * u.transpose());
 }
 
 int Skeleton::find_bone(const std::string& name) const {

@@ -1,6 +1,8 @@
 #include "halfjoint/static_torques.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <string>
 
 #include "halfjoint/errors.hpp"
@@ -25,22 +27,97 @@ void validate(const Skeleton& model, const LoadCase& load_case) {
     const std::string who = "support " + std::to_string(k);
     model.check_bone_index(support.bone, who);
     if (!support.point.allFinite()) {
-      throw Error(who + " on bone '" + model.bone(support.bone).name +
-                  "': point must be finite");
+      throw Error(who + " on bone '" + model.bone(support.bone).name + "': point must be finite");
     }
   }
 }
 
-std::vector<double> support_shares(const Workspace& ws, const LoadCase& load_case) {
+const char* support_split_name(SupportSplit split) {
+  for (const SupportSplitEntry& entry : kSupportSplits) {
+    if (entry.value == split) return entry.name;
+  }
+  throw Error("support_split: unknown value " + std::to_string(static_cast<int>(split)));
+}
+
+SupportSplit parse_support_split(const std::string& name) {
+  std::string names;
+  for (const SupportSplitEntry& entry : kSupportSplits) {
+    if (name == entry.name) return entry.value;
+    names += std::string(names.empty() ? "" : ", ") + entry.name;
+  }
+  throw Error("support_split: unknown value '" + name + "' (" + names + ")");
+}
+
+namespace {
+
+// MODEL.md 2: the point where the resultant of the vertical (z) components of all forces
+// meets the floor plane, c = sum f_z,k p_k / sum f_z,k over the segment weights (at their
+// centres of mass) and the point loads. Horizontal components do not move it (the spec's
+// reading: a vertical resultant). false when there is no vertical force to speak of.
+bool vertical_resultant_point(const Skeleton& model, const Workspace& ws, const LoadCase& load_case,
+                              Eigen::Vector2d* point) {
+  double fz = 0.0, fz_abs = 0.0;
+  Eigen::Vector2d moment = Eigen::Vector2d::Zero();
+  for (int b = 0; b < model.bone_count(); ++b) {
+    const double w = model.bone(b).mass * load_case.gravity.z();
+    fz += w;
+    fz_abs += std::abs(w);
+    moment += w * ws.com[b].head<2>();
+  }
+  for (const PointLoad& load : load_case.loads) {
+    fz += load.force.z();
+    fz_abs += std::abs(load.force.z());
+    moment += load.force.z() * load.point.head<2>();
+  }
+  if (!(std::abs(fz) > 1e-12 * fz_abs)) return false;
+  *point = moment / fz;
+  return true;
+}
+
+}  // namespace
+
+SupportShares split_supports_at(const LoadCase& load_case, const Eigen::Vector2d& floor_point,
+                                bool defined) {
   const auto& s = load_case.supports;
-  if (s.size() < 2) return std::vector<double>(s.size(), 1.0);
+  SupportShares out;
+  out.count = static_cast<int>(s.size());
+  if (s.size() < 2) {
+    out.t = out.t_unclamped = std::numeric_limits<double>::quiet_NaN();
+    return out;
+  }
   // Floor plane is (x, y): Blender is Z up.
+  out.floor_point = floor_point;
   const Eigen::Vector2d a = s[0].point.head<2>();
   const Eigen::Vector2d ab = s[1].point.head<2>() - a;
-  const Eigen::Vector2d ac = ws.center_of_mass.head<2>() - a;
+  const Eigen::Vector2d ac = out.floor_point - a;
   const double len2 = ab.squaredNorm();
-  const double t = len2 > 1e-18 ? std::clamp(ab.dot(ac) / len2, 0.0, 1.0) : 0.5;
-  return {1.0 - t, t};
+  // The same expression as the first core's, so that SegmentMass reproduces its bits.
+  out.degenerate = !defined || !(len2 > 1e-18);
+  out.t_unclamped = out.degenerate ? 0.5 : ab.dot(ac) / len2;
+  out.t = std::clamp(out.t_unclamped, 0.0, 1.0);
+  out.tipping = out.t_unclamped < 0.0 || out.t_unclamped > 1.0;
+  out.share = {{1.0 - out.t, out.t}};
+  return out;
+}
+
+SupportShares split_supports(const Skeleton& model, const Workspace& ws,
+                             const LoadCase& load_case) {
+  Eigen::Vector2d point = Eigen::Vector2d::Zero();
+  bool defined = true;
+  if (load_case.supports.size() < 2) {
+    // nothing to split
+  } else if (load_case.split == SupportSplit::SegmentMass) {
+    point = ws.center_of_mass.head<2>();
+  } else {
+    defined = vertical_resultant_point(model, ws, load_case, &point);
+  }
+  return split_supports_at(load_case, point, defined);
+}
+
+std::vector<double> support_shares(const Skeleton& model, const Workspace& ws,
+                                   const LoadCase& load_case) {
+  const SupportShares shares = split_supports(model, ws, load_case);
+  return std::vector<double>(shares.share.begin(), shares.share.begin() + shares.count);
 }
 
 void load_torques(const Skeleton& model, Workspace& ws, const LoadCase& load_case,
@@ -65,12 +142,13 @@ void load_torques(const Skeleton& model, Workspace& ws, const LoadCase& load_cas
     // Ground reaction (MODEL.md 2): R = -sum f_k and M_R = -sum (p_k - p_t) x f_k, shared
     // by the supports' shares s_i. Support i takes the force s_i R at its own point p_Si
     // and the couple s_i M_R, with M_R taken about p_t = sum s_i p_Si, the point where the
-    // centre of mass projects onto the support segment. (Taking each couple about its own
+    // vertical resultant (or, by option, the centre of mass) projects onto the support
+    // segment. (Taking each couple about its own
     // p_Si would move every foot's force onto the centre-of-mass line, and a figure
     // standing with straight legs under its hips would need hip abduction torque.) With
     // one support p_t = p_S. Applied to the support bone, the reaction enters exactly the
     // dofs whose subtree holds the support.
-    const std::vector<double> shares = support_shares(ws, load_case);
+    const std::array<double, 2> shares = split_supports(model, ws, load_case).share;
     Vec3 share_point = Vec3::Zero();
     for (size_t i = 0; i < load_case.supports.size(); ++i) {
       share_point += shares[i] * load_case.supports[i].point;

@@ -1,5 +1,7 @@
 #include "halfjoint/torque_gradient.hpp"
 
+#include <array>
+#include <cmath>
 #include <string>
 
 #include "halfjoint/errors.hpp"
@@ -75,17 +77,24 @@ void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const Lo
 
   // Support shares (MODEL.md 2) and, with two supports, d t / d q.
   const auto& supports = load_case.supports;
-  const std::vector<double> shares = support_shares(ws, load_case);
+  const SupportShares split = split_supports(model, ws, load_case);
+  const std::array<double, 2>& shares = split.share;
   bool share_varies = false;
   if (supports.size() == 2) {
     const Eigen::Vector2d pa = supports[0].point.head<2>();
     const Eigen::Vector2d u = supports[1].point.head<2>() - pa;
-    const Eigen::Vector2d v = ws.center_of_mass.head<2>() - pa;
+    const Eigen::Vector2d v = split.floor_point - pa;
     const double len2 = u.squaredNorm();
-    const double t_raw = len2 > 1e-18 ? u.dot(v) / len2 : 0.5;
-    if (len2 > 1e-18 && t_raw > 0.0 && t_raw < 1.0 && model.total_mass() > 0.0) {
+    const double t_raw = split.t_unclamped;
+    const bool resultant = load_case.split == SupportSplit::Resultant;
+    // Resultant (MODEL.md 2): c = sum f_z,k p_k / F_z, so
+    // d c / d q_e = a_e x (sum_{k in subtree(bone(e))} f_z,k p_k - o_e F_z,sub) / F_z, the
+    // subtree sums being column z of S_b and the z of F_b.
+    const double fz_total = force_total.z();
+    const bool defined = resultant ? !split.degenerate : model.total_mass() > 0.0;
+    if (len2 > 1e-18 && t_raw > 0.0 && t_raw < 1.0 && defined) {
       share_varies = true;
-      center_of_mass_jacobian(model, ws, s.com_jacobian);
+      if (!resultant) center_of_mass_jacobian(model, ws, s.com_jacobian);
       for (int e = 0; e < nd; ++e) {
         const int be = model.dof(e).bone;
         const Vec3& a = ws.axis[e];
@@ -94,7 +103,11 @@ void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const Lo
         if (model.in_subtree(be, supports[0].bone)) d0 = a.cross(supports[0].point - o);
         if (model.in_subtree(be, supports[1].bone)) d1 = a.cross(supports[1].point - o);
         const Eigen::Vector2d du = (d1 - d0).head<2>();
-        const Eigen::Vector2d dv = s.com_jacobian.col(e).head<2>() - d0.head<2>();
+        const Eigen::Vector2d dc =
+            resultant ? Eigen::Vector2d(
+                            a.cross(s.outer[be].col(2) - o * s.force[be].z()).head<2>() / fz_total)
+                      : Eigen::Vector2d(s.com_jacobian.col(e).head<2>());
+        const Eigen::Vector2d dv = dc - d0.head<2>();
         s.dt[e] = (du.dot(v) + u.dot(dv)) / len2 - 2.0 * t_raw * u.dot(du) / len2;
       }
     }

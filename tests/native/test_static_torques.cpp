@@ -313,7 +313,7 @@ TEST(StaticTorquesJacobianForm, GroundReactionIsAWrenchOnTheSupportBone) {
       force += load.force;
       moment += load.point.cross(load.force);
     }
-    const std::vector<double> shares = support_shares(ws, lc);
+    const std::vector<double> shares = support_shares(sk, ws, lc);
     for (size_t i = 0; i < lc.supports.size(); ++i) {
       const Support& s = lc.supports[i];
       const Vec3 R = -shares[i] * force;
@@ -612,7 +612,7 @@ TEST(StaticTorquesSupport, TwoSupportsSymmetricFigureSharesHalf) {
   center_of_mass(sk, ws);
   LoadCase lc;
   lc.supports = {{kLeftFoot, Vec3(0.1, 0, 0)}, {kRightFoot, Vec3(-0.1, 0, 0)}};
-  const std::vector<double> shares = support_shares(ws, lc);
+  const std::vector<double> shares = support_shares(sk, ws, lc);
   ASSERT_EQ(shares.size(), 2u);
   EXPECT_NEAR(shares[0], 0.5, 1e-15);
   EXPECT_NEAR(shares[1], 0.5, 1e-15);
@@ -665,7 +665,7 @@ TEST(StaticTorquesSupport, TwoSupportsShareByFloorProjectionClampedToTheFeet) {
     swapped.supports = {{kRightFoot, p1}, {kLeftFoot, p0}};
     first.supports = {{kLeftFoot, p0}};
     second.supports = {{kRightFoot, p1}};
-    const std::vector<double> shares = support_shares(ws, both);
+    const std::vector<double> shares = support_shares(sk, ws, both);
     EXPECT_NEAR(shares[0], 1 - t, 1e-12) << "lean " << lean;
     EXPECT_NEAR(shares[1], t, 1e-12) << "lean " << lean;
     const Eigen::VectorXd tau = load_torques_at(sk, q, both);
@@ -701,7 +701,7 @@ TEST(StaticTorquesSupport, ClampedShareGivesEverythingToOneFoot) {
   ASSERT_LT(ws.center_of_mass.x(), -0.1);
   LoadCase lc;
   lc.supports = {{kLeftFoot, Vec3(0.1, 0, 0)}, {kRightFoot, Vec3(-0.1, 0, 0)}};
-  const std::vector<double> shares = support_shares(ws, lc);
+  const std::vector<double> shares = support_shares(sk, ws, lc);
   EXPECT_EQ(shares[0], 0.0);
   EXPECT_EQ(shares[1], 1.0);
   Eigen::VectorXd tau(sk.dof_count());
@@ -719,7 +719,7 @@ TEST(StaticTorquesSupport, CoincidentSupportPointsShareEqually) {
   center_of_mass(sk, ws);
   LoadCase lc;
   lc.supports = {{kLeftFoot, Vec3(0, 0, 0)}, {kRightFoot, Vec3(0, 0, 0)}};
-  const std::vector<double> shares = support_shares(ws, lc);
+  const std::vector<double> shares = support_shares(sk, ws, lc);
   EXPECT_EQ(shares[0], 0.5);
   EXPECT_EQ(shares[1], 0.5);
 }
@@ -744,7 +744,7 @@ TEST(StaticTorquesSupport, StandingHumanoidIsInEquilibrium) {
   left.supports = {{h.foot_l, transform_point(ws, h.foot_l, h.sole_l)}};
   right.supports = {{h.foot_r, transform_point(ws, h.foot_r, h.sole_r)}};
   both.supports = {left.supports[0], right.supports[0]};
-  const double t = support_shares(ws, both)[1];
+  const double t = support_shares(sk, ws, both)[1];
   EXPECT_GT(t, 0.0);
   EXPECT_LT(t, 1.0);
   const Eigen::VectorXd on_left = load_torques_at(sk, q, left);

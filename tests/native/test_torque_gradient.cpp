@@ -19,10 +19,12 @@ struct RestLoadCase {
   std::vector<PointLoad> loads;   // point: rest armature space
   std::vector<Support> supports;  // point: rest armature space
   Vec3 gravity = Vec3(0, 0, -9.81);
+  SupportSplit split = SupportSplit::Resultant;
 
   LoadCase at(const Workspace& ws) const {
     LoadCase lc;
     lc.gravity = gravity;
+    lc.split = split;
     for (const PointLoad& l : loads)
       lc.loads.push_back({l.bone, transform_point(ws, l.bone, l.point), l.force});
     for (const Support& s : supports)
@@ -75,7 +77,7 @@ double compare(const Skeleton& sk, const RestLoadCase& rlc, const Eigen::VectorX
   center_of_mass(sk, ws);
   const LoadCase lc = rlc.at(ws);
   if (t_interior && lc.supports.size() == 2) {
-    *t_interior = support_shares(ws, lc)[1];
+    *t_interior = support_shares(sk, ws, lc)[1];
   }
   Eigen::MatrixXd G(sk.dof_count(), sk.dof_count());
   TorqueGradientScratch scratch;
@@ -124,19 +126,24 @@ TEST(TorqueGradient, OneSupportMatchesFiniteDifferences) {
 }
 
 TEST(TorqueGradient, TwoSupportsMatchFiniteDifferencesIncludingTheShare) {
-  Rng rng(14);
-  int interior = 0;
-  for (int trial = 0; trial < 60; ++trial) {
-    RandomSkeletonOptions opt;
-    opt.bones = uniform_int(rng, 3, 10);
-    const Skeleton sk = random_skeleton(rng, opt);
-    const RestLoadCase rlc = random_loads(rng, sk, 2, 2);
-    double t = 0.0;
-    const double err = compare(sk, rlc, random_pose(rng, sk), &t);
-    EXPECT_LT(err, 1e-6) << "trial " << trial << " t " << t;
-    if (t > 1e-3 && t < 1 - 1e-3) ++interior;
+  // Both split rules of MODEL.md 2: t from the vertical resultant of weights and loads
+  // (the loads' points move with their bones), and from the segments' centre of mass.
+  for (const SupportSplitEntry& rule : kSupportSplits) {
+    Rng rng(14);
+    int interior = 0;
+    for (int trial = 0; trial < 60; ++trial) {
+      RandomSkeletonOptions opt;
+      opt.bones = uniform_int(rng, 3, 10);
+      const Skeleton sk = random_skeleton(rng, opt);
+      RestLoadCase rlc = random_loads(rng, sk, 2, 2);
+      rlc.split = rule.value;
+      double t = 0.0;
+      const double err = compare(sk, rlc, random_pose(rng, sk), &t);
+      EXPECT_LT(err, 1e-6) << rule.name << " trial " << trial << " t " << t;
+      if (t > 1e-3 && t < 1 - 1e-3) ++interior;
+    }
+    EXPECT_GT(interior, 5) << rule.name << ": too few cases exercise d t / d q";
   }
-  EXPECT_GT(interior, 5) << "too few cases exercise d t / d q";
 }
 
 TEST(TorqueGradient, HumanoidStandingOnTwoFeetHoldingLoads) {

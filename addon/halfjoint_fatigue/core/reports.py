@@ -80,8 +80,22 @@ def summary(rec: BakeRecord) -> dict:
         "simulated_time_s": float(rec.time_s[-1]) if len(rec.frames) else 0.0,
         "half_joints": hjs,
         "tasks": tasks,
+        "tipping_frames": tipping_frames(rec),
         "settings": rec.settings,
     }
+
+
+def tipping_frames(rec: BakeRecord) -> list:
+    """Frames whose two-foot split point lies beyond a foot (MODEL.md 2: the pose would tip
+    over; the torques are those of the clamped split), with the unclamped t."""
+    tipping = rec.arrays.get("tipping")
+    if tipping is None:
+        return []
+    t = rec.arrays.get("support_t_unclamped")
+    return [
+        {"frame": rec.frames[i], "t_unclamped": None if t is None else float(t[i])}
+        for i in np.nonzero(np.asarray(tipping) > 0.5)[0]
+    ]
 
 
 def write_json(rec: BakeRecord, path: str) -> None:

@@ -21,6 +21,7 @@
 // points are at the current pose). Forces keep their armature-space direction.
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -73,6 +74,9 @@ struct SimulationOptions {
   // whole, which keeps the priorities (every level's J dq scales alike). Near singular
   // poses the damped inverse can amplify errors by up to 1 / (2 lambda).
   double max_step = 0.05;
+  // Where the two-foot split point t comes from (MODEL.md 2; static_torques.hpp). It
+  // overrides the split of the LoadCase given to set_loads.
+  SupportSplit support_split = SupportSplit::Resultant;
 
   // Throws Error naming the field.
   void validate() const;
@@ -91,6 +95,13 @@ struct SimulationFrame {
   bool converged = false;
   double time = 0.0;               // simulated seconds after the step
   std::vector<int> active_guards;  // half-joints with an active guard row (last IK step)
+  // Two supports (MODEL.md 2): the split point t used (clamped to [0, 1]), where the
+  // floor point really projects (t_unclamped), and tipping = t_unclamped outside [0, 1]
+  // (the pose would tip over; the torques are those of the clamped t). NaN, NaN, false
+  // with fewer than two supports.
+  double support_t = std::numeric_limits<double>::quiet_NaN();
+  double support_t_unclamped = std::numeric_limits<double>::quiet_NaN();
+  bool tipping = false;
 };
 
 // The evolving state; a plain value.

@@ -5,6 +5,7 @@
 // (workspace.hpp), Pinocchio-style: algorithms are free functions of (model, workspace).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -17,7 +18,7 @@ using Mat3 = Eigen::Matrix3d;
 // What add_bone needs; validated there.
 struct BoneSpec {
   std::string name;
-  int parent = -1;  // index of an earlier bone, or -1 for a root held by the world
+  int parent = -1;           // index of an earlier bone, or -1 for a root held by the world
   Vec3 head = Vec3::Zero();  // rest position, armature space, metres
   Vec3 tail = Vec3::UnitY();
   // Rotation axes in armature space at rest, outermost first: the bone's rotation is
@@ -27,6 +28,8 @@ struct BoneSpec {
   std::vector<std::pair<double, double>> limits;
   double mass = 0.0;  // kg
   double com = 0.5;   // centre of mass as a fraction of head -> tail
+  // (A bone's rotational inertia, used only by the inverse dynamics, is set after
+  // add_bone with Skeleton::set_inertia; by default a slender rod.)
 };
 
 struct Bone {
@@ -36,6 +39,10 @@ struct Bone {
   double mass, com;
   int first_dof;  // index of this bone's first dof in the skeleton's dof vector
   int dof_count;  // 0..3
+  // Rotational inertia about the centre of mass, kg m^2, rest armature axes; used only by
+  // the inverse dynamics (inverse_dynamics.hpp). nullopt: a slender rod of the bone's
+  // length, m L^2 / 12 across the bone and 0 along it (rest_inertia()).
+  std::optional<Mat3> inertia;
   // Euler-tour interval: bone j is in the subtree of bone i iff
   // tin[i] <= tin[j] && tin[j] < tout[i]. Filled by Skeleton::finalize().
   int tin = 0, tout = 0;
@@ -82,6 +89,11 @@ class Skeleton {
 
   // Changes a bone's mass or centre of mass after construction (the add-on edits them).
   void set_mass(int bone, double mass, double com);
+  // Sets (or, with nullopt, resets to the slender-rod default) a bone's rotational
+  // inertia about its centre of mass (Bone::inertia). Throws Error naming the bone
+  // unless it is finite, symmetric and physical (principal moments >= 0 obeying the
+  // triangle inequality).
+  void set_inertia(int bone, const std::optional<Mat3>& inertia);
 
  private:
   void finalize();  // recompute Euler-tour intervals after each add
@@ -91,6 +103,10 @@ class Skeleton {
   std::unordered_map<std::string, int> by_name_;
   double total_mass_ = 0.0;
 };
+
+// The rotational inertia of a bone about its centre of mass in rest armature axes: the
+// bone's own, or a slender rod of its length and mass (m L^2 / 12 across, 0 along).
+Mat3 rest_inertia(const Bone& bone);
 
 // Half-joint h = 2*d is `d+` (drives q_d upwards), h = 2*d + 1 is `d-` (MODEL.md 1).
 inline int half_joint_of(int dof, bool positive) { return 2 * dof + (positive ? 0 : 1); }

@@ -3,6 +3,8 @@
 // Velocities and accelerations are ignored: the muscles balance the segments' weights,
 // the external point loads and, for a standing figure, the ground reaction.
 #include <Eigen/Core>
+#include <array>
+#include <string>
 #include <vector>
 
 #include "halfjoint/skeleton.hpp"
@@ -23,10 +25,48 @@ struct Support {
   Vec3 point;
 };
 
+// Where the split point t of two supports comes from (MODEL.md 2). The one table below
+// gives every value its name (the string the bindings and the add-on use) and meaning.
+enum class SupportSplit { Resultant, SegmentMass };
+
+struct SupportSplitEntry {
+  SupportSplit value;
+  const char* name;
+  const char* doc;
+};
+inline constexpr std::array<SupportSplitEntry, 2> kSupportSplits{{
+    {SupportSplit::Resultant, "resultant",
+     "t from where the resultant of all vertical forces (segment weights, loads and external "
+     "forces) meets the floor (MODEL.md 2)"},
+    {SupportSplit::SegmentMass, "segment_mass",
+     "t from the segments' centre of mass only, loads ignored (the first core's rule)"},
+}};
+// The table's name of a value, and the value of a name (Error naming "support_split" and
+// listing the names otherwise).
+const char* support_split_name(SupportSplit split);
+SupportSplit parse_support_split(const std::string& name);
+
 struct LoadCase {
   std::vector<PointLoad> loads;
   Vec3 gravity = Vec3(0.0, 0.0, -9.81);
-  std::vector<Support> supports;  // none: every root is held by the world; at most 2
+  std::vector<Support> supports;                 // none: every root is held by the world; at most 2
+  SupportSplit split = SupportSplit::Resultant;  // two supports only
+};
+
+// How the ground reaction is shared between the supports (MODEL.md 2).
+struct SupportShares {
+  int count = 0;                            // supports (0, 1 or 2)
+  std::array<double, 2> share{{1.0, 0.0}};  // of the reaction, per support (1 with one)
+  // Two supports: the floor point (x, y) t comes from, and its projection onto the segment
+  // from the first support point to the second, before (t_unclamped) and after clamping
+  // to [0, 1]. tipping: t_unclamped is outside [0, 1], i.e. the point is beyond a foot and
+  // the pose would tip over; the core then clamps (one foot carries everything). With
+  // fewer than two supports t and t_unclamped are NaN and tipping is false. Coincident
+  // support points, or no vertical force to take a resultant of, split evenly (t = 0.5).
+  Eigen::Vector2d floor_point = Eigen::Vector2d::Zero();
+  double t = 0.0, t_unclamped = 0.0;
+  bool tipping = false;
+  bool degenerate = false;  // two supports split evenly for want of a point or a segment
 };
 
 // Throws Error naming the load or support (index and bone) when a bone index is out of
@@ -34,10 +74,21 @@ struct LoadCase {
 void validate(const Skeleton& model, const LoadCase& load_case);
 
 // Share of the ground reaction carried by each support (MODEL.md 2): one support takes
-// everything; with two, t is where the centre of mass projects in the floor plane onto
-// the segment from the first support point to the second, clamped to [0, 1], and the
-// shares are (1 - t, t). Needs center_of_mass() to have run.
-std::vector<double> support_shares(const Workspace& ws, const LoadCase& load_case);
+// everything; with two, t is where the floor point (load_case.split: the resultant of all
+// vertical forces, or the segments' centre of mass) projects in the floor plane (x, y)
+// onto the segment from the first support point to the second, clamped to [0, 1], and the
+// shares are (1 - t, t). Needs forward_kinematics() and center_of_mass() to have run.
+// Does not allocate.
+SupportShares split_supports(const Skeleton& model, const Workspace& ws, const LoadCase& load_case);
+
+// The same split for a given floor point (x, y) (the inverse dynamics adds the inertial
+// forces to the resultant); defined = false splits evenly (SupportShares::degenerate).
+SupportShares split_supports_at(const LoadCase& load_case, const Eigen::Vector2d& floor_point,
+                                bool defined);
+
+// The shares of split_supports as a list (one entry per support).
+std::vector<double> support_shares(const Skeleton& model, const Workspace& ws,
+                                   const LoadCase& load_case);
 
 // Load torque per dof: tau_load[d] = a_d . sum_{forces k on subtree(d)} (p_k - o_d) x f_k,
 // plus the ground reaction for dofs whose subtree holds a support. Equal to the paper's

@@ -22,9 +22,10 @@
 // (-s_i F_total, -s_i M_total about the origin), whatever the support point, so
 //   tau_load[d] = free part - sigma_d a_d . (M_total - o_d x F_total),
 // sigma_d the sum of the shares of the supports in subtree(d). With two supports the share
-// t(q) (floor-plane projection of the centre of mass onto the segment between the support
-// points, which move with their bones) is differentiated too; its derivative is 0 where t
-// is clamped to 0 or 1 (one-sided there).
+// t(q) (floor-plane projection of the vertical resultant c = sum f_z,k p_k / F_z, or by
+// option of the centre of mass, onto the segment between the support points, which move
+// with their bones) is differentiated too; its derivative is 0 where t is clamped to 0 or
+// 1 (one-sided there).
 #include <Eigen/Core>
 #include <vector>
 
