@@ -188,10 +188,14 @@ py::dict inverse_dynamics_py(SkeletonHandle& sk, const py::handle& q_in, const p
 }
 
 py::dict smooth_derivatives_py(const py::handle& samples, double dt, int window, int order) {
-  bool batch = false;
-  const RowMatrix m = to_frames(samples, -1, "samples", &batch);
-  // A 1-D array is one channel over frames (not one frame).
-  const Eigen::MatrixXd series = batch ? Eigen::MatrixXd(m) : Eigen::MatrixXd(m.transpose());
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(samples);
+  if (!a || (a.ndim() != 1 && a.ndim() != 2)) {
+    throw Error("samples: expected a 1-D (frames) or 2-D (frames, channels) array of numbers");
+  }
+  // A 1-D array is one channel over frames. savitzky_golay names a non-finite sample.
+  const bool batch = a.ndim() == 2;
+  const Eigen::Index frames = a.shape(0), channels = batch ? a.shape(1) : 1;
+  const Eigen::MatrixXd series = Eigen::Map<const RowMatrix>(a.data(), frames, channels);
   const SmoothedSeries s = savitzky_golay(series, dt, window, order);
   py::dict d;
   auto shaped = [&](const Eigen::MatrixXd& x) -> py::object {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <kdl/tree.hpp>
 #include <kdl/treeidsolver_recursive_newton_euler.hpp>
 
@@ -231,7 +232,9 @@ TEST(InverseDynamicsStatic, StillPoseEqualsTheStaticTorques) {
   EXPECT_LE(max_abs_diff(dynamic_torques(h.skeleton, q, zero, zero, lc),
                          static_muscle_torques(h.skeleton, q, lc)),
             1e-12);
-  RecordProperty("worst_static_difference", std::to_string(worst));
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g", worst);
+  RecordProperty("worst_static_difference", text);
 }
 
 // ---- KDL ------------------------------------------------------------------------------
@@ -355,18 +358,23 @@ TEST(InverseDynamicsAnalytic, PendulumSwingingAtAKnownRateFromSampledAngles) {
   Eigen::MatrixXd samples(frames, 2);
   for (int f = 0; f < frames; ++f) samples.row(f) << A * std::sin(w * f * dt), 0.0;
   const SmoothedSeries s = savitzky_golay(samples, dt, 9, 4);
-  double worst = 0.0, peak = 0.0;
+  double worst_centred = 0.0, worst = 0.0, peak = 0.0;
   for (int f = 0; f < frames; ++f) {
     const double t = f * dt, q = A * std::sin(w * t), qdd = -A * w * w * std::sin(w * t);
     const double expected = m * L * L / 3 * qdd + m * kG * L / 2 * std::cos(q);
     const Eigen::VectorXd tau =
         dynamic_torques(sk, s.value.row(f).transpose(), s.velocity.row(f).transpose(),
                         s.acceleration.row(f).transpose(), LoadCase{});
-    worst = std::max(worst, std::abs(tau[0] - expected));
+    const double error = std::abs(tau[0] - expected);
+    worst = std::max(worst, error);
+    if (f >= 4 && f < frames - 4) worst_centred = std::max(worst_centred, error);
     peak = std::max(peak, std::abs(expected));
   }
-  // The fit's truncation error at 120 Hz with a 9-sample quartic: well under 1 %.
-  EXPECT_LT(worst, 1e-3 * peak) << "worst " << worst << " of " << peak;
+  // The fit's truncation error at 120 Hz with a 9-sample quartic: centred fits within
+  // 1e-4 of the peak torque; the off-centre fits of the first and last 4 frames
+  // extrapolate, within 1 %.
+  EXPECT_LT(worst_centred, 1e-4 * peak) << "worst " << worst_centred << " of " << peak;
+  EXPECT_LT(worst, 1e-2 * peak) << "worst " << worst << " of " << peak;
 }
 
 // ---- the root's motion ----------------------------------------------------------------

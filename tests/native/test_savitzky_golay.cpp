@@ -73,9 +73,10 @@ TEST(SavitzkyGolay, NotExactBeyondItsOrder) {
   EXPECT_GT(std::abs(s.acceleration(10, 0) - 12 * t * t), 0.1);
 }
 
-TEST(SavitzkyGolay, SmoothsNoiseOnASine) {
-  // 1.5 Hz sine at 120 Hz with 0.002 rad of noise: a wider window gives a better
-  // acceleration than a narrow one, and both beat the raw second difference.
+TEST(SavitzkyGolay, SmoothsNoiseOnASineAndTradesItForBias) {
+  // 1.5 Hz sine at 120 Hz with 0.002 rad of noise. Wider windows average more noise
+  // away, but a cubic over a window of 31 samples (a quarter second, 0.39 of a period)
+  // no longer follows the motion: a higher order is needed there (DYNAMICS.md 3).
   const double dt = 1.0 / 120.0, w = 2 * 3.14159265358979323846 * 1.5;
   const int frames = 360;
   std::mt19937_64 rng(3);
@@ -97,10 +98,14 @@ TEST(SavitzkyGolay, SmoothsNoiseOnASine) {
     raw(f, 0) = (samples(f + 1, 0) - 2 * samples(f, 0) + samples(f - 1, 0)) / (dt * dt);
   const double e_raw = rms_error(raw);
   const double e9 = rms_error(savitzky_golay(samples, dt, 9, 3).acceleration);
-  const double e31 = rms_error(savitzky_golay(samples, dt, 31, 3).acceleration);
+  const double e15 = rms_error(savitzky_golay(samples, dt, 15, 3).acceleration);
+  const double e31_cubic = rms_error(savitzky_golay(samples, dt, 31, 3).acceleration);
+  const double e31_quintic = rms_error(savitzky_golay(samples, dt, 31, 5).acceleration);
   EXPECT_LT(e9, e_raw / 3);
-  EXPECT_LT(e31, e9 / 3);
-  EXPECT_LT(e31, 0.05 * w * w);
+  EXPECT_LT(e15, e9 / 1.5);
+  EXPECT_LT(e31_quintic, e9 / 3);
+  EXPECT_LT(e31_quintic, 0.01 * w * w);
+  EXPECT_GT(e31_cubic, 5 * e31_quintic) << "the wide cubic's bias";
 }
 
 TEST(SavitzkyGolay, RejectsBadInputNamingIt) {
