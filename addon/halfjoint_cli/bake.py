@@ -1,8 +1,15 @@
-"""``halfjoint bake SCENE.blend --out DIR ...``: bake fatigue headless, write the reports."""
+"""``halfjoint bake SCENE.blend --out DIR ...``: bake fatigue headless, write the reports.
+
+Every option is checked here, before Blender starts (checks.py): the frame range against
+Blender's limits, the time scale, the output folder (writable, no earlier reports unless
+``--force``). The Blender side (blender_bake.py) checks what needs the scene: the armature,
+the rig's inputs (scene_inputs), the size of the bake (frames x half-joints).
+"""
 
 import json
 import os
 
+from . import checks
 from .launch import ROOT, ensure_module, run_in_blender
 from .main import UsageError
 
@@ -16,22 +23,13 @@ def add_parser(sub):
     p.add_argument("--time-scale", type=float, metavar="X", help="simulated s per animation s")
     p.add_argument("--armature", help="armature object (default: the scene's or the only one)")
     p.add_argument("--save", metavar="BAKED.blend", help="save the baked scene there")
+    p.add_argument("--force", action="store_true", help="overwrite earlier reports in --out")
     return p
 
 
 def parse_frames(text):
-    if text is None:
-        return None
-    parts = text.split(":")
-    try:
-        a, b = (int(parts[0]), int(parts[1])) if len(parts) == 2 else (None, None)
-    except ValueError:
-        a = b = None
-    if a is None:
-        raise UsageError(f"--frames must be A:B with integers, got {text!r}")
-    if b < a:
-        raise UsageError(f"--frames {text}: the end comes before the start")
-    return [a, b]
+    """--frames A:B -> [A, B] (core/frame_range.py's grammar and limits), None -> None."""
+    return checks.frames(text)
 
 
 def run(args) -> int:
@@ -39,20 +37,24 @@ def run(args) -> int:
     if not os.path.isfile(scene) or not os.access(scene, os.R_OK):
         raise UsageError(f"cannot read {args.scene!r}: no such readable file")
     frames = parse_frames(args.frames)
-    if args.time_scale is not None and not args.time_scale > 0:
-        raise UsageError("--time-scale must be positive")
+    checks.finite("--time-scale", args.time_scale, 0.0, checks.MAX_TIME_SCALE, lo_open=True)
+    out = checks.out_dir(args.out, force=args.force)
+    save = checks.save_path(args.save)
+    if save is not None and os.path.abspath(save) == scene:
+        raise UsageError(f"--save {args.save}: that is the input scene (it is never modified)")
     job = {
         "scene": scene,
-        "out": os.path.abspath(args.out),
+        "out": out,
         "frames": frames,
         "guards": None if args.guards is None else args.guards == "on",
         "time_scale": args.time_scale,
         "armature": args.armature,
-        "save": os.path.abspath(args.save) if args.save else None,
+        "save": save,
+        "force": bool(args.force),
     }
     try:
         ensure_module()
     except RuntimeError as exc:
         raise UsageError(str(exc)) from exc
     script = os.path.join(ROOT, "addon", "halfjoint_cli", "blender_bake.py")
-    return run_in_blender(script, [json.dumps(job)])
+    return run_in_blender(script, [json.dumps(job)], "bake")

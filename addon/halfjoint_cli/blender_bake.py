@@ -1,7 +1,10 @@
 """Inside ``blender --background``: open the scene, set the rig up, bake, write reports.
 
 Run by halfjoint_cli/bake.py with one JSON argument after ``--``. Exit codes: 0 done,
-2 bad input (unreadable file, no armature, bad range), 1 unexpected failure.
+2 bad input (unreadable file, no or several armatures, bad range, a bad scene input, a bake
+too large), 130 interrupted (Ctrl-C), 1 unexpected failure. Everything that can be checked
+is checked before the first frame; the reports are written atomically (core/reports.py),
+so a failure or a Ctrl-C leaves the output folder as it was.
 """
 
 import json
@@ -10,6 +13,7 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
+INTERRUPTED = 130
 
 
 def fail(msg, code=2):
@@ -19,18 +23,32 @@ def fail(msg, code=2):
     os._exit(code)  # Blender's own exit path would turn every code into 0 or 1
 
 
+def interrupted():
+    print("halfjoint bake: interrupted: no reports written, the scene is unchanged", file=sys.stderr)
+    sys.stderr.flush()
+    sys.stdout.flush()
+    os._exit(INTERRUPTED)
+
+
 def pick_armature(scene, name):
+    """``--armature``, else the scene's Fatigue armature, else the only one: never a guess."""
     arms = [o for o in scene.objects if o.type == "ARMATURE"]
+    names = sorted(o.name for o in arms)
     if name:
         for o in arms:
             if o.name == name:
                 return o
-        fail(f"no armature named {name!r} in the scene (armatures: {[o.name for o in arms]})")
-    if scene.halfjoint.armature is not None:
-        return scene.halfjoint.armature
+        fail(f"no armature named {name!r} in the scene (armatures: {names})")
+    chosen = scene.halfjoint.armature
+    if chosen is not None:
+        if scene.objects.get(chosen.name) is not chosen:
+            fail(f"the scene's Fatigue armature {chosen.name!r} is not in the scene")
+        return chosen
     if not arms:
         fail("the scene has no armature object")
-    return max(arms, key=lambda o: len(o.data.bones))
+    if len(arms) > 1:
+        fail(f"the scene has {len(arms)} armatures {names}: choose one with --armature NAME")
+    return arms[0]
 
 
 def main():
@@ -53,8 +71,8 @@ def main():
         raise exc
 
     addon_utils.enable("halfjoint_fatigue", default_set=True, handle_error=raise_)
-    from halfjoint_fatigue import bake, native
-    from halfjoint_fatigue.core import reports
+    from halfjoint_fatigue import bake, native, scene_inputs
+    from halfjoint_fatigue.core import frame_range, reports
 
     scene = bpy.context.scene
     obj = pick_armature(scene, job.get("armature"))
@@ -66,6 +84,16 @@ def main():
     if job.get("time_scale") is not None:
         s.time_scale = job["time_scale"]
     a, b = job["frames"] or (scene.frame_start, scene.frame_end)
+    try:
+        scene_inputs.check_settings(s, scene)
+        scene_inputs.require_rotational_dofs(obj)
+        frame_range.check_limits(a, b)
+        n_hj = 2 * scene_inputs.rotational_dof_count(obj)
+        frame_range.check_size(a, b, n_hj)
+        # The folder again, now (the launcher checked it before Blender started).
+        reports.check_out_dir(job["out"], reports.REPORT_NAMES, job.get("force", False))
+    except (ValueError, reports.ReportError) as exc:
+        fail(str(exc))
     print(f"halfjoint bake: {obj.name}, frames {a}:{b}, time scale {s.time_scale}")
     try:
         bj = bake.BakeJob(scene, obj, a, b)
@@ -76,7 +104,10 @@ def main():
     rec.settings["guards"] = bool(s.guards)
     rec.settings["scene"] = job["scene"]
     rec.settings["timings_s"] = bj.timings
-    paths = reports.write_all(rec, job["out"])
+    try:
+        paths = reports.write_all(rec, job["out"], force=job.get("force", False))
+    except (OSError, reports.ReportError) as exc:
+        fail(f"writing the reports into {job['out']} failed: {exc}; nothing was written")
     for p in paths.values():
         print(f"halfjoint bake: wrote {p}")
     if job.get("save"):
@@ -89,6 +120,8 @@ try:
     main()
 except SystemExit:
     raise
+except KeyboardInterrupt:
+    interrupted()
 except BaseException as exc:  # noqa: BLE001 - a clear one-line message, then exit 1
     import traceback
 

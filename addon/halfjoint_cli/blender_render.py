@@ -53,13 +53,20 @@ def _enable_addon():
 
 
 def pick_armature(scene):
+    """The scene's Fatigue armature, else the only one: with several, an error listing them."""
     arms = [o for o in scene.objects if o.type == "ARMATURE"]
     props = getattr(scene, "halfjoint", None)
     if props is not None and getattr(props, "armature", None) is not None:
         return props.armature
     if not arms:
         fail("the scene has no armature object")
-    return max(arms, key=lambda o: len(o.data.bones))
+    if len(arms) > 1:
+        names = sorted(o.name for o in arms)
+        fail(
+            f"the scene has no bake and {len(arms)} armatures {names}: bake the one you mean "
+            "first (scripts/halfjoint bake SCENE --armature NAME --out DIR --save BAKED.blend)"
+        )
+    return arms[0]
 
 
 def bake_first(scene, job):
@@ -72,9 +79,12 @@ def bake_first(scene, job):
     obj = pick_armature(scene)
     a, b = scene.frame_start, scene.frame_end
     log(f"the scene has no bake: baking {obj.name} frames {a}:{b} first")
-    bj = bake.BakeJob(scene, obj, a, b)
-    bj.run(report=lambda line: print(line, flush=True))
-    paths = reports.write_all(bj.record(), os.path.join(job["out"], "bake"))
+    try:
+        bj = bake.BakeJob(scene, obj, a, b)
+        bj.run(report=lambda line: print(line, flush=True))
+    except ValueError as exc:
+        fail(str(exc))
+    paths = reports.write_all(bj.record(), os.path.join(job["out"], "bake"), force=True)
     for p in paths.values():
         log(f"wrote {p}")
     return obj
@@ -318,6 +328,11 @@ try:
     main()
 except SystemExit:
     raise
+except KeyboardInterrupt:
+    print("halfjoint render: interrupted", file=sys.stderr)
+    sys.stderr.flush()
+    sys.stdout.flush()
+    os._exit(130)
 except BaseException as exc:  # noqa: BLE001 - a clear one-line message, then exit 1
     import traceback
 

@@ -3,6 +3,7 @@
 import glob
 import os
 import shutil
+import signal
 import subprocess
 import sys
 
@@ -37,7 +38,16 @@ def blender() -> str:
     return exe
 
 
-def run_in_blender(script: str, script_args: list) -> int:
+INTERRUPTED = 130  # the shell's code for a command ended by Ctrl-C (128 + SIGINT)
+
+
+def run_in_blender(script: str, script_args: list, command: str = "") -> int:
+    """Runs ``script`` in ``blender --background``; its exit code.
+
+    Ctrl-C reaches Blender too (same process group): the Blender side ends with one line
+    and nothing half written; here the wait is finished and the code is 130, with one line
+    only if Blender did not say it already. A Blender killed by a signal is reported too.
+    """
     # A pyenv interpreter running this launcher puts its own bin first on PATH, and Debian's
     # Blender then picks up the wrong Python home (no numpy): give Blender a clean PATH.
     env = {k: v for k, v in os.environ.items() if not k.startswith("PYENV")}
@@ -57,4 +67,24 @@ def run_in_blender(script: str, script_args: list) -> int:
         "--",
         *script_args,
     ]
-    return subprocess.call(cmd, env=env)
+    proc = subprocess.Popen(cmd, env=env)
+    try:
+        rc = proc.wait()
+    except KeyboardInterrupt:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C: no traceback either
+        try:
+            rc = proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            rc = proc.wait()
+        if rc != INTERRUPTED:
+            print(f"halfjoint {command}: interrupted", file=sys.stderr)
+        return INTERRUPTED
+    if rc < 0:
+        name = signal.Signals(-rc).name if -rc in signal.Signals.__members__.values() else -rc
+        if -rc == signal.SIGINT:
+            print(f"halfjoint {command}: interrupted", file=sys.stderr)
+            return INTERRUPTED
+        print(f"halfjoint {command}: error: Blender ended by signal {name}", file=sys.stderr)
+        return 128 - rc
+    return rc

@@ -11,6 +11,7 @@ import json
 import os
 import re
 
+from . import checks
 from .launch import ROOT, ensure_module, run_in_blender
 from .main import UsageError
 
@@ -58,29 +59,44 @@ def parse_resolution(text):
 
 
 def parse_frames(text):
-    if text is None:
-        return None
-    m = re.fullmatch(r"\s*(-?\d+)\s*:\s*(-?\d+)\s*", text)
-    if not m:
-        raise UsageError(f"--frames must be A:B with integers, got {text!r}")
-    a, b = int(m.group(1)), int(m.group(2))
-    if b < a:
-        raise UsageError(f"--frames {text}: the end comes before the start")
-    return [a, b]
+    """--frames A:B -> [A, B] (core/frame_range.py's grammar and limits), None -> None."""
+    return checks.frames(text)
+
+
+MAX_IMAGES = 100_000  # rendered images of one run (frames / step, or orbit images)
 
 
 def run(args) -> int:
     scene = os.path.abspath(args.scene)
     if not os.path.isfile(scene) or not os.access(scene, os.R_OK):
         raise UsageError(f"cannot read {args.scene!r}: no such readable file")
-    if args.orbit_frames < 2 or args.step < 1:
-        raise UsageError("--orbit-frames must be >= 2 and --step >= 1")
+    checks.integer("--orbit-frames", args.orbit_frames, 2, MAX_IMAGES)
+    checks.integer("--step", args.step, 1, 2 * checks.frame_range.MAX_FRAME)
+    checks.integer("--samples", args.samples, 1, 1_000_000)
+    checks.frame(args.frame)
+    frames = parse_frames(args.frames)
+    if frames is not None:
+        n = (frames[1] - frames[0]) // args.step + 1
+        if n > MAX_IMAGES:
+            raise UsageError(
+                f"--frames {args.frames} --step {args.step}: {n} images, more than the cap of "
+                f"{MAX_IMAGES} (use a larger --step)"
+            )
+    # Arcs: a nan or 0 size draws nothing and the render would look fine without them.
+    checks.finite("--arc-thickness", args.arc_thickness, 0.0, 1.0, lo_open=True)
+    checks.finite("--arc-radius-scale", args.arc_radius_scale, 0.0, 100.0, lo_open=True)
+    checks.finite("--arc-min-peak", args.arc_min_peak, 0.0, 1.0)
+    # Frames are replaced on each run (render has no --force); the bake reports go to OUT/bake.
+    out = checks.out_dir(args.out, names=(), force=True)
+    save = checks.save_path(args.save)
+    if save is not None and save == scene:
+        raise UsageError(f"--save {args.save}: that is the input scene (it is never modified)")
     job = {
         "scene": scene,
-        "out": os.path.abspath(args.out),
+        "out": out,
         "turntable": bool(args.turntable),
         "frame": args.frame,
-        "frames": parse_frames(args.frames),
+        "frames": frames,
         "orbit_frames": args.orbit_frames,
         "step": args.step,
         "engine": args.engine,
@@ -94,7 +110,7 @@ def run(args) -> int:
         "caption": not args.no_caption,
         "mp4": not args.no_mp4,
         "bake": not args.no_bake,
-        "save": os.path.abspath(args.save) if args.save else None,
+        "save": save,
     }
     try:
         ensure_module()
@@ -102,4 +118,4 @@ def run(args) -> int:
         if job["bake"]:
             print(f"halfjoint render: warning: {exc}; a scene without a bake cannot be baked")
     script = os.path.join(ROOT, "addon", "halfjoint_cli", "blender_render.py")
-    return run_in_blender(script, [json.dumps(job)])
+    return run_in_blender(script, [json.dumps(job)], "render")

@@ -15,7 +15,7 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from . import compat, pose_writer, rig_mapping, simulation_builder
+from . import compat, pose_writer, rig_mapping, scene_inputs, simulation_builder
 
 # Per-half-joint output arrays the overlay, the bake and the reports use.
 HALF_JOINT_KEYS = (
@@ -101,6 +101,7 @@ class RigEvaluator:
     def __init__(self, obj, scene, settings, start: int, keep_states: bool = True):
         self.obj_name = obj.name
         self.settings = settings
+        scene_inputs.check_settings(settings, scene)  # nan/inf/out of range: before any frame
         com_priority = int(settings.com_priority) if getattr(settings, "com_task", False) else None
         self.rig = rig_mapping.read_rig(
             obj, scene, settings.body_mass, settings.sex, com_priority=com_priority

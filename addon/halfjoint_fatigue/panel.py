@@ -363,6 +363,7 @@ class HALFJOINT_PT_fatigue_object(_FatigueTab, bpy.types.Panel):
         sub.active = bool(props.goal_bone)
         sub.prop(props, "goal_priority")
         sub.prop(props, "goal_weight")
+        sub.prop(props, "goal_chain_count")
 
 
 class HALFJOINT_PT_fatigue_overlay(_FatigueTab, bpy.types.Panel):

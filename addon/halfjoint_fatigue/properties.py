@@ -176,6 +176,15 @@ class HALFJOINT_PG_object(bpy.types.PropertyGroup):
     )
     goal_priority: IntProperty(name="Goal priority", default=1, min=0, update=_invalidate)
     goal_weight: FloatProperty(name="Goal weight", default=1.0, min=0.0, update=_invalidate)
+    goal_chain_count: IntProperty(
+        name="Goal chain",
+        description="Bones the goal moves, the goal bone and its parents (0: up to the root), "
+        "as an IK constraint's chain length",
+        default=0,
+        min=0,
+        max=255,
+        update=_invalidate,
+    )
 
 
 CLASSES = (HALFJOINT_PG_scene, HALFJOINT_PG_bone, HALFJOINT_PG_object)

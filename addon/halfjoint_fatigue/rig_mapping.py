@@ -11,7 +11,7 @@ import math
 import numpy as np
 from mathutils import Euler, Matrix, Vector
 
-from . import compat
+from . import compat, scene_inputs
 from .core import anthropometry, euler, strength_map
 from .core.rig_model import LoadSpec, ModelBone, RigModel, TaskSpec
 
@@ -100,6 +100,7 @@ def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigMo
     """
     if obj is None or obj.type != "ARMATURE":
         raise ValueError(f"{getattr(obj, 'name', obj)!r} is not an armature")
+    scene_inputs.check_armature(obj)  # 0 dofs, bad bone settings: an error before any frame
     arm = obj.data
     s = armature_scale(obj, scene)
     bones = _ordered_bones(arm)
@@ -193,58 +194,15 @@ def _rest_point(obj, ob) -> Vector:
     return (bone.matrix_local @ at_tail @ ob.matrix_parent_inverse @ ob.matrix_basis).translation
 
 
-LOAD_PROP = "halfjoint_load_kg"  # custom property: mass held, kg (keyable)
-FORCE_PROP = "halfjoint_force_n"  # custom property: external force magnitude, N (keyable)
-FORCE_DIRECTION_PROP = "halfjoint_force_direction"  # world direction, default straight down
+# The property readers live in scene_inputs (the one validating reader); these names stay
+# importable from here.
+LOAD_PROP = scene_inputs.LOAD_PROP
+FORCE_PROP = scene_inputs.FORCE_PROP
+FORCE_DIRECTION_PROP = scene_inputs.FORCE_DIRECTION_PROP
 LOAD_PATHS = (f'["{LOAD_PROP}"]', f'["{FORCE_PROP}"]', f'["{FORCE_DIRECTION_PROP}"]')
 ADDON_LOAD_PATHS = ("halfjoint.load_kg", "halfjoint.force_n", "halfjoint.force_direction")
-
-
-def _number(ob, prop, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"object {ob.name!r}: {prop} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"object {ob.name!r}: {prop} must be finite, got {v}")
-    return v
-
-
-def load_mass(ob) -> float:
-    """The mass an object holds now (kg): the add-on's setting, else ``halfjoint_load_kg``."""
-    props = _object_props(ob)
-    if props is not None and props.load_kg > 0.0:
-        return float(props.load_kg)
-    m = _number(ob, LOAD_PROP, ob.get(LOAD_PROP, 0.0) or 0.0)
-    if m < 0.0:
-        raise ValueError(f"object {ob.name!r}: {LOAD_PROP} must be >= 0 kg, got {m}")
-    return m
-
-
-def external_force(ob) -> Vector | None:
-    """The external force on an object now (world frame, N), or None.
-
-    ``object.halfjoint.force_n`` along ``force_direction`` (the add-on's settings), else the
-    custom properties ``halfjoint_force_n`` along ``halfjoint_force_direction`` (default
-    (0, 0, -1)): a pull on a rope, a push on a cart, a tool's reaction. The direction is
-    a world-space vector, fixed in the world, not turned by the bone, so live evaluation,
-    the IK and bakes agree.
-    """
-    props = _object_props(ob)
-    if props is not None and props.force_n != 0.0:  # the add-on's setting first
-        magnitude, raw, prop = props.force_n, tuple(props.force_direction), "force_direction"
-    elif FORCE_PROP in ob.keys():
-        magnitude = _number(ob, FORCE_PROP, ob[FORCE_PROP])
-        raw, prop = ob.get(FORCE_DIRECTION_PROP, (0.0, 0.0, -1.0)), FORCE_DIRECTION_PROP
-    else:
-        return None
-    try:
-        d = Vector([_number(ob, prop, v) for v in raw])
-    except TypeError:
-        raise ValueError(f"object {ob.name!r}: {prop} must be 3 numbers, got {raw!r}") from None
-    if len(d) != 3 or d.length == 0.0:
-        raise ValueError(f"object {ob.name!r}: {prop} must be a non-zero 3-vector, got {tuple(d)}")
-    return d.normalized() * magnitude
+load_mass = scene_inputs.load_mass
+external_force = scene_inputs.external_force
 
 
 def _animated_paths(ob) -> set:
@@ -265,10 +223,15 @@ def _is_load(ob) -> bool:
 def _loads(obj, scene, index, s):
     out = []
     for ob in scene.objects:
-        if ob.parent is not obj or ob.parent_type != "BONE" or ob.parent_bone not in index:
+        if ob.parent is not obj or ob.parent_type != "BONE":
             continue
         if not _is_load(ob):
             continue
+        if ob.parent_bone not in index:
+            raise ValueError(
+                f"object {ob.name!r}: a load parented to bone {ob.parent_bone!r}, which "
+                f"armature {obj.name!r} does not have"
+            )
         m = load_mass(ob)  # checked here too: a bad value is reported before any frame
         external_force(ob)
         p = _rest_point(obj, ob)
@@ -310,8 +273,7 @@ def _supports(obj, bones, s):
     out = []
     for i, b in enumerate(bones):
         pb = obj.pose.bones[b.name]
-        props = _bone_props(pb)
-        if (props is not None and props.support) or pb.get("halfjoint_support"):
+        if scene_inputs.is_support(pb):
             mid = (b.head_local + b.tail_local) / 2.0
             out.append((i, tuple(s * v for v in mid)))
     return out
@@ -344,7 +306,7 @@ def _tasks(obj, scene, index, s, bones):
                     priority=1,
                     weight=float(c.weight),
                     target_object=c.target.name,
-                    target_bone=c.subtarget if c.target.type == "ARMATURE" else "",
+                    target_bone=scene_inputs.ik_subtarget(pb, c),
                     source="ik",
                     constraint=c.name,
                     chain_count=int(c.chain_count),
@@ -352,20 +314,23 @@ def _tasks(obj, scene, index, s, bones):
                 )
             )
     for ob in scene.objects:
-        props = _object_props(ob)
-        bone = (props.goal_bone if props is not None else "") or ob.get("halfjoint_goal_bone", "")
-        if not bone or bone not in index:
+        goal = scene_inputs.goal_for(ob, obj, scene)
+        if goal is None:
             continue
+        bone, prio, weight, chain_count = goal
         b = obj.data.bones[bone]
-        prio = props.goal_priority if props is not None else int(ob.get("halfjoint_priority", 1))
         out.append(
             TaskSpec(
                 name=f"{bone}:{ob.name}",
                 bone=index[bone],
                 rest_point=tuple(s * v for v in b.tail_local),
-                priority=int(prio),
-                weight=float(props.goal_weight if props is not None else 1.0),
+                priority=prio,
+                weight=weight,
                 target_object=ob.name,
+                # Like an IK constraint: the bone and its parents (chain_count bones, 0: to
+                # the root), so that the planar-chain rule sees the shoulder and elbow.
+                chain_count=chain_count,
+                chain=_chain(bones, index, bone, chain_count),
             )
         )
     return out

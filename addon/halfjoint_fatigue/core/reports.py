@@ -1,15 +1,32 @@
-"""Bake reports: fatigue.csv, summary.json and fatigue.png (bpy-free).
+"""Bake reports: fatigue.csv, summary.json and fatigue.png (bpy-free), written atomically.
 
 Input is a ``BakeRecord``: per frame and half-joint arrays as the native step returns them,
 plus labels. The CSV has one row per frame and half-joint, the columns fixed by issue 4.
+
+Reports are complete or absent: ``write_reports`` (any command's files: bake, analyze,
+render) writes into a temporary folder next to the output folder and moves the files into
+place only when every one is complete, so a failure or a Ctrl-C midway leaves the folder as
+it was. ``check_out_dir`` is the check before computing: the folder can be created and
+written, and holds no earlier reports unless the caller was told to overwrite them
+(``--force``). numpy is imported where it is used: the command-line launchers import this
+module for those checks under any Python.
 """
+
+from __future__ import annotations
 
 import csv
 import json
 import os
+import shutil
+import tempfile
 from dataclasses import dataclass, field
 
-import numpy as np
+REPORT_NAMES = ("fatigue.csv", "summary.json", "fatigue.png")
+TMP_PREFIX = ".halfjoint-tmp-"  # temporary folders of unfinished reports start with this
+
+
+class ReportError(Exception):
+    """A report folder that cannot be used (one line, names the folder and why)."""
 
 CSV_COLUMNS = [
     "frame",
@@ -51,6 +68,8 @@ def write_csv(rec: BakeRecord, path: str) -> None:
 
 
 def summary(rec: BakeRecord) -> dict:
+    import numpy as np
+
     fatigue = rec.arrays["fatigue"]
     exhausted = rec.arrays.get("exhausted")
     hjs = []
@@ -100,6 +119,7 @@ def write_png(rec: BakeRecord, path: str, top: int = 6) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import numpy as np
 
     fatigue = rec.arrays["fatigue"]
     order = np.argsort(-fatigue.max(axis=0))[:top] if fatigue.size else []
@@ -119,17 +139,97 @@ def write_png(rec: BakeRecord, path: str, top: int = 6) -> None:
     plt.close(fig)
 
 
-def write_all(rec: BakeRecord, out_dir: str) -> dict:
-    os.makedirs(out_dir, exist_ok=True)
-    paths = {
-        "csv": os.path.join(out_dir, "fatigue.csv"),
-        "json": os.path.join(out_dir, "summary.json"),
-        "png": os.path.join(out_dir, "fatigue.png"),
-    }
-    write_csv(rec, paths["csv"])
-    write_json(rec, paths["json"])
-    write_png(rec, paths["png"])
-    return paths
+def write_all(rec: BakeRecord, out_dir: str, force: bool = True) -> dict:
+    """The bake's three reports into ``out_dir``, atomically: {"csv"|"json"|"png": path}.
+
+    ``force=False`` refuses to replace earlier reports (the CLI without ``--force``); the
+    add-on's export operator overwrites, as a file-save dialog does.
+    """
+    written = write_reports(
+        out_dir,
+        {
+            "fatigue.csv": lambda p: write_csv(rec, p),
+            "summary.json": lambda p: write_json(rec, p),
+            "fatigue.png": lambda p: write_png(rec, p),
+        },
+        force=force,
+    )
+    return dict(zip(("csv", "json", "png"), (written[n] for n in REPORT_NAMES), strict=True))
+
+
+def _existing_ancestor(path: str) -> str:
+    p = path
+    while not os.path.exists(p):
+        parent = os.path.dirname(p)
+        if parent == p:
+            break
+        p = parent
+    return p
+
+
+def check_out_dir(out_dir: str, names=REPORT_NAMES, force: bool = False) -> None:
+    """Raises ReportError unless ``out_dir`` can receive ``names``: checked by really making
+    (and removing) a folder where the temporary one will go (``os.access`` says yes to root
+    on a read-only place), and refusing earlier reports of those names unless ``force``."""
+    if not out_dir:
+        raise ReportError("the output folder is empty ('')")
+    out_dir = os.path.abspath(out_dir)
+    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
+        raise ReportError(f"{out_dir} exists and is not a folder")
+    if os.path.isdir(out_dir):
+        there = [n for n in names if os.path.lexists(os.path.join(out_dir, n))]
+        if there and not force:
+            raise ReportError(
+                f"{out_dir} already holds {', '.join(there)}: pass --force to overwrite them"
+            )
+        probe_in = out_dir
+    else:
+        probe_in = _existing_ancestor(out_dir)
+        if not os.path.isdir(probe_in):
+            raise ReportError(f"cannot create {out_dir}: {probe_in} is not a folder")
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=TMP_PREFIX, dir=probe_in))
+    except OSError as exc:
+        raise ReportError(f"cannot write in {probe_in}: {exc.strerror or exc}") from None
+
+
+def write_reports(out_dir: str, writers: dict, force: bool = False) -> dict:
+    """Writes ``{file name: writer(path)}`` into ``out_dir`` atomically; {name: final path}.
+
+    The files are written into a temporary folder on the same file system (inside
+    ``out_dir`` when it exists, else next to it) and moved into place when all are done:
+    a new folder is renamed into place whole; into an existing one each file is moved with
+    ``os.replace``. Any failure, a Ctrl-C included, removes the temporary folder and leaves
+    ``out_dir`` as it was.
+    """
+    check_out_dir(out_dir, tuple(writers), force)
+    out_dir = os.path.abspath(out_dir)
+    exists = os.path.isdir(out_dir)
+    if not exists:
+        os.makedirs(os.path.dirname(out_dir), exist_ok=True)
+    base = out_dir if exists else os.path.dirname(out_dir)
+    tmp = tempfile.mkdtemp(prefix=TMP_PREFIX + ("" if exists else os.path.basename(out_dir)),
+                           dir=base)  # fmt: skip
+    try:
+        for name, write in writers.items():
+            write(os.path.join(tmp, name))
+        if not exists:
+            os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it 0700; a folder as mkdir would
+            os.rename(tmp, out_dir)
+            tmp = None
+        else:
+            for name in writers:
+                os.replace(os.path.join(tmp, name), os.path.join(out_dir, name))
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    return {name: os.path.join(out_dir, name) for name in writers}
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 _COLOURS = [
@@ -146,6 +246,8 @@ def _write_png_plain(rec: BakeRecord, path: str, top: int, w: int = 640, h: int 
     """Curves without matplotlib: white canvas, frame, one coloured line per half-joint."""
     import struct
     import zlib
+
+    import numpy as np
 
     img = np.full((h, w, 3), 255, dtype=np.uint8)
     x0, x1, y0, y1 = 40, w - 10, h - 30, 10
