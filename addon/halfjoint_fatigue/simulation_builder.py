@@ -183,14 +183,18 @@ def build(rig, settings, gravity=None):
         if t.kind == "com":
             task_ids.append(sim.add_com_task(t.priority, weight=t.weight))
         else:
-            task_ids.append(
-                sim.add_position_task(
-                    t.bone,
-                    t.rest_point,
-                    t.priority,
-                    weight=t.weight,
-                    axes=task_axes(rig, t),
-                    chain_length=max(int(t.chain_count), 0),
+            try:
+                task_ids.append(
+                    sim.add_position_task(
+                        t.bone,
+                        t.rest_point,
+                        t.priority,
+                        weight=t.weight,
+                        axes=task_axes(rig, t),
+                        chain_length=max(int(t.chain_count), 0),
+                    )
                 )
-            )
+            except ValueError as exc:  # say which goal (bone:object or bone:constraint)
+                what = "IK constraint" if t.source == "ik" else "goal"
+                raise ValueError(f"{what} {t.name!r}: {exc}") from None
     return sk, sim, task_ids
