@@ -101,7 +101,7 @@ def number(owner, prop, value, lo=-math.inf, hi=math.inf, lo_open=False) -> floa
     if not _is_number(value):
         raise _bad(owner, prop, "a number", value)
     v = float(value)
-    if not math.isfinite(v) or abs(v) >= FLT_MAX:  # FLT_MAX: an inf clamped by Blender
+    if not math.isfinite(v) or abs(v) == FLT_MAX:  # FLT_MAX: an inf clamped by Blender
         raise _bad(owner, prop, "finite", value)
     if v < lo or v > hi or (lo_open and v == lo):
         if hi == math.inf:

@@ -16,6 +16,7 @@ from test_cli import CLI, ROOT, _cli
 
 
 def _scene(tmp_path, name="scene.blend", setup=None):
+    bpy.ops.wm.read_homefile(use_empty=True)  # one loaded arm per saved scene
     obj = rigs.loaded_arm()
     if setup is not None:
         setup(obj)
@@ -73,7 +74,7 @@ def test_bake_larger_than_the_size_cap_is_refused_with_the_numbers(tmp_path):
     from halfjoint_fatigue.core import frame_range
 
     path = _scene(tmp_path)  # loaded arm: upper arm 3 + forearm 3 + hand 3 dofs = 18 hj
-    r = _cli("bake", path, "--out", os.path.join(tmp_path, "o"), "--frames", "-1048574:1048574")
+    r = _cli("bake", path, "--out", os.path.join(tmp_path, "o"), "--frames=-1048574:1048574")
     assert r.returncode == 2
     n = 2 * 1048574 + 1
     _one_error_line(r, f"{n} frames x 18 half-joints", f"{n * 18}", f"cap of {frame_range.MAX_CELLS}")

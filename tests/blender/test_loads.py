@@ -85,7 +85,7 @@ def test_the_force_direction_is_in_the_world_whatever_the_armature_turns():
     [
         ("halfjoint_force_n", "strong", "halfjoint_force_n must be a number"),
         ("halfjoint_force_direction", (0.0, 0.0, 0.0), "non-zero 3-vector"),
-        ("halfjoint_load_kg", -1.0, "halfjoint_load_kg must be >= 0"),
+        ("halfjoint_load_kg", -1.0, r"halfjoint_load_kg must be in \[0, 10000\], got -1.0"),
     ],
 )
 def test_bad_load_settings_name_the_object_and_property(prop, value, message):

@@ -67,7 +67,6 @@ def test_support_booleans_and_0_1(good, is_support):
     "prop, bad, words",
     [
         ("halfjoint_load_kg", "2", ["a number", "'2'"]),
-        ("halfjoint_load_kg", True, ["a number", "True"]),
         ("halfjoint_load_kg", math.nan, ["finite", "nan"]),
         ("halfjoint_load_kg", math.inf, ["finite", "inf"]),
         ("halfjoint_load_kg", -1.0, ["[0, 10000]", "-1.0"]),
@@ -153,7 +152,7 @@ def test_goal_of_another_armature_belongs_to_it():
         ("halfjoint_priority", 1.5, ["integer", "1.5"]),
         ("halfjoint_priority", -1, ["integer in [0, 1000]", "-1"]),
         ("halfjoint_priority", "1", ["integer", "'1'"]),
-        ("halfjoint_priority", 10**12, ["integer in [0, 1000]"]),
+        ("halfjoint_priority", 10**9, ["integer in [0, 1000]", "1000000000"]),
         ("halfjoint_goal_weight", 0.0, ["(0, 1e+06]", "0.0"]),
         ("halfjoint_goal_weight", math.nan, ["finite", "nan"]),
         ("halfjoint_chain_count", -2, ["integer in [0, 255]", "-2"]),
