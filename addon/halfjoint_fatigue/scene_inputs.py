@@ -61,6 +61,10 @@ MAX_PRIORITY = 1000  # priority levels are sorted distinct values; any small int
 MAX_CHAIN_COUNT = 255  # Blender's IK constraint chain_count limit
 MAX_GOAL_WEIGHT = 1.0e6
 MAX_TIME_SCALE = 1.0e6  # one frame = 11.6 simulated hours at 24 fps
+# Floating-average windows (MODEL.md: 120 s at rest, 10 s under load): the core keeps a
+# history of window / 0.05 s bins per half-joint, so 2**31 s asked for ~10**11 bins and the
+# kernel killed Blender (found by test_property_fuzz.py). One hour is 30x the paper's.
+MAX_WINDOW_S = 3600.0
 FLT_MAX = 3.4028234663852886e38  # Blender clamps inf to this in a FloatProperty
 
 
@@ -96,18 +100,18 @@ def _is_number(value) -> bool:
 # -- typed readers (owner, property name, value) -> checked value ---------------------------
 
 
-def number(owner, prop, value, lo=-math.inf, hi=math.inf, lo_open=False) -> float:
-    """A finite int/float in [lo, hi] ((lo, hi] with ``lo_open``)."""
+def number(owner, prop, value, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False):
+    """A finite int/float in [lo, hi]; ``lo_open``/``hi_open`` leave an end out."""
     if not _is_number(value):
         raise _bad(owner, prop, "a number", value)
     v = float(value)
     if not math.isfinite(v) or abs(v) == FLT_MAX:  # FLT_MAX: an inf clamped by Blender
         raise _bad(owner, prop, "finite", value)
-    if v < lo or v > hi or (lo_open and v == lo):
+    if v < lo or v > hi or (lo_open and v == lo) or (hi_open and v == hi):
         if hi == math.inf:
             what = f"> {lo:g}" if lo_open else f">= {lo:g}"
         else:
-            what = f"in {'(' if lo_open else '['}{lo:g}, {hi:g}]"
+            what = f"in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
         raise _bad(owner, prop, what, value)
     return v
 
@@ -341,19 +345,19 @@ def ik_subtarget(pbone, con) -> str:
 
 # -- scene settings -------------------------------------------------------------------------
 
-# name -> (lo, hi, lo_open): checked on top of the property's own min/max, because Blender
+# name -> (lo, hi, lo_open, hi_open): checked on top of the property's own min/max, because Blender
 # lets nan through a FloatProperty and turns inf into FLT_MAX.
 SETTING_RANGES = {
-    "time_scale": (0.0, MAX_TIME_SCALE, True),
-    "body_mass": (1.0, 1000.0, False),
-    "percentile": (1.0, 99.0, False),
-    "strength_multiplier": (0.0, 100.0, True),
-    "w_rest": (0.0, math.inf, True),
-    "w_load": (0.0, math.inf, True),
-    "f_guard": (0.0, 1.0, False),
-    "beta": (0.0, math.inf, False),
-    "comfort_k": (0.0, math.inf, False),
-    "v_max": (0.0, math.inf, True),
+    "time_scale": (0.0, MAX_TIME_SCALE, True, False),
+    "body_mass": (1.0, 1000.0, False, False),
+    "percentile": (1.0, 99.0, False, False),
+    "strength_multiplier": (0.0, 100.0, True, False),
+    "w_rest": (0.0, MAX_WINDOW_S, True, False),
+    "w_load": (0.0, MAX_WINDOW_S, True, False),
+    "f_guard": (0.0, 1.0, False, True),  # the core takes [0, 1)
+    "beta": (0.0, math.inf, False, False),
+    "comfort_k": (0.0, math.inf, False, False),
+    "v_max": (0.0, math.inf, True, False),
 }
 BOOL_SETTINGS = ("guards", "comfort", "com_task")
 INT_SETTINGS = {"com_priority": (0, MAX_PRIORITY)}
@@ -363,9 +367,10 @@ def check_settings(settings, scene=None) -> None:
     """Checks ``scene.halfjoint`` (or any object with its attributes: the CLI's, a test's
     namespace). Attributes a settings object lacks are skipped."""
     owner = scene if scene is not None else settings
-    for name, (lo, hi, lo_open) in SETTING_RANGES.items():
+    for name, (lo, hi, lo_open, hi_open) in SETTING_RANGES.items():
         if hasattr(settings, name):
-            number(owner, f"halfjoint.{name}", getattr(settings, name), lo, hi, lo_open)
+            value = getattr(settings, name)
+            number(owner, f"halfjoint.{name}", value, lo, hi, lo_open, hi_open)
     for name in BOOL_SETTINGS:
         if hasattr(settings, name):
             boolean(owner, f"halfjoint.{name}", getattr(settings, name))

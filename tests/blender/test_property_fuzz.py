@@ -19,8 +19,9 @@ import bpy
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 ARM_LIFT = os.path.join(ROOT, "sample_scenes", "arm_lift.blend")
-SEED = 11
-N_CASES = 120
+# Fixed by default (reproducible); HALFJOINT_FUZZ_SEED / HALFJOINT_FUZZ_CASES explore more.
+SEED = int(os.environ.get("HALFJOINT_FUZZ_SEED", "11"))
+N_CASES = int(os.environ.get("HALFJOINT_FUZZ_CASES", "400"))
 
 # (owner, property): owner "obj:NAME" custom property, "pbone:NAME" custom property,
 # "addon_obj:NAME", "addon_pbone:NAME", "scene" (scene.halfjoint).
