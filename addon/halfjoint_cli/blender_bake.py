@@ -24,7 +24,9 @@ def fail(msg, code=2):
 
 
 def interrupted():
-    print("halfjoint bake: interrupted: no reports written, the scene is unchanged", file=sys.stderr)
+    print(
+        "halfjoint bake: interrupted: no reports written, the scene is unchanged", file=sys.stderr
+    )
     sys.stderr.flush()
     sys.stdout.flush()
     os._exit(INTERRUPTED)

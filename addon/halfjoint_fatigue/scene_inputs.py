@@ -221,7 +221,7 @@ def bone_settings(pbone) -> None:
 
 
 def strength_overrides(pbone, text) -> dict:
-    """"X+=elbow_flexion X-=elbow_extension" -> {("X", "+"): "elbow_flexion", ...}.
+    """ "X+=elbow_flexion X-=elbow_extension" -> {("X", "+"): "elbow_flexion", ...}.
 
     An item that is not AXIS SIDE = ACTION is an error (it used to be skipped in silence).
     """
@@ -229,9 +229,7 @@ def strength_overrides(pbone, text) -> dict:
     for item in string(pbone, "halfjoint.strength_actions", text).replace(",", " ").split():
         k, eq, v = item.partition("=")
         if not (eq and len(k) == 2 and k[0].upper() in "XYZ" and k[1] in "+-" and v.strip()):
-            raise _bad(
-                pbone, "halfjoint.strength_actions", "items like 'X+=elbow_flexion'", item
-            )
+            raise _bad(pbone, "halfjoint.strength_actions", "items like 'X+=elbow_flexion'", item)
         out[(k[0].upper(), k[1])] = v.strip()
     return out
 

@@ -49,7 +49,9 @@ def test_two_armatures_without_armature_is_an_error_listing_them(tmp_path):
     assert r.returncode == 2
     _one_error_line(r, "2 armatures", "'Arm'", "'Zeta'", "--armature")
     assert not os.path.exists(os.path.join(tmp_path, "o"))
-    r = _cli("bake", path, "--out", os.path.join(tmp_path, "o"), "--frames", "1:3", "--armature", "Arm")
+    r = _cli(
+        "bake", path, "--out", os.path.join(tmp_path, "o"), "--frames", "1:3", "--armature", "Arm"
+    )
     assert r.returncode == 0, r.stderr
 
 
@@ -77,7 +79,13 @@ def test_bake_larger_than_the_size_cap_is_refused_with_the_numbers(tmp_path):
     r = _cli("bake", path, "--out", os.path.join(tmp_path, "o"), "--frames=-1048574:1048574")
     assert r.returncode == 2
     n = 2 * 1048574 + 1
-    _one_error_line(r, f"{n} frames x 18 half-joints", f"{n * 18}", f"cap of {frame_range.MAX_CELLS}")
+    per_frame = 18 + frame_range.FRAME_OVERHEAD
+    _one_error_line(
+        r,
+        f"{n} frames x (18 half-joints + {frame_range.FRAME_OVERHEAD}) = {n * per_frame}",
+        f"cap of {frame_range.MAX_CELLS}",
+        f"at most {frame_range.MAX_CELLS // per_frame} frames",
+    )
     assert "frames (" not in r.stdout
 
 

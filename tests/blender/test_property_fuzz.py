@@ -46,8 +46,15 @@ TARGETS = [
     ("pbone:DEF-hand.R", "halfjoint_support"),
     *(
         ("addon_obj:Dumbbell", p)
-        for p in ("load_kg", "force_n", "force_direction", "goal_bone", "goal_priority",
-                  "goal_weight", "goal_chain_count")  # fmt: skip
+        for p in (
+            "load_kg",
+            "force_n",
+            "force_direction",
+            "goal_bone",
+            "goal_priority",
+            "goal_weight",
+            "goal_chain_count",
+        )  # fmt: skip
     ),
     *(
         ("addon_pbone:DEF-forearm.R", p)
@@ -55,9 +62,25 @@ TARGETS = [
     ),
     *(
         ("scene", p)
-        for p in ("time_scale", "body_mass", "percentile", "strength_multiplier", "w_rest",
-                  "w_load", "f_guard", "beta", "comfort_k", "v_max", "com_task",
-                  "com_priority", "guards", "comfort", "factors", "integrator", "sex")  # fmt: skip
+        for p in (
+            "time_scale",
+            "body_mass",
+            "percentile",
+            "strength_multiplier",
+            "w_rest",
+            "w_load",
+            "f_guard",
+            "beta",
+            "comfort_k",
+            "v_max",
+            "com_task",
+            "com_priority",
+            "guards",
+            "comfort",
+            "factors",
+            "integrator",
+            "sex",
+        )  # fmt: skip
     ),
 ]
 BONES = ["DEF-spine.003", "DEF-upper_arm.R", "DEF-forearm.R", "DEF-hand.R"]
@@ -66,8 +89,23 @@ BONES = ["DEF-spine.003", "DEF-upper_arm.R", "DEF-forearm.R", "DEF-hand.R"]
 def _value(rng):
     """A JSON spec of a random value; floats may be "nan"/"inf" (decoded in Blender)."""
     kind = rng.choice(
-        ["str", "bone", "bool", "int", "bigint", "float", "special", "huge", "tiny", "list",
-         "mixed_list", "empty_list", "dict", "id", "neg"]  # fmt: skip
+        [
+            "str",
+            "bone",
+            "bool",
+            "int",
+            "bigint",
+            "float",
+            "special",
+            "huge",
+            "tiny",
+            "list",
+            "mixed_list",
+            "empty_list",
+            "dict",
+            "id",
+            "neg",
+        ]  # fmt: skip
     )
     if kind == "str":
         return {"s": rng.choice(["False", "True", "0", "1", "", "nan", "2.5", "é", "x" * 300])}
@@ -107,7 +145,7 @@ def cases(seed=SEED, n=N_CASES):
     return out
 
 
-RUNNER = r'''
+RUNNER = r"""
 import json, math, sys, traceback
 import addon_utils, bpy
 
@@ -168,7 +206,7 @@ for i, (owner, prop, spec) in enumerate(json.loads(open(CASES).read())):
     except Exception as exc:
         print("CASE", i, json.dumps({"outcome": "other", "msg": f"{type(exc).__name__}: {exc}", "tb": traceback.format_exc()}))
 print("ALL DONE", flush=True)
-'''
+"""
 
 
 def _sha(path):
@@ -188,9 +226,20 @@ def test_random_property_values_never_crash(tmp_path):
     runner.write_text(RUNNER)
     env = dict(os.environ, HALFJOINT_PATHS_ONLY="1")
     r = subprocess.run(
-        [bpy.app.binary_path, "--background", "--factory-startup", "--python-exit-code", "1",
-         "--python", os.path.join(HERE, "run_pytest_in_blender.py"), "--python", str(runner),
-         "--", scene, str(tmp_path / "cases.json")],  # fmt: skip
+        [
+            bpy.app.binary_path,
+            "--background",
+            "--factory-startup",
+            "--python-exit-code",
+            "1",
+            "--python",
+            os.path.join(HERE, "run_pytest_in_blender.py"),
+            "--python",
+            str(runner),
+            "--",
+            scene,
+            str(tmp_path / "cases.json"),
+        ],  # fmt: skip
         capture_output=True,
         text=True,
         env=env,
@@ -200,7 +249,8 @@ def test_random_property_values_never_crash(tmp_path):
     last = int(started[-1].split()[1]) if started else None
     assert "ALL DONE" in r.stdout, (
         f"Blender ended (exit {r.returncode}) during case {last}: {all_cases[last]}\n"
-        + r.stdout[-3000:] + r.stderr[-3000:]
+        + r.stdout[-3000:]
+        + r.stderr[-3000:]
     )
     results = {}
     for ln in r.stdout.splitlines():

@@ -51,14 +51,19 @@ def test_blender_frame_limit_is_refused_with_the_numbers():
         fr.parse_frame("1048575")
 
 
-def test_size_cap_counts_frames_times_half_joints():
-    fr.check_size(1, 100, 10)  # 1000 cells
-    fr.check_size(1, fr.MAX_CELLS // 10, 10)  # exactly the cap
+def test_size_cap_counts_frames_times_half_joints_and_the_frame_overhead():
+    per_frame = 10 + fr.FRAME_OVERHEAD
+    fr.check_size(1, 100, 10)
+    fr.check_size(1, fr.MAX_CELLS // per_frame, 10)  # at the cap
+    n = fr.MAX_CELLS // per_frame + 1
     with pytest.raises(fr.FrameRangeError) as exc:
-        fr.check_size(1, fr.MAX_CELLS // 10 + 1, 10)
+        fr.check_size(1, n, 10)
     msg = str(exc.value)
-    assert f"{fr.MAX_CELLS // 10 + 1} frames x 10 half-joints" in msg
-    assert f"cap of {fr.MAX_CELLS}" in msg and f"at most {fr.MAX_CELLS // 10} frames" in msg
+    assert f"{n} frames x (10 half-joints + {fr.FRAME_OVERHEAD}) = {n * per_frame}" in msg
+    assert f"cap of {fr.MAX_CELLS}" in msg and f"at most {n - 1} frames" in msg
+    # Blender's whole frame range on a one-dof rig is too much too (the per-frame part).
+    with pytest.raises(fr.FrameRangeError):
+        fr.check_size(fr.MIN_FRAME, fr.MAX_FRAME, 2)
 
 
 def test_bake_and_render_share_the_grammar():

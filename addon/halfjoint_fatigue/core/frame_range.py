@@ -10,11 +10,13 @@ Limits, checked before any work:
 - Blender's frame limits, ``MIN_FRAME``..``MAX_FRAME`` (Blender's MINAFRAME/MAXFRAME): a
   frame outside is clamped by ``scene.frame_set``, so frames 2000000.. would be computed at
   1048574 and labelled 2000000..;
-- the size of a bake, frames x half-joints <= ``MAX_CELLS``: every frame keeps a dozen
-  float64 arrays per half-joint in memory and the CSV gets one row per frame and
-  half-joint. 20 million cells is about 2.4 GB of results in memory and a CSV of ~1.7 GB;
-  beyond that a bake is refused up front with the numbers instead of running out of memory
-  hours later.
+- the size of a bake, frames x (half-joints + ``FRAME_OVERHEAD``) <= ``MAX_CELLS``: a bake
+  keeps every frame's outputs in memory until it writes them, ~21 numpy arrays per frame
+  (measured with Blender 3.4 on the 9-dof test arm: 4.2 kB a frame for 18 half-joints,
+  ~100 bytes per half-joint and the arrays' own headers worth ~24 half-joints), and the CSV
+  gets one row per frame and half-joint. 20 million is about 2 GB in memory and a CSV of
+  up to ~1.7 GB; beyond that a bake is refused up front with the numbers instead of
+  running out of memory hours later.
 
 bpy-free: the launchers (which run outside Blender) and the Blender side share it.
 """
@@ -23,7 +25,8 @@ import re
 
 MIN_FRAME = -1048574  # Blender's MINAFRAME
 MAX_FRAME = 1048574  # Blender's MAXFRAME
-MAX_CELLS = 20_000_000  # frames x half-joints of one bake (see the module's docstring)
+MAX_CELLS = 20_000_000  # frames x (half-joints + FRAME_OVERHEAD) of one bake (see above)
+FRAME_OVERHEAD = 24  # a frame's array headers, in half-joints' worth of memory
 
 _RANGE = re.compile(r"\s*([+-]?\d+)\s*:\s*([+-]?\d+)\s*")
 _FRAME = re.compile(r"\s*([+-]?\d+)\s*")
@@ -76,12 +79,13 @@ def n_frames(a: int, b: int) -> int:
 
 
 def check_size(a: int, b: int, n_half_joints: int, cap: int = MAX_CELLS, option="--frames"):
-    """Refuses a bake of more than ``cap`` frames x half-joints, with the numbers."""
-    cells = n_frames(a, b) * n_half_joints
+    """Refuses a bake larger than ``cap`` (frames x (half-joints + overhead)), with the
+    numbers and the most frames this rig may bake at once."""
+    per_frame = n_half_joints + FRAME_OVERHEAD
+    cells = n_frames(a, b) * per_frame
     if cells > cap:
-        most = max(cap // max(n_half_joints, 1), 1)
         raise FrameRangeError(
-            f"{option} {a}:{b}: {n_frames(a, b)} frames x {n_half_joints} half-joints = "
-            f"{cells} values per output, more than the cap of {cap} "
-            f"(at most {most} frames for this rig; bake in parts)"
+            f"{option} {a}:{b}: {n_frames(a, b)} frames x ({n_half_joints} half-joints + "
+            f"{FRAME_OVERHEAD}) = {cells}, more than the size cap of {cap} "
+            f"(at most {cap // per_frame} frames for this rig; bake in parts)"
         )

@@ -20,6 +20,10 @@ import os
 import shutil
 import tempfile
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # numpy only where it is used (see above)
+    import numpy as np
 
 REPORT_NAMES = ("fatigue.csv", "summary.json", "fatigue.png")
 TMP_PREFIX = ".halfjoint-tmp-"  # temporary folders of unfinished reports start with this
@@ -27,6 +31,7 @@ TMP_PREFIX = ".halfjoint-tmp-"  # temporary folders of unfinished reports start 
 
 class ReportError(Exception):
     """A report folder that cannot be used (one line, names the folder and why)."""
+
 
 CSV_COLUMNS = [
     "frame",
