@@ -9,6 +9,7 @@ so a failure or a Ctrl-C leaves the output folder as it was.
 
 import json
 import os
+import signal
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -54,6 +55,10 @@ def pick_armature(scene, name):
 
 
 def main():
+    # Blender's own SIGINT handler in --background only sets a break flag (and kills Blender
+    # at a second Ctrl-C, "Blender killed", exit 2): Python's raises KeyboardInterrupt in
+    # the bake loop, which cancels the bake and ends with one line (exit 130).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     job = json.loads(sys.argv[sys.argv.index("--") + 1])
     for p in (
         os.path.join(ROOT, "addon"),

@@ -11,6 +11,7 @@ MP4 is then encoded by Blender's own FFmpeg from the PNGs through a sequencer sc
 import json
 import math
 import os
+import signal
 import sys
 import time
 
@@ -240,6 +241,7 @@ def encode_mp4(pngs, path, fps, size):
 
 
 def main():
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # see blender_bake.main
     job = json.loads(sys.argv[sys.argv.index("--") + 1])
     _paths()
     import bpy

@@ -229,10 +229,12 @@ def test_ctrl_c_ends_with_one_line_and_writes_nothing(tmp_path):
         if "frames (" in line:  # computing
             break
     os.killpg(proc.pid, signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
+    rest, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     lines = [line for line in err.splitlines() if line.startswith("halfjoint ")]
-    assert len(lines) == 1 and "interrupted" in lines[0], err
+    # Said by the Blender side (the bake cancelled), not by the launcher giving up on it.
+    assert len(lines) == 1 and "interrupted: no reports written" in lines[0], err
+    assert "internal break" not in rest and "Blender killed" not in rest  # Blender's handler
     assert "Traceback" not in err
     assert not os.path.exists(out)
     assert os.listdir(tmp_path) == ["scene.blend"]  # no temporary folder beside it either
