@@ -97,6 +97,8 @@ def main():
         frame_range.check_limits(a, b)
         n_hj = 2 * scene_inputs.rotational_dof_count(obj)
         frame_range.check_size(a, b, n_hj)
+        loads = [o for o in scene.objects if o.parent is obj and o.parent_type == "BONE"]
+        scene_inputs.check_keyed_loads(loads, a, b)
         # The folder again, now (the launcher checked it before Blender started).
         reports.check_out_dir(job["out"], reports.REPORT_NAMES, job.get("force", False))
     except (ValueError, reports.ReportError) as exc:

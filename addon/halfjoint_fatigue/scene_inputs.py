@@ -196,6 +196,36 @@ def external_force(ob) -> Vector | None:
     return d.normalized() * f
 
 
+# Keyed load settings: (data path, property name in messages, lo, hi) of the scalar ones.
+KEYED_LOAD_CHANNELS = (
+    (f'["{LOAD_PROP}"]', LOAD_PROP, 0.0, MAX_LOAD_KG),
+    (f'["{FORCE_PROP}"]', FORCE_PROP, -MAX_FORCE_N, MAX_FORCE_N),
+    ("halfjoint.load_kg", "halfjoint.load_kg", 0.0, MAX_LOAD_KG),
+    ("halfjoint.force_n", "halfjoint.force_n", -MAX_FORCE_N, MAX_FORCE_N),
+)
+
+
+def check_keyed_loads(objects, frame_start: int, frame_end: int) -> None:
+    """Checks keyed masses and forces at every frame of a range before it is computed.
+
+    A key that is fine where the rig is read can still interpolate out of range later (a
+    mass keyed 2 -> -2 kg crosses zero): found here, before the first frame, and named with
+    the frame. (The action's F-curves; NLA strips and drivers are still checked per frame.)
+    """
+    for ob in objects:
+        adt = ob.animation_data
+        curves = {fc.data_path: fc for fc in compat.fcurves_read(adt.action if adt else None)}
+        for path, prop, lo, hi in KEYED_LOAD_CHANNELS:
+            fc = curves.get(path)
+            if fc is None or fc.mute:
+                continue
+            for f in range(int(frame_start), int(frame_end) + 1):
+                try:
+                    number(ob, prop, fc.evaluate(f), lo, hi)
+                except ValueError as exc:
+                    raise ValueError(f"{exc} (keyed, at frame {f})") from None
+
+
 # -- supports (pose bone) -------------------------------------------------------------------
 
 

@@ -158,23 +158,38 @@ def test_earlier_reports_are_kept_unless_force(tmp_path):
     assert sorted(os.listdir(out)) == sorted(before)  # no temporary folder left
 
 
-def test_failure_midway_leaves_the_old_reports_untouched(tmp_path):
-    def negative_later(obj):
-        w = bpy.context.scene.objects["Weight"]
-        w["halfjoint_load_kg"] = 2.0
-        w.keyframe_insert('["halfjoint_load_kg"]', frame=1)
-        w["halfjoint_load_kg"] = -2.0  # keyed: goes negative after frame 10
-        w.keyframe_insert('["halfjoint_load_kg"]', frame=30)
+def _keyed_negative(obj):
+    w = bpy.context.scene.objects["Weight"]
+    w["halfjoint_load_kg"] = 2.0
+    w.keyframe_insert('["halfjoint_load_kg"]', frame=1)
+    w["halfjoint_load_kg"] = -2.0  # linear keys: below zero from frame 16 on
+    w.keyframe_insert('["halfjoint_load_kg"]', frame=30)
 
+
+def _driven_negative(obj):
+    w = bpy.context.scene.objects["Weight"]
+    fc = w.driver_add('["halfjoint_load_kg"]')
+    fc.driver.type = "SCRIPTED"
+    fc.driver.expression = "2 - frame / 4"  # a simple expression: below zero from frame 9
+
+
+@pytest.mark.parametrize("kind", ["keyed", "driven"])
+def test_failure_midway_leaves_the_old_reports_untouched(tmp_path, kind):
     good = _scene(tmp_path, "good.blend")
-    bad = _scene(tmp_path, "bad.blend", setup=negative_later)
+    bad = _scene(
+        tmp_path, "bad.blend", setup=_keyed_negative if kind == "keyed" else _driven_negative
+    )
     out = os.path.join(tmp_path, "o")
     assert _cli("bake", good, "--out", out, "--frames", "1:40").returncode == 0
     before = {n: _sha(os.path.join(out, n)) for n in os.listdir(out)}
     scene_sha = _sha(bad)
     r = _cli("bake", bad, "--out", out, "--frames", "1:40", "--force")
-    assert r.returncode == 2
-    _one_error_line(r, "'Weight'", "halfjoint_load_kg", "[0, 10000]")
+    assert r.returncode == 2, r.stderr
+    line = _one_error_line(r, "'Weight'", "halfjoint_load_kg", "[0, 10000]")
+    if kind == "keyed":  # keys are checked over the range before the first frame
+        assert "keyed, at frame 16" in line and "frames 1:40" not in r.stdout
+    else:  # a driver only at its frame: the bake stops there and writes nothing
+        assert "got -0.25" in line and "frames 1:40" in r.stdout, line
     assert {n: _sha(os.path.join(out, n)) for n in os.listdir(out)} == before
     assert _sha(bad) == scene_sha
 
