@@ -6,7 +6,7 @@ import sys
 
 # Subcommands, each in its own module of this package. "render" is issue 6's slot: it is
 # listed here and appears as soon as halfjoint_cli/render.py exists.
-SUBCOMMANDS = ("bake", "render")
+SUBCOMMANDS = ("bake", "render", "analyze")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,123 @@
+"""``halfjoint analyze CLIP --out DIR ...``: fatigue of recorded motion (BVH, FBX, .blend).
+
+Checks what can be checked without Blender (the file, the options, that ``--out`` can be
+written) before starting it; the Blender side is blender_analyze.py. Nothing is written
+unless the whole analysis succeeds: the reports go to a temporary folder next to ``--out``
+and are moved into place at the end.
+"""
+
+import json
+import os
+
+from .launch import ROOT, ensure_module, run_in_blender
+from .main import UsageError
+
+CLIP_TYPES = (".bvh", ".fbx", ".blend")
+
+
+def add_parser(sub):
+    p = sub.add_parser(
+        "analyze", help="analyse a motion clip (.bvh/.fbx/.blend): contacts, statics, fatigue"
+    )
+    p.add_argument("clip", metavar="CLIP")
+    p.add_argument("--out", required=True, metavar="DIR", help="folder for the reports")
+    p.add_argument("--frames", metavar="A:B", help="frame range (default: the whole clip)")
+    p.add_argument("--step", type=int, default=1, metavar="N", help="analyse every N-th frame")
+    p.add_argument("--body-mass", type=float, default=75.0, metavar="KG")
+    p.add_argument("--sex", choices=("male", "female"), default="male")
+    p.add_argument("--percentile", type=float, default=50.0, metavar="P", help="strength percentile")
+    p.add_argument("--strength-multiplier", type=float, metavar="X")
+    p.add_argument("--factors", choices=("continuous", "paper_literal"))
+    p.add_argument("--integrator", choices=("exact", "paper_euler"))
+    p.add_argument("--w-rest", type=float, metavar="S", help="MHT window at rest (s)")
+    p.add_argument("--w-load", type=float, metavar="S", help="MHT window under load (s)")
+    p.add_argument("--armature", help="armature object of a .blend (default: the animated one)")
+    p.add_argument("--bvh-scale", type=float, metavar="M",
+                   help="metres per BVH unit (default: from the skeleton's height)")  # fmt: skip
+    p.add_argument("--video", action="store_true",
+                   help="also render a short review video with the fatigue arcs (review.mp4)")  # fmt: skip
+    p.add_argument("--video-seconds", type=float, default=4.0, metavar="S",
+                   help="length of the review video in clip seconds (default 4)")  # fmt: skip
+    return p
+
+
+def parse_frames(text):
+    if text is None:
+        return None
+    parts = text.split(":")
+    try:
+        a, b = int(parts[0]), int(parts[1])
+        if len(parts) != 2:
+            raise ValueError
+    except (ValueError, IndexError):
+        raise UsageError(f"--frames must be A:B with integers, got {text!r}") from None
+    if b < a:
+        raise UsageError(f"--frames {text}: the end comes before the start")
+    return [a, b]
+
+
+def check_out(out: str) -> None:
+    """--out must be a folder we can create or replace: fail before any work."""
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise UsageError(f"--out {out!r} exists and is not a folder")
+    parent = os.path.dirname(os.path.abspath(out)) or "."
+    probe = parent
+    while not os.path.exists(probe):
+        probe = os.path.dirname(probe)
+    if not os.path.isdir(probe) or not os.access(probe, os.W_OK | os.X_OK):
+        raise UsageError(f"--out {out!r}: cannot write in {probe!r} (permission denied)")
+    if os.path.isdir(out) and not os.access(out, os.W_OK | os.X_OK):
+        raise UsageError(f"--out {out!r}: the folder is not writable")
+
+
+def run(args) -> int:
+    clip = os.path.abspath(args.clip)
+    if not os.path.isfile(clip) or not os.access(clip, os.R_OK):
+        raise UsageError(f"cannot read {args.clip!r}: no such readable file")
+    ext = os.path.splitext(clip)[1].lower()
+    if ext not in CLIP_TYPES:
+        raise UsageError(f"{args.clip!r}: unknown clip type {ext!r} (expected {', '.join(CLIP_TYPES)})")
+    if args.step < 1:
+        raise UsageError(f"--step must be >= 1, got {args.step}")
+    if not args.body_mass > 0:
+        raise UsageError(f"--body-mass must be positive, got {args.body_mass}")
+    if not 0 < args.percentile < 100:
+        raise UsageError(f"--percentile must be between 0 and 100, got {args.percentile}")
+    for name in ("strength_multiplier", "w_rest", "w_load", "bvh_scale"):
+        v = getattr(args, name)
+        if v is not None and not v > 0:
+            raise UsageError(f"--{name.replace('_', '-')} must be positive, got {v}")
+    if not args.video_seconds > 0:
+        raise UsageError("--video-seconds must be positive")
+    out = os.path.abspath(args.out)
+    check_out(out)
+    job = {
+        "clip": clip,
+        "out": out,
+        "frames": parse_frames(args.frames),
+        "step": args.step,
+        "settings": {
+            k: v
+            for k, v in (
+                ("body_mass", args.body_mass),
+                ("sex", args.sex),
+                ("percentile", args.percentile),
+                ("strength_multiplier", args.strength_multiplier),
+                ("factors", args.factors),
+                ("integrator", args.integrator),
+                ("w_rest", args.w_rest),
+                ("w_load", args.w_load),
+            )
+            if v is not None
+        },
+        "armature": args.armature,
+        "bvh_scale": args.bvh_scale,
+        "video": bool(args.video),
+        "video_seconds": args.video_seconds,
+    }
+    try:
+        ensure_module()
+    except RuntimeError as exc:
+        raise UsageError(str(exc)) from exc
+    script = os.path.join(ROOT, "addon", "halfjoint_cli", "blender_analyze.py")
+    return run_in_blender(script, [json.dumps(job)])

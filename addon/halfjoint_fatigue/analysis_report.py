@@ -1,0 +1,85 @@
+"""The analysis reports, complete or absent: fatigue.csv, summary.json, fatigue.png (the
+bake's, core/reports.py), contacts.csv, and optionally review.mp4.
+
+Everything is written into a temporary folder next to ``out`` and moved into place at the
+end; a failure removes the temporary folder and leaves ``out`` as it was.
+"""
+
+import csv
+import json
+import os
+import shutil
+import tempfile
+
+from .core import reports
+
+
+class ReportError(ValueError):
+    """The reports could not be written (the message names the folder)."""
+
+
+def _summary(job, info) -> dict:
+    rec = job.record()
+    out = reports.summary(rec)
+    out["clip"] = info.as_dict() if info is not None else {}
+    out["contacts"] = job.contacts_summary()
+    out["flight_frames"] = out["contacts"]["flight_frames"]
+    return rec, out
+
+
+def write_into(job, info, folder: str) -> list:
+    rec, summ = _summary(job, info)
+    paths = []
+    p = os.path.join(folder, "fatigue.csv")
+    reports.write_csv(rec, p)
+    paths.append(p)
+    p = os.path.join(folder, "summary.json")
+    with open(p, "w") as fh:
+        json.dump(summ, fh, indent=2)
+        fh.write("\n")
+    paths.append(p)
+    p = os.path.join(folder, "fatigue.png")
+    reports.write_png(rec, p)
+    paths.append(p)
+    p = os.path.join(folder, "contacts.csv")
+    from .analysis import CONTACT_COLUMNS
+
+    with open(p, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(CONTACT_COLUMNS)
+        w.writerows(job.contacts_rows())
+    paths.append(p)
+    return paths
+
+
+def write_reports(job, info, out: str, video=None) -> list:
+    """Writes every report into ``out`` at once; returns the final paths."""
+    out = os.path.abspath(out)
+    parent = os.path.dirname(out)
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise ReportError(f"{out} exists and is not a folder")
+    try:
+        os.makedirs(parent, exist_ok=True)
+        tmp = tempfile.mkdtemp(prefix=f".{os.path.basename(out)}.tmp-", dir=parent)
+    except OSError as exc:
+        raise ReportError(f"cannot write the reports next to {out}: {exc.strerror or exc}") from None
+    try:
+        names = [os.path.basename(p) for p in write_into(job, info, tmp)]
+        if video:
+            from . import analysis_video
+
+            names.append(os.path.basename(analysis_video.render(job, tmp, video)))
+        old = None
+        if os.path.isdir(out):
+            old = tempfile.mkdtemp(prefix=f".{os.path.basename(out)}.old-", dir=parent)
+            os.rename(out, os.path.join(old, "previous"))
+        os.rename(tmp, out)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise ReportError(f"cannot write the reports into {out}: {exc}") from None
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return [os.path.join(out, n) for n in names]
