@@ -8,6 +8,7 @@ and are moved into place at the end.
 
 import json
 import os
+import tempfile
 
 from .launch import ROOT, ensure_module, run_in_blender
 from .main import UsageError
@@ -64,10 +65,13 @@ def check_out(out: str) -> None:
     probe = parent
     while not os.path.exists(probe):
         probe = os.path.dirname(probe)
-    if not os.path.isdir(probe) or not os.access(probe, os.W_OK | os.X_OK):
-        raise UsageError(f"--out {out!r}: cannot write in {probe!r} (permission denied)")
-    if os.path.isdir(out) and not os.access(out, os.W_OK | os.X_OK):
-        raise UsageError(f"--out {out!r}: the folder is not writable")
+    if not os.path.isdir(probe):
+        raise UsageError(f"--out {out!r}: {probe!r} is not a folder")
+    # access() says yes to root everywhere: really create (and remove) a folder there.
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".halfjoint-probe-", dir=probe))
+    except OSError as exc:
+        raise UsageError(f"--out {out!r}: cannot write in {probe!r} ({exc.strerror or exc})") from None
 
 
 def run(args) -> int:

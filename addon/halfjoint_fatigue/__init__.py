@@ -21,10 +21,17 @@ except ImportError:  # core/ used without Blender (host-side tests, reports)
 
 if bpy is not None:
     from . import evaluation, native, operators, overlay, panel, properties, render_arcs
+    from . import analysis_operator, contacts_overlay  # motion analysis (issue 12)
 
 
 def _classes():
-    return (*properties.CLASSES, *operators.CLASSES, *render_arcs.classes, *panel.CLASSES)
+    return (
+        *properties.CLASSES,
+        *operators.CLASSES,
+        *render_arcs.classes,
+        *panel.CLASSES,
+        *analysis_operator.CLASSES,
+    )
 
 
 def register():
@@ -33,11 +40,13 @@ def register():
     properties.register_props()
     evaluation.register_handlers()
     overlay.register()  # its settings (overlay_props), draw handler and handlers
+    contacts_overlay.register()
     if native.load() is None:
         print(f"halfjoint_fatigue: {native.error}")
 
 
 def unregister():
+    contacts_overlay.unregister()
     overlay.unregister()
     evaluation.unregister_handlers()
     properties.unregister_props()

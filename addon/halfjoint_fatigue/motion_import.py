@@ -13,9 +13,13 @@ import builtins
 import contextlib
 import math
 import os
+import re
+import tempfile
 from dataclasses import dataclass, field
 
 import bpy
+import numpy as np
+from mathutils import Euler, Matrix
 
 from . import compat
 
@@ -65,6 +69,7 @@ class BvhJoint:
     parent: int
     offset: tuple
     end_offsets: list = field(default_factory=list)  # End Site offsets under this joint
+    channels: list = field(default_factory=list)  # e.g. ["Zrotation", "Yrotation", ...]
 
 
 def read_bvh_header(path: str) -> tuple:
@@ -107,6 +112,10 @@ def read_bvh_header(path: str) -> tuple:
                         joints[stack[-1]].end_offsets.append(off)
                     else:
                         joints[stack[-1]].offset = off
+                elif key == "CHANNELS":
+                    if not joints or pending_end:
+                        raise MotionError(f"{path}:{lineno}: CHANNELS outside a joint")
+                    joints[stack[-1]].channels = w[2:]
                 elif key == "}":
                     if pending_end:
                         pending_end = False
@@ -212,7 +221,103 @@ def _new_armatures(before: set) -> list:
     return [o for o in bpy.data.objects if o.type == "ARMATURE" and o.name not in before]
 
 
-def import_bvh(path: str, metres_per_unit: float | None = None) -> ClipInfo:
+def read_bvh_motion(path: str, joints: list, frames: int) -> np.ndarray:
+    """(frames, channels) numbers of the MOTION section (NaN stays NaN: checked later)."""
+    n_ch = sum(len(j.channels) for j in joints)
+    with open(path, errors="replace") as fh:
+        text = fh.read()
+    at = re.search(r"^\s*Frame\s+Time\s*:.*$", text, flags=re.IGNORECASE | re.MULTILINE)
+    if at is None:
+        raise MotionError(f"{path}: no 'Frame Time:' line")
+    try:
+        values = np.array(text[at.end() :].split(), dtype=float)
+    except ValueError as exc:
+        raise MotionError(f"{path}: the MOTION data holds something that is not a number ({exc})") from None
+    if values.size != frames * n_ch:
+        raise MotionError(
+            f"{path}: MOTION has {values.size} numbers; {frames} frames x {n_ch} channels "
+            f"= {frames * n_ch} expected"
+        )
+    return values.reshape(frames, n_ch)
+
+
+def _axis_matrix(axis: str, degrees: np.ndarray) -> np.ndarray:
+    a = np.radians(degrees)
+    c, s = np.cos(a), np.sin(a)
+    r = np.zeros((len(a), 3, 3))
+    i = "XYZ".index(axis.upper())
+    j, k = (i + 1) % 3, (i + 2) % 3
+    r[:, i, i] = 1.0
+    r[:, j, j] = r[:, k, k] = c
+    r[:, j, k], r[:, k, j] = -s, s
+    return r
+
+
+def _set_keys(fc, x: np.ndarray, y: np.ndarray) -> None:
+    kp = fc.keyframe_points
+    if len(kp) < len(x):
+        kp.add(len(x) - len(kp))
+    co = np.empty(2 * len(x))
+    co[0::2], co[1::2] = x, y
+    kp.foreach_set("co", co)
+    kp.foreach_set("interpolation", np.full(len(x), 1, dtype=np.int32))  # LINEAR
+    fc.update()
+
+
+def _key_motion(obj, joints: list, data: np.ndarray, metres_per_unit: float) -> None:
+    """The importer's keys (import_bvh.py: rest-frame rotations, Euler continuity from 0)
+    from the whole motion at once: rotations as matrices in numpy, the Euler conversion by
+    mathutils so that values and branch choices are Blender's own."""
+    from bpy_extras.io_utils import axis_conversion
+
+    g = np.array(axis_conversion(from_forward="-Z", from_up="Y").to_3x3())  # BVH -> Blender
+    curves = {(fc.data_path, fc.array_index): fc for fc in compat.fcurves_read(obj.animation_data.action)}
+    n = len(data)
+    x = np.arange(1, n + 1, dtype=float)
+    col = 0
+    for j in joints:
+        idx = {c.lower(): col + k for k, c in enumerate(j.channels)}
+        col += len(j.channels)
+        bone = obj.data.bones[j.name]
+        pb = obj.pose.bones[j.name]
+        ml = np.array(bone.matrix_local)
+        r0, head = ml[:3, :3], ml[:3, 3]
+        esc = bpy.utils.escape_identifier(j.name)
+        if all(f"{a}position" in idx for a in "xyz"):
+            p = metres_per_unit * data[:, [idx["xposition"], idx["yposition"], idx["zposition"]]]
+            loc = (p @ g.T - head) @ r0  # r0^T (G p - head) per frame
+            for k in range(3):
+                fc = curves.get((f'pose.bones["{esc}"].location', k))
+                if fc is not None:
+                    _set_keys(fc, x, loc[:, k])
+        rot = [c for c in j.channels if c.lower().endswith("rotation")]
+        if not rot:
+            continue
+        r = np.tile(np.eye(3), (n, 1, 1))
+        for c in rot:
+            r = r @ _axis_matrix(c[0], data[:, idx[c.lower()]])
+        m = (r0.T @ g) @ r @ (g.T @ r0)  # the rotation in the bone's rest frame
+        mode = pb.rotation_mode
+        if mode == "QUATERNION":
+            vals = np.array([tuple(Matrix(mk.tolist()).to_quaternion()) for mk in m])
+            path = f'pose.bones["{esc}"].rotation_quaternion'
+        else:
+            vals = np.empty((n, 3))
+            prev = Euler((0.0, 0.0, 0.0))
+            for i, mk in enumerate(m):
+                prev = Matrix(mk.tolist()).to_euler(mode, prev)
+                vals[i] = tuple(prev)
+            path = f'pose.bones["{esc}"].rotation_euler'
+        for k in range(vals.shape[1]):
+            fc = curves.get((path, k))
+            if fc is not None:
+                _set_keys(fc, x, vals[:, k])
+
+
+def import_bvh(path: str, metres_per_unit: float | None = None, fast: bool = True) -> ClipInfo:
+    """BVH through Blender's importer. ``fast``: the importer builds the armature from a
+    one-frame copy of the file and the motion is keyed at once (``_key_motion``, the same
+    numbers as the importer's per-key loop, which costs seconds on a long clip)."""
     joints, frames, frame_time = read_bvh_header(path)
     zero = zero_length_joints(joints)
     pts = bvh_rest_points(joints)
@@ -230,24 +335,41 @@ def import_bvh(path: str, metres_per_unit: float | None = None) -> ClipInfo:
         m = float(metres_per_unit)
         info.unit = f"given: {m:g} m per unit"
     info.metres_per_unit = m
+    data = read_bvh_motion(path, joints, frames) if fast else None
     before = {o.name for o in bpy.data.objects}
-    try:
-        with _open_without_u():
-            bpy.ops.import_anim.bvh(
-                filepath=path,
-                global_scale=m,
-                frame_start=1,
-                use_fps_scale=False,
-                update_scene_fps=True,
-                update_scene_duration=True,
-                rotate_mode="NATIVE",
-            )
-    except (RuntimeError, ValueError, IndexError, KeyError) as exc:
-        raise MotionError(f"{path}: Blender's BVH importer failed: {str(exc).strip()}") from None
+    with tempfile.TemporaryDirectory(prefix="halfjoint-bvh-") as tmp:
+        source = path
+        if fast:
+            source = os.path.join(tmp, os.path.basename(path))
+            with open(path, errors="replace") as fh, open(source, "w") as out:
+                for line in fh:
+                    out.write(line)
+                    if line.strip().upper() == "MOTION":
+                        break
+                row = " ".join(f"{v:.9g}" for v in data[0])
+                out.write(f"Frames: 1\nFrame Time: {frame_time!r}\n{row}\n")
+        try:
+            with _open_without_u():
+                bpy.ops.import_anim.bvh(
+                    filepath=source,
+                    global_scale=m,
+                    frame_start=1,
+                    use_fps_scale=False,
+                    update_scene_fps=True,
+                    update_scene_duration=True,
+                    rotate_mode="NATIVE",
+                )
+        except (RuntimeError, ValueError, IndexError, KeyError) as exc:
+            raise MotionError(f"{path}: Blender's BVH importer failed: {str(exc).strip()}") from None
     arms = _new_armatures(before)
     if not arms:
         raise MotionError(f"{path}: the BVH importer made no armature")
     obj = arms[0]
+    if fast:
+        missing = [j.name for j in joints if j.name not in obj.data.bones]
+        if missing:
+            raise MotionError(f"{path}: the importer renamed joints {missing[:5]}; cannot key the motion")
+        _key_motion(obj, joints, data, m)
     scene = bpy.context.scene
     info.armature = obj.name
     info.fps = scene.render.fps / scene.render.fps_base
@@ -323,7 +445,7 @@ def _frames_from_action(info: ClipInfo, obj) -> None:
     info.time_offset_s = 0.0
 
 
-def load_clip(path: str, armature: str | None = None, bvh_scale: float | None = None) -> tuple:
+def load_clip(path: str, armature: str | None = None, bvh_scale: float | None = None, fast_bvh: bool = True) -> tuple:
     """(armature object, ClipInfo) of a clip file, in a fresh scene (or the .blend's)."""
     ext = os.path.splitext(path)[1].lower()
     if ext not in EXTENSIONS:
@@ -334,7 +456,7 @@ def load_clip(path: str, armature: str | None = None, bvh_scale: float | None = 
         info = open_blend(path, armature)
     else:
         bpy.ops.wm.read_homefile(use_empty=True)
-        info = import_bvh(path, bvh_scale) if ext == ".bvh" else import_fbx(path)
+        info = import_bvh(path, bvh_scale, fast_bvh) if ext == ".bvh" else import_fbx(path)
     obj = bpy.data.objects[info.armature]
     scene = bpy.context.scene
     if not info.fps > 0.0:
