@@ -496,7 +496,7 @@ class AnalysisJob:
         mw_unit = self._unit
         rows = []
         for k, f in enumerate(r.frames):
-            row = [f, f"{r.time_s[k]:.6g}", r.phases[k]]
+            row = [f, f"{r.time_s[k]:.9g}", r.phases[k]]
             for side in ("L", "R"):
                 heel = bool(r.touching[(side, "heel")][k])
                 ball = bool(r.touching[(side, "ball")][k])

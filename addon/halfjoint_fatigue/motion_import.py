@@ -238,7 +238,18 @@ def read_bvh_motion(path: str, joints: list, frames: int) -> np.ndarray:
             f"{path}: MOTION has {values.size} numbers; {frames} frames x {n_ch} channels "
             f"= {frames * n_ch} expected"
         )
-    return values.reshape(frames, n_ch)
+    data = values.reshape(frames, n_ch)
+    bad = ~np.isfinite(data)
+    if bad.any():
+        # Checked here: mathutils turns a NaN rotation into 0 without a word.
+        row, col = (int(v) for v in np.argwhere(bad)[0])
+        names = [(j.name, c) for j in joints for c in j.channels]
+        joint, channel = names[col]
+        raise MotionError(
+            f"{path}: joint {joint!r} channel {channel} is not a number at frame {row + 1} "
+            f"(the file's frame {row}: {data[row, col]}); {int(bad.sum())} such value(s)"
+        )
+    return data
 
 
 def _axis_matrix(axis: str, degrees: np.ndarray) -> np.ndarray:
@@ -335,7 +346,7 @@ def import_bvh(path: str, metres_per_unit: float | None = None, fast: bool = Tru
         m = float(metres_per_unit)
         info.unit = f"given: {m:g} m per unit"
     info.metres_per_unit = m
-    data = read_bvh_motion(path, joints, frames) if fast else None
+    data = read_bvh_motion(path, joints, frames)  # also checks every number
     before = {o.name for o in bpy.data.objects}
     with tempfile.TemporaryDirectory(prefix="halfjoint-bvh-") as tmp:
         source = path

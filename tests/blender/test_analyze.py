@@ -92,8 +92,8 @@ def test_time_follows_the_clips_120_hz(key, tmp_path_factory):
     assert np.diff(frames) == pytest.approx(step)
     assert summary["settings"]["dt_s"] == pytest.approx(step * frame_time, rel=1e-5)
     assert summary["settings"]["fps"] == pytest.approx(120.0, abs=1e-3)
-    t_csv = sorted({float(r["time_s"]) for r in fatigue})
-    assert t_csv == pytest.approx(sorted(set(t.tolist())), abs=1e-6)
+    t_csv = sorted({float(r["time_s"]) for r in fatigue})  # the bake's 6 digits
+    assert t_csv == pytest.approx(sorted(set(t.tolist())), rel=1e-5, abs=1e-9)
 
 
 @pytest.mark.parametrize("key", ["01_01", "01_03"])
@@ -137,7 +137,8 @@ def test_flight_frames_are_reported_and_carry_no_static_load(run01):
     flight = {int(r["frame"]) for r in contacts if r["support"] == "flight"}
     rows = [r for r in fatigue if int(r["frame"]) in flight]
     assert all(abs(float(r["torque_nm"])) < 1e-9 for r in rows)
-    standing = [r for r in fatigue if r["frame"] == contacts[0]["frame"]]
+    first_down = next(r["frame"] for r in contacts if r["support"] == "double")
+    standing = [r for r in fatigue if r["frame"] == first_down]
     assert max(abs(float(r["torque_nm"])) for r in standing) > 5.0
 
 
