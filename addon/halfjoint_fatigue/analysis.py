@@ -332,6 +332,7 @@ class AnalysisJob:
         self.timings["contacts_s"] = time.perf_counter() - t2
         self.timings["native_s"] = 0.0
         self._t_loop = time.perf_counter()
+        self._cpu_loop = time.process_time()
 
     @property
     def _unit(self) -> float:
@@ -399,6 +400,7 @@ class AnalysisJob:
 
     def finish(self) -> AnalysisResult:
         self.timings["loop_s"] = time.perf_counter() - self._t_loop
+        self.timings["loop_cpu_s"] = time.process_time() - self._cpu_loop  # contention-proof
         n = len(self.outputs)
         self.result = AnalysisResult(
             armature=self.obj.name,

@@ -64,11 +64,15 @@ def write_reports(job, info, out: str, video=None) -> list:
     except OSError as exc:
         raise ReportError(f"cannot write the reports next to {out}: {exc.strerror or exc}") from None
     try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o777 & ~umask)  # mkdtemp's 0700 is for the temporary name only
         names = [os.path.basename(p) for p in write_into(job, info, tmp)]
         if video:
             from . import analysis_video
 
-            names.append(os.path.basename(analysis_video.render(job, tmp, video)))
+            mp4 = analysis_video.render(job, tmp, video)
+            names += [os.path.basename(mp4), "review.png"]
         old = None
         if os.path.isdir(out):
             old = tempfile.mkdtemp(prefix=f".{os.path.basename(out)}.old-", dir=parent)

@@ -337,3 +337,15 @@ def test_an_existing_out_is_replaced_whole(tmp_path):
     r = _cli("analyze", clip, "--out", str(out))
     assert r.returncode == 0, r.stderr
     assert sorted(os.listdir(out)) == ["contacts.csv", "fatigue.csv", "fatigue.png", "summary.json"]
+
+
+def test_video_review_is_short_and_complete(tmp_path):
+    out = str(tmp_path / "out")
+    r = _cli("analyze", CLIP_01, "--out", out, "--frames", "200:420", "--video", "--video-seconds", "1")
+    assert r.returncode == 0, r.stderr
+    names = sorted(os.listdir(out))
+    assert names == ["contacts.csv", "fatigue.csv", "fatigue.png", "review.mp4", "review.png", "summary.json"]
+    with open(os.path.join(out, "review.mp4"), "rb") as fh:
+        head = fh.read(12)
+    assert head[4:8] == b"ftyp"  # an MP4 container
+    assert os.path.getsize(os.path.join(out, "review.mp4")) > 2000
