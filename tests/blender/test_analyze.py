@@ -12,6 +12,7 @@ import os
 import subprocess
 
 import bpy
+from halfjoint_fatigue import compat
 import numpy as np
 import pytest
 from bvh_reference import Bvh
@@ -202,7 +203,7 @@ def test_analysis_leaves_every_pose_channel_bit_identical():
             for attr in ("location", "rotation_quaternion", "rotation_euler", "rotation_axis_angle", "scale"):
                 chans.append((pb.name, attr, np.array(getattr(pb, attr), dtype=np.float32).tobytes()))
         keys = []
-        for fc in obj.animation_data.action.fcurves:
+        for fc in compat.all_fcurves(obj.animation_data.action):
             co = np.empty(2 * len(fc.keyframe_points), dtype=np.float32)
             fc.keyframe_points.foreach_get("co", co)
             keys.append((fc.data_path, fc.array_index, co.tobytes()))
