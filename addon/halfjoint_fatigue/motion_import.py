@@ -451,8 +451,10 @@ def _with_action(arms: list, path: str):
 def _frames_from_action(info: ClipInfo, obj) -> None:
     scene = bpy.context.scene
     info.fps = scene.render.fps / scene.render.fps_base
+    # The clip is the action's keys: the FBX importer puts the first at frame 2 (and the
+    # last a hair off an integer, the rate being 120.0005 Hz): the nearest frames.
     a, b = action_of(obj).frame_range
-    info.frame_start, info.frame_end = int(math.floor(a)), int(math.ceil(b))
+    info.frame_start, info.frame_end = int(math.floor(a + 0.5)), int(math.floor(b + 0.5))
     info.time_offset_s = 0.0
 
 

@@ -350,3 +350,40 @@ def test_video_review_is_short_and_complete(tmp_path):
         head = fh.read(12)
     assert head[4:8] == b"ftyp"  # an MP4 container
     assert os.path.getsize(os.path.join(out, "review.mp4")) > 2000
+
+
+def _contacts_of(out):
+    with open(os.path.join(out, "contacts.csv")) as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.mark.parametrize("kind", ["blend", "fbx"])
+def test_blend_and_fbx_of_the_clip_give_the_same_contacts(kind, tmp_path):
+    # The clip saved as a .blend, and exported by Blender's FBX exporter: the same motion
+    # through the other importers must give the same foot heights and contacts.
+    from halfjoint_fatigue import motion_import
+
+    clip = _short_bvh(tmp_path, n=480)
+    ref_out = str(tmp_path / "ref")
+    r = _cli("analyze", clip, "--out", ref_out)
+    assert r.returncode == 0, r.stderr
+    obj, _ = motion_import.load_clip(clip)
+    path = str(tmp_path / f"clip.{kind}")
+    if kind == "blend":
+        bpy.ops.wm.save_as_mainfile(filepath=path)
+    else:
+        bpy.ops.export_scene.fbx(filepath=path, object_types={"ARMATURE"}, bake_anim=True,
+                                 add_leaf_bones=False, bake_anim_use_all_actions=False,
+                                 bake_anim_use_nla_strips=False)  # fmt: skip
+    out = str(tmp_path / "out")
+    r = _cli("analyze", path, "--out", out)
+    assert r.returncode == 0, r.stderr
+    ref, got = _contacts_of(ref_out), _contacts_of(out)
+    n = min(len(ref), len(got))
+    assert n >= 470
+    for col in ("left_heel_z_m", "left_ball_z_m", "right_heel_z_m", "right_ball_z_m"):
+        a = np.array([float(x[col]) for x in ref[:n]])
+        b = np.array([float(x[col]) for x in got[:n]])
+        assert np.abs(a - b).max() < 0.01, col
+    same = np.mean([x["support"] == y["support"] for x, y in zip(ref[:n], got[:n], strict=True)])
+    assert same > 0.95
