@@ -74,12 +74,15 @@ def main():
         fail(str(exc))
     aj.timings["import_s"] = t_import
     aj.timings["process_s_before_write"] = time.perf_counter() - T_START
+    t_write = time.perf_counter()
     try:
         paths = analysis_report.write_reports(aj, info, job["out"], video=job.get("video") and job)
     except analysis_report.ReportError as exc:
         fail(str(exc))
     for p in paths:
         log(f"wrote {p}")
+    log(f"reports written in {time.perf_counter() - t_write:.2f} s; "
+        f"{time.perf_counter() - T_START:.2f} s since this script started")  # fmt: skip
     n = len(aj.frames)
     loop = aj.timings["loop_s"]
     log(

@@ -6,10 +6,13 @@ end; a failure removes the temporary folder and leaves ``out`` as it was.
 """
 
 import csv
+import io
 import json
 import os
 import shutil
 import tempfile
+
+import numpy as np
 
 from .core import reports
 
@@ -27,11 +30,30 @@ def _summary(job, info) -> dict:
     return rec, out
 
 
+def write_fatigue_csv(rec, path: str) -> None:
+    """reports.write_csv's file, byte for byte (tested), ~2.5x faster: one %-format per
+    row instead of a csv.writer row of f-strings (a 3,600-frame clip is 670,000 rows)."""
+    labels = []
+    for bone, dof, side in rec.half_joints:  # quoted as csv quotes them
+        buf = io.StringIO()
+        csv.writer(buf).writerow([bone, dof, side])
+        labels.append(buf.getvalue()[:-2] + ",")
+    a = rec.arrays
+    stack = np.stack([a["torque"], a["strength"], a["normalized_torque"], a["mht"], a["fatigue"]], axis=2)
+    fmt = "%.9g,%.9g,%.9g,%.9g,%.9g\r\n"
+    with open(path, "w", newline="") as fh:
+        fh.write(",".join(reports.CSV_COLUMNS) + "\r\n")
+        for i, frame in enumerate(rec.frames):
+            pre = f"{frame},{rec.time_s[i]:.6g},"
+            rows = stack[i].tolist()
+            fh.write("".join(pre + lab + fmt % tuple(r) for lab, r in zip(labels, rows, strict=True)))
+
+
 def write_into(job, info, folder: str) -> list:
     rec, summ = _summary(job, info)
     paths = []
     p = os.path.join(folder, "fatigue.csv")
-    reports.write_csv(rec, p)
+    write_fatigue_csv(rec, p)
     paths.append(p)
     p = os.path.join(folder, "summary.json")
     with open(p, "w") as fh:

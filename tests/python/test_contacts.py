@@ -142,3 +142,27 @@ def test_bad_inputs_are_named():
         contacts.detect(traj, 0.0)
     with pytest.raises(ValueError, match="height_off"):
         contacts.detect(traj, DT, contacts.ContactSettings(height_on=0.1, height_off=0.05))
+
+
+def test_analysis_csv_is_the_bakes_byte_for_byte(tmp_path):
+    # analysis_report.write_fatigue_csv is a faster writer of reports.write_csv's file.
+    from halfjoint_fatigue.core import reports
+
+    rng = np.random.default_rng(1)
+    n, h = 7, 6
+    arrays = {k: rng.standard_normal((n, h)) * 10 for k in ("torque", "strength", "normalized_torque", "mht", "fatigue")}
+    arrays["torque"][0, 0] = -0.0
+    arrays["fatigue"][1, 2] = np.nan
+    rec = reports.BakeRecord(
+        frames=list(range(3, 3 + n)),
+        time_s=np.arange(n) / 120.0,
+        half_joints=[("Bone, with comma", "X", "+"), ("Bone, with comma", "X", "-"), ('Q"uote', "Y", "+"),
+                     ('Q"uote', "Y", "-"), ("plain", "Z", "+"), ("plain", "Z", "-")],  # fmt: skip
+        arrays=arrays,
+    )
+    from halfjoint_fatigue import analysis_report as mod  # no bpy at import
+
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    reports.write_csv(rec, str(a))
+    mod.write_fatigue_csv(rec, str(b))
+    assert a.read_bytes() == b.read_bytes()
