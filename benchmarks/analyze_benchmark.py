@@ -60,7 +60,9 @@ def main():
     res = {"clip": args.clip, "frames": n, "load_average": os.getloadavg()}
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "analysis")
-        wall, cpu, _ = timed(["/usr/bin/python3", CLI, "analyze", args.clip, "--out", out, "--frames", args.frames])
+        wall, cpu, _ = timed(
+            ["/usr/bin/python3", CLI, "analyze", args.clip, "--out", out, "--frames", args.frames]
+        )
         with open(os.path.join(out, "summary.json")) as fh:
             t = json.load(fh)["settings"]["timings_s"]
         loop = t["loop_s"]
@@ -74,13 +76,17 @@ def main():
             scene = os.path.join(tmp, "clip.blend")
             script = os.path.join(tmp, "make_scene.py")
             with open(script, "w") as fh:
-                fh.write(MAKE_SCENE.format(addon=os.path.join(ROOT, "addon"), clip=args.clip, out=scene))
+                fh.write(
+                    MAKE_SCENE.format(addon=os.path.join(ROOT, "addon"), clip=args.clip, out=scene)
+                )
             subprocess.run(["blender", "--background", "--factory-startup", "--python-exit-code", "1",
                             "--python", script], check=True, capture_output=True)  # fmt: skip
             wall_b, cpu_b, _ = timed(["/usr/bin/python3", CLI, "bake", scene, "--out", os.path.join(tmp, "bake"),
                                       "--frames", args.frames])  # fmt: skip
             res["bake"] = {"wall_s": wall_b, "cpu_s": cpu_b, "fps_wall": n / wall_b}
-            print(f"bake    {n} frames: wall {wall_b:.2f} s, CPU {cpu_b:.2f} s ({n / wall_b:.0f} frames/s wall)")
+            print(
+                f"bake    {n} frames: wall {wall_b:.2f} s, CPU {cpu_b:.2f} s ({n / wall_b:.0f} frames/s wall)"
+            )
     res["load_average_after"] = os.getloadavg()
     print(f"load average before/after: {res['load_average']} / {res['load_average_after']}")
     if args.json:

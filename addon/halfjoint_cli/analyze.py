@@ -26,7 +26,9 @@ def add_parser(sub):
     p.add_argument("--step", type=int, default=1, metavar="N", help="analyse every N-th frame")
     p.add_argument("--body-mass", type=float, default=75.0, metavar="KG")
     p.add_argument("--sex", choices=("male", "female"), default="male")
-    p.add_argument("--percentile", type=float, default=50.0, metavar="P", help="strength percentile")
+    p.add_argument(
+        "--percentile", type=float, default=50.0, metavar="P", help="strength percentile"
+    )
     p.add_argument("--strength-multiplier", type=float, metavar="X")
     p.add_argument("--factors", choices=("continuous", "paper_literal"))
     p.add_argument("--integrator", choices=("exact", "paper_euler"))
@@ -71,7 +73,9 @@ def check_out(out: str) -> None:
     try:
         os.rmdir(tempfile.mkdtemp(prefix=".halfjoint-probe-", dir=probe))
     except OSError as exc:
-        raise UsageError(f"--out {out!r}: cannot write in {probe!r} ({exc.strerror or exc})") from None
+        raise UsageError(
+            f"--out {out!r}: cannot write in {probe!r} ({exc.strerror or exc})"
+        ) from None
 
 
 def run(args) -> int:
@@ -80,7 +84,9 @@ def run(args) -> int:
         raise UsageError(f"cannot read {args.clip!r}: no such readable file")
     ext = os.path.splitext(clip)[1].lower()
     if ext not in CLIP_TYPES:
-        raise UsageError(f"{args.clip!r}: unknown clip type {ext!r} (expected {', '.join(CLIP_TYPES)})")
+        raise UsageError(
+            f"{args.clip!r}: unknown clip type {ext!r} (expected {', '.join(CLIP_TYPES)})"
+        )
     if args.step < 1:
         raise UsageError(f"--step must be >= 1, got {args.step}")
     if not args.body_mass > 0:

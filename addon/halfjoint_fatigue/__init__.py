@@ -20,8 +20,17 @@ except ImportError:  # core/ used without Blender (host-side tests, reports)
     bpy = None
 
 if bpy is not None:
-    from . import evaluation, native, operators, overlay, panel, properties, render_arcs
-    from . import analysis_operator, contacts_overlay  # motion analysis (issue 12)
+    from . import (
+        analysis_operator,  # motion analysis (issue 12)
+        contacts_overlay,
+        evaluation,
+        native,
+        operators,
+        overlay,
+        panel,
+        properties,
+        render_arcs,
+    )
 
 
 def _classes():

@@ -26,7 +26,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from mathutils import Euler, Matrix, Quaternion, Vector
+from mathutils import Matrix, Quaternion, Vector
 
 from . import compat, native, rig_mapping, simulation_builder
 from .core import contacts as contact_rules
@@ -152,7 +152,9 @@ class PoseSampler:
             if mode == "QUATERNION":
                 quat = Quaternion(c)
                 if quat.magnitude == 0.0 or not math.isfinite(quat.magnitude):
-                    raise AnalysisError(f"bone {name!r}: rotation quaternion {tuple(c)} at frame {frames[i]:g}")
+                    raise AnalysisError(
+                        f"bone {name!r}: rotation quaternion {tuple(c)} at frame {frames[i]:g}"
+                    )
                 quat.normalize()
             else:
                 axis = Vector(c[1:])
@@ -175,7 +177,9 @@ class PoseSampler:
                 continue
             pb = self.obj.pose.bones[b.name]
             path = _bone_path(b.name, "location")
-            loc = np.stack([self.channel(path, k, frames, pb.location[k]) for k in range(3)], axis=1)
+            loc = np.stack(
+                [self.channel(path, k, frames, pb.location[k]) for k in range(3)], axis=1
+            )
             rest = np.array(self.obj.data.bones[b.name].matrix_local.to_3x3())
             out[:, i] = (loc @ rest.T) * self.rig.scale
         return out
@@ -186,11 +190,15 @@ def check_finite(q: np.ndarray, offsets: np.ndarray, rig, frames) -> None:
     if bad.any():
         f, d = np.argwhere(bad)[0]
         bone, axis = rig.dof_labels[d]
-        raise AnalysisError(f"bone {bone!r}: rotation {axis} is not a number at frame {frames[f]} ({q[f, d]})")
+        raise AnalysisError(
+            f"bone {bone!r}: rotation {axis} is not a number at frame {frames[f]} ({q[f, d]})"
+        )
     bad = ~np.isfinite(offsets)
     if bad.any():
         f, i, _ = np.argwhere(bad)[0]
-        raise AnalysisError(f"bone {rig.bones[i].name!r}: location is not a number at frame {frames[f]}")
+        raise AnalysisError(
+            f"bone {rig.bones[i].name!r}: location is not a number at frame {frames[f]}"
+        )
 
 
 # ----------------------------------------------------------------------------- feet
@@ -226,7 +234,10 @@ def _support_override(obj, sampler, foot_name, frames):
     import bpy
 
     esc = bpy.utils.escape_identifier(foot_name)
-    for path in (f'pose.bones["{esc}"]["{SUPPORT_PROP}"]', f'pose.bones["{esc}"].{ADDON_SUPPORT_PATH}'):
+    for path in (
+        f'pose.bones["{esc}"]["{SUPPORT_PROP}"]',
+        f'pose.bones["{esc}"].{ADDON_SUPPORT_PATH}',
+    ):
         fc = sampler.curves.get((path, 0))
         if fc is not None:
             return "keyed", _curve_values(fc, np.asarray(frames, dtype=float)) > 0.5
@@ -255,7 +266,11 @@ class AnalysisJob:
             raise AnalysisError(f"frame step must be >= 1, got {frame_step}")
         self.scene, self.obj = scene, obj
         self.settings = settings or scene.halfjoint
-        self.frame_start, self.frame_end, self.frame_step = int(frame_start), int(frame_end), int(frame_step)
+        self.frame_start, self.frame_end, self.frame_step = (
+            int(frame_start),
+            int(frame_end),
+            int(frame_step),
+        )
         self.fps = float(fps or scene.render.fps / scene.render.fps_base)
         self.time_offset_s = float(time_offset_s)
         self.contact_settings = contact_settings or contact_rules.ContactSettings()
@@ -307,7 +322,9 @@ class AnalysisJob:
             if values is not None:
                 self.touching[(foot.side, "heel")] = values.copy()
                 self.touching[(foot.side, "ball")] = values.copy()
-        self.extra_supports = [sp for sp in self.rig.supports if sp[0] not in {f.bone for f in self.feet}]
+        self.extra_supports = [
+            sp for sp in self.rig.supports if sp[0] not in {f.bone for f in self.feet}
+        ]
         if len(self.extra_supports) > 0:
             raise AnalysisError(
                 "supports on bones other than the feet ("
@@ -423,13 +440,18 @@ class AnalysisJob:
         while not self.done:
             self.step(min(every, n - self.next_index))
             if report:
-                report(f"halfjoint analyze: {self.next_index}/{n} frames ({100 * self.progress:.0f}%)")
+                report(
+                    f"halfjoint analyze: {self.next_index}/{n} frames ({100 * self.progress:.0f}%)"
+                )
         return self.finish()
 
     @property
     def time_s(self) -> np.ndarray:
         """The clip's time of each analysed frame (s): frame_start at ``time_offset_s``."""
-        return self.time_offset_s + (np.asarray(self.frames, dtype=float) - self.frame_start) / self.fps
+        return (
+            self.time_offset_s
+            + (np.asarray(self.frames, dtype=float) - self.frame_start) / self.fps
+        )
 
     # -- reports ------------------------------------------------------------------------
     def record(self) -> BakeRecord:

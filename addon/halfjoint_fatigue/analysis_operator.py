@@ -148,9 +148,16 @@ class HALFJOINT_PT_contacts(bpy.types.Panel):
         for side in ("L", "R"):
             heel = bool(res.touching[(side, "heel")][i])
             ball = bool(res.touching[(side, "ball")][i])
-            state = "heel + ball" if heel and ball else "heel" if heel else "ball" if ball else "off"
-            how = {"keyed": " (keyed support)", "set": " (support set)"}.get(res.overridden.get(side), "")
-            col.label(text=f"{res.foot_bones[side]}: {state}{how}", icon="CHECKBOX_HLT" if heel or ball else "CHECKBOX_DEHLT")
+            state = (
+                "heel + ball" if heel and ball else "heel" if heel else "ball" if ball else "off"
+            )
+            how = {"keyed": " (keyed support)", "set": " (support set)"}.get(
+                res.overridden.get(side), ""
+            )
+            col.label(
+                text=f"{res.foot_bones[side]}: {state}{how}",
+                icon="CHECKBOX_HLT" if heel or ball else "CHECKBOX_DEHLT",
+            )
         col.label(text=f"Floor at z = {res.floor_z:.3f} m")
         layout.label(text="Override: key the foot bone's Support")
 

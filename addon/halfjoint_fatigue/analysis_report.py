@@ -39,14 +39,18 @@ def write_fatigue_csv(rec, path: str) -> None:
         csv.writer(buf).writerow([bone, dof, side])
         labels.append(buf.getvalue()[:-2] + ",")
     a = rec.arrays
-    stack = np.stack([a["torque"], a["strength"], a["normalized_torque"], a["mht"], a["fatigue"]], axis=2)
+    stack = np.stack(
+        [a["torque"], a["strength"], a["normalized_torque"], a["mht"], a["fatigue"]], axis=2
+    )
     fmt = "%.9g,%.9g,%.9g,%.9g,%.9g\r\n"
     with open(path, "w", newline="") as fh:
         fh.write(",".join(reports.CSV_COLUMNS) + "\r\n")
         for i, frame in enumerate(rec.frames):
             pre = f"{frame},{rec.time_s[i]:.6g},"
             rows = stack[i].tolist()
-            fh.write("".join(pre + lab + fmt % tuple(r) for lab, r in zip(labels, rows, strict=True)))
+            fh.write(
+                "".join(pre + lab + fmt % tuple(r) for lab, r in zip(labels, rows, strict=True))
+            )
 
 
 def write_into(job, info, folder: str) -> list:
@@ -84,7 +88,9 @@ def write_reports(job, info, out: str, video=None) -> list:
         os.makedirs(parent, exist_ok=True)
         tmp = tempfile.mkdtemp(prefix=f".{os.path.basename(out)}.tmp-", dir=parent)
     except OSError as exc:
-        raise ReportError(f"cannot write the reports next to {out}: {exc.strerror or exc}") from None
+        raise ReportError(
+            f"cannot write the reports next to {out}: {exc.strerror or exc}"
+        ) from None
     try:
         umask = os.umask(0)
         os.umask(umask)

@@ -105,7 +105,9 @@ def render(job, folder: str, options: dict) -> str:
     _bone_boxes(scene, job.obj)
     _contact_discs(scene, job, frames_idx)
     _camera(scene, job, frames_idx)
-    render_arcs.make_arcs(scene, job.obj, radius_scale=1.0, thickness=0.01, guide=False, min_peak=0.02)
+    render_arcs.make_arcs(
+        scene, job.obj, radius_scale=1.0, thickness=0.01, guide=False, min_peak=0.02
+    )
     r = scene.render
     r.engine = "BLENDER_WORKBENCH"
     r.resolution_x, r.resolution_y = RESOLUTION
@@ -131,7 +133,9 @@ def render(job, folder: str, options: dict) -> str:
         scene.frame_set(f)
         key, val = render_arcs.most_fatigued(job.obj, f, curves)
         worst = f"{key[0]} {key[1]}{key[2]} {val:.2f}" if key else "none"
-        r.stamp_note_text = f"t={job.result.time_s[i]:.2f} s  {job.result.phases[i]}  most fatigued: {worst}"
+        r.stamp_note_text = (
+            f"t={job.result.time_s[i]:.2f} s  {job.result.phases[i]}  most fatigued: {worst}"
+        )
         r.filepath = os.path.join(frames_dir, f"f{n + 1:04d}.png")
         bpy.ops.render.render(write_still=True)
         pngs.append(r.filepath)

@@ -86,7 +86,9 @@ def read_bvh_header(path: str) -> tuple:
         with open(path, errors="replace") as fh:
             first = fh.readline().strip()
             if first.upper() != "HIERARCHY":
-                raise MotionError(f"{path}: not a BVH file (first line {first[:40]!r}, expected HIERARCHY)")
+                raise MotionError(
+                    f"{path}: not a BVH file (first line {first[:40]!r}, expected HIERARCHY)"
+                )
             for lineno, line in enumerate(fh, start=2):
                 w = line.split()
                 if not w:
@@ -103,9 +105,13 @@ def read_bvh_header(path: str) -> tuple:
                     try:
                         off = tuple(float(v) for v in w[1:4])
                     except ValueError:
-                        raise MotionError(f"{path}:{lineno}: OFFSET is not three numbers: {line.strip()!r}") from None
+                        raise MotionError(
+                            f"{path}:{lineno}: OFFSET is not three numbers: {line.strip()!r}"
+                        ) from None
                     if len(off) != 3 or not all(math.isfinite(v) for v in off):
-                        raise MotionError(f"{path}:{lineno}: OFFSET must be three finite numbers, got {line.strip()!r}")
+                        raise MotionError(
+                            f"{path}:{lineno}: OFFSET must be three finite numbers, got {line.strip()!r}"
+                        )
                     if not joints:
                         raise MotionError(f"{path}:{lineno}: OFFSET before any ROOT/JOINT")
                     if pending_end:
@@ -145,7 +151,9 @@ def read_bvh_header(path: str) -> tuple:
     if frames < 2:
         raise MotionError(f"{path}: {frames} frame(s): not a motion")
     if not (frame_time > 0.0 and math.isfinite(frame_time)):
-        raise MotionError(f"{path}: Frame Time must be a positive number of seconds, got {frame_time}")
+        raise MotionError(
+            f"{path}: Frame Time must be a positive number of seconds, got {frame_time}"
+        )
     return joints, frames, frame_time
 
 
@@ -232,7 +240,9 @@ def read_bvh_motion(path: str, joints: list, frames: int) -> np.ndarray:
     try:
         values = np.array(text[at.end() :].split(), dtype=float)
     except ValueError as exc:
-        raise MotionError(f"{path}: the MOTION data holds something that is not a number ({exc})") from None
+        raise MotionError(
+            f"{path}: the MOTION data holds something that is not a number ({exc})"
+        ) from None
     if values.size != frames * n_ch:
         raise MotionError(
             f"{path}: MOTION has {values.size} numbers; {frames} frames x {n_ch} channels "
@@ -282,7 +292,9 @@ def _key_motion(obj, joints: list, data: np.ndarray, metres_per_unit: float) -> 
     from bpy_extras.io_utils import axis_conversion
 
     g = np.array(axis_conversion(from_forward="-Z", from_up="Y").to_3x3())  # BVH -> Blender
-    curves = {(fc.data_path, fc.array_index): fc for fc in compat.fcurves_read(obj.animation_data.action)}
+    curves = {
+        (fc.data_path, fc.array_index): fc for fc in compat.fcurves_read(obj.animation_data.action)
+    }
     n = len(data)
     x = np.arange(1, n + 1, dtype=float)
     col = 0
@@ -333,12 +345,16 @@ def import_bvh(path: str, metres_per_unit: float | None = None, fast: bool = Tru
     zero = zero_length_joints(joints)
     pts = bvh_rest_points(joints)
     if len(joints) > 1 and all(max(abs(c) for c in p) <= 1e-9 for p in pts):
-        raise MotionError(f"{path}: zero-length bones: all {len(joints)} joints and end sites at one point")
+        raise MotionError(
+            f"{path}: zero-length bones: all {len(joints)} joints and end sites at one point"
+        )
     info = ClipInfo(path=path, kind="bvh")
     if zero:
         # Common in converted mocap (CMU's Hips, Spine1, hands): Blender's importer gives
         # such a bone 0.1 unit along +Y; its segment's mass sits on that short bone.
-        info.notes.append(f"zero-length joints in the file, lengthened by Blender's importer: {zero}")
+        info.notes.append(
+            f"zero-length joints in the file, lengthened by Blender's importer: {zero}"
+        )
     if metres_per_unit is None:
         unit, m, height = bvh_unit(joints)
         info.unit = f"{unit}: rest height {height:g} units = {height * m:.2f} m"
@@ -371,7 +387,9 @@ def import_bvh(path: str, metres_per_unit: float | None = None, fast: bool = Tru
                     rotate_mode="NATIVE",
                 )
         except (RuntimeError, ValueError, IndexError, KeyError) as exc:
-            raise MotionError(f"{path}: Blender's BVH importer failed: {str(exc).strip()}") from None
+            raise MotionError(
+                f"{path}: Blender's BVH importer failed: {str(exc).strip()}"
+            ) from None
     arms = _new_armatures(before)
     if not arms:
         raise MotionError(f"{path}: the BVH importer made no armature")
@@ -379,7 +397,9 @@ def import_bvh(path: str, metres_per_unit: float | None = None, fast: bool = Tru
     if fast:
         missing = [j.name for j in joints if j.name not in obj.data.bones]
         if missing:
-            raise MotionError(f"{path}: the importer renamed joints {missing[:5]}; cannot key the motion")
+            raise MotionError(
+                f"{path}: the importer renamed joints {missing[:5]}; cannot key the motion"
+            )
         _key_motion(obj, joints, data, m)
     scene = bpy.context.scene
     info.armature = obj.name
@@ -388,7 +408,9 @@ def import_bvh(path: str, metres_per_unit: float | None = None, fast: bool = Tru
     # frame 0 is skipped): Blender frame f is at the clip's time (f - 1) x Frame Time.
     info.frame_start, info.frame_end = 1, frames
     info.time_offset_s = 0.0
-    info.notes.append(f"BVH: {frames} frames, Frame Time {frame_time:g} s ({1.0 / frame_time:g} Hz)")
+    info.notes.append(
+        f"BVH: {frames} frames, Frame Time {frame_time:g} s ({1.0 / frame_time:g} Hz)"
+    )
     return info
 
 
@@ -458,7 +480,9 @@ def _frames_from_action(info: ClipInfo, obj) -> None:
     info.time_offset_s = 0.0
 
 
-def load_clip(path: str, armature: str | None = None, bvh_scale: float | None = None, fast_bvh: bool = True) -> tuple:
+def load_clip(
+    path: str, armature: str | None = None, bvh_scale: float | None = None, fast_bvh: bool = True
+) -> tuple:
     """(armature object, ClipInfo) of a clip file, in a fresh scene (or the .blend's)."""
     ext = os.path.splitext(path)[1].lower()
     if ext not in EXTENSIONS:

@@ -61,7 +61,7 @@ class Bvh:
         n = len(data)
         col = 0
         world_r, world_p = [], []
-        for j, name in enumerate(self.names):
+        for j in range(len(self.names)):
             r = np.tile(np.eye(3), (n, 1, 1))
             t = np.tile(self.offsets[j], (n, 1))
             for ch in self.channels[j]:

@@ -12,7 +12,6 @@ import os
 import subprocess
 
 import bpy
-from halfjoint_fatigue import compat
 import numpy as np
 import pytest
 from bvh_reference import Bvh
@@ -104,7 +103,10 @@ def test_contacts_where_the_clips_feet_are_down(key, tmp_path_factory):
     frames = np.array([int(r["frame"]) for r in contacts])
     ref = bvh.positions(frames - 1)  # BVH is Y up; Blender's import puts Y on +Z
     dt = bvh.frame_time * RUNS[key][2]
-    for side, foot, toe in (("left", "LeftFoot", "LeftToeBase"), ("right", "RightFoot", "RightToeBase")):
+    for side, foot, toe in (
+        ("left", "LeftFoot", "LeftToeBase"),
+        ("right", "RightFoot", "RightToeBase"),
+    ):
         heel_ref = ref[foot] * CMU_UNIT
         ball_ref = ref[toe] * CMU_UNIT
         # The analysis's foot points are the clip's own joints (to 0.5 mm).
@@ -200,14 +202,30 @@ def test_analysis_leaves_every_pose_channel_bit_identical():
     def snapshot():
         chans = []
         for pb in obj.pose.bones:
-            for attr in ("location", "rotation_quaternion", "rotation_euler", "rotation_axis_angle", "scale"):
-                chans.append((pb.name, attr, np.array(getattr(pb, attr), dtype=np.float32).tobytes()))
+            for attr in (
+                "location",
+                "rotation_quaternion",
+                "rotation_euler",
+                "rotation_axis_angle",
+                "scale",
+            ):
+                chans.append(
+                    (pb.name, attr, np.array(getattr(pb, attr), dtype=np.float32).tobytes())
+                )
         keys = []
+        from halfjoint_fatigue import compat
+
         for fc in compat.all_fcurves(obj.animation_data.action):
             co = np.empty(2 * len(fc.keyframe_points), dtype=np.float32)
             fc.keyframe_points.foreach_get("co", co)
             keys.append((fc.data_path, fc.array_index, co.tobytes()))
-        return chans, keys, scene.frame_current, obj.rotation_mode, tuple(map(tuple, obj.matrix_world))
+        return (
+            chans,
+            keys,
+            scene.frame_current,
+            obj.rotation_mode,
+            tuple(map(tuple, obj.matrix_world)),
+        )
 
     before = snapshot()
     job = analysis.AnalysisJob(scene, obj, 1, 240, 1, fps=info.fps)
@@ -342,10 +360,19 @@ def test_an_existing_out_is_replaced_whole(tmp_path):
 
 def test_video_review_is_short_and_complete(tmp_path):
     out = str(tmp_path / "out")
-    r = _cli("analyze", CLIP_01, "--out", out, "--frames", "200:420", "--video", "--video-seconds", "1")
+    r = _cli(
+        "analyze", CLIP_01, "--out", out, "--frames", "200:420", "--video", "--video-seconds", "1"
+    )
     assert r.returncode == 0, r.stderr
     names = sorted(os.listdir(out))
-    assert names == ["contacts.csv", "fatigue.csv", "fatigue.png", "review.mp4", "review.png", "summary.json"]
+    assert names == [
+        "contacts.csv",
+        "fatigue.csv",
+        "fatigue.png",
+        "review.mp4",
+        "review.png",
+        "summary.json",
+    ]
     with open(os.path.join(out, "review.mp4"), "rb") as fh:
         head = fh.read(12)
     assert head[4:8] == b"ftyp"  # an MP4 container

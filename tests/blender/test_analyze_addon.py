@@ -1,10 +1,7 @@
 """The add-on side of motion analysis: the Analyse Animation operator (synchronous in
 --background), the support override by keys, the sidebar's contacts and the viewport marks."""
 
-import os
-
 import bpy
-from halfjoint_fatigue import compat
 import numpy as np
 import pytest
 
@@ -29,7 +26,13 @@ def _clip(tmp_path, first=0, n=360):
 
 def _pose(obj):
     return [
-        (pb.name, tuple(pb.location), tuple(pb.rotation_euler), tuple(pb.rotation_quaternion), tuple(pb.scale))
+        (
+            pb.name,
+            tuple(pb.location),
+            tuple(pb.rotation_euler),
+            tuple(pb.rotation_quaternion),
+            tuple(pb.scale),
+        )
         for pb in obj.pose.bones
     ]
 
@@ -77,6 +80,8 @@ def test_keyed_support_overrides_the_detection(tmp_path):
     assert detected_left[20:200].all()  # standing at the start of the clip
     # The user says: the left foot is up from frame 100 to 150 (constant keys).
     _key_support(obj, "LeftFoot", [(1, 1), (100, 0), (151, 1)])
+    from halfjoint_fatigue import compat
+
     for fc in compat.all_fcurves(obj.animation_data.action):
         if "halfjoint_support" in fc.data_path:
             for kp in fc.keyframe_points:

@@ -76,7 +76,9 @@ def test_jump_gives_flight_frames():
     down = (t < 2.0) | (t > 2.5)  # both feet down, then 0.5 s in the air
     lh, lb = _foot(n, down, lift=0.4, advance=0.0)
     rh, rb = _foot(n, down, x0=0.3, lift=0.4, advance=0.0)
-    c = contacts.detect({("L", "heel"): lh, ("L", "ball"): lb, ("R", "heel"): rh, ("R", "ball"): rb}, DT)
+    c = contacts.detect(
+        {("L", "heel"): lh, ("L", "ball"): lb, ("R", "heel"): rh, ("R", "ball"): rb}, DT
+    )
     phases = np.array(c.phases())
     air = (t > 2.08) & (t < 2.42)
     assert (phases[air] == contacts.FLIGHT).all()
@@ -108,7 +110,9 @@ def test_a_fast_foot_near_the_floor_is_no_contact():
     ball = np.c_[x + 0.15, np.zeros(n), np.full(n, 0.02)]
     still = np.c_[np.zeros(n), np.full(n, 0.3), np.full(n, 0.08)]
     still_b = still + (0.15, 0, -0.06)
-    c = contacts.detect({("L", "heel"): heel, ("L", "ball"): ball, ("R", "heel"): still, ("R", "ball"): still_b}, DT)
+    c = contacts.detect(
+        {("L", "heel"): heel, ("L", "ball"): ball, ("R", "heel"): still, ("R", "ball"): still_b}, DT
+    )
     assert not c.foot("L").any()
     assert c.foot("R").all()
 
@@ -150,14 +154,23 @@ def test_analysis_csv_is_the_bakes_byte_for_byte(tmp_path):
 
     rng = np.random.default_rng(1)
     n, h = 7, 6
-    arrays = {k: rng.standard_normal((n, h)) * 10 for k in ("torque", "strength", "normalized_torque", "mht", "fatigue")}
+    arrays = {
+        k: rng.standard_normal((n, h)) * 10
+        for k in ("torque", "strength", "normalized_torque", "mht", "fatigue")
+    }
     arrays["torque"][0, 0] = -0.0
     arrays["fatigue"][1, 2] = np.nan
     rec = reports.BakeRecord(
         frames=list(range(3, 3 + n)),
         time_s=np.arange(n) / 120.0,
-        half_joints=[("Bone, with comma", "X", "+"), ("Bone, with comma", "X", "-"), ('Q"uote', "Y", "+"),
-                     ('Q"uote', "Y", "-"), ("plain", "Z", "+"), ("plain", "Z", "-")],  # fmt: skip
+        half_joints=[
+            ("Bone, with comma", "X", "+"),
+            ("Bone, with comma", "X", "-"),
+            ('Q"uote', "Y", "+"),
+            ('Q"uote', "Y", "-"),
+            ("plain", "Z", "+"),
+            ("plain", "Z", "-"),
+        ],  # fmt: skip
         arrays=arrays,
     )
     from halfjoint_fatigue import analysis_report as mod  # no bpy at import

@@ -48,7 +48,9 @@ class ContactSettings:
                     f"({getattr(self, on)})"
                 )
         if not 0.0 <= self.ground_percentile < 50.0:
-            raise ValueError(f"contacts: ground_percentile must be in [0, 50), got {self.ground_percentile}")
+            raise ValueError(
+                f"contacts: ground_percentile must be in [0, 50), got {self.ground_percentile}"
+            )
 
 
 @dataclass
