@@ -19,7 +19,10 @@ def _armature(context):
     if obj is not None and obj.type == "ARMATURE":
         return obj
     props = getattr(context.scene, "halfjoint", None)
-    return getattr(props, "armature", None)
+    if getattr(props, "armature", None) is not None:
+        return props.armature
+    arms = [o for o in context.scene.objects if o.type == "ARMATURE"]
+    return arms[0] if len(arms) == 1 else None  # the scene's only armature
 
 
 class HALFJOINT_OT_analyse_animation(bpy.types.Operator):

@@ -17,6 +17,7 @@ RING_RADIUS = 0.06  # Blender units
 RING_SEGMENTS = 24
 COLOUR = (0.1, 0.9, 0.3, 0.9)
 _handle = None
+stats = {"draws": 0, "segments": 0, "error": ""}  # last draw (window tests read it)
 
 
 def marks(scene) -> list:
@@ -68,7 +69,11 @@ def _draw():
         gpu_compat.set_line_uniforms(shader, is_polyline, 3.0, bpy.context.region)
         batch.draw(shader)
         gpu_compat.end_overlay_state(is_polyline)
+        stats["draws"] += 1
+        stats["segments"] = len(lines) // 2
+        stats["error"] = ""
     except Exception as exc:  # a draw callback must not raise
+        stats["error"] = f"{type(exc).__name__}: {exc}"
         print(f"halfjoint contacts overlay: {exc}")
 
 
@@ -83,3 +88,6 @@ def unregister():
     if _handle is not None:
         bpy.types.SpaceView3D.draw_handler_remove(_handle, "WINDOW")
         _handle = None
+
+
+stats = {"draws": 0, "segments": 0, "error": ""}  # last draw (window tests read it)

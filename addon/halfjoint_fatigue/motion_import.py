@@ -394,6 +394,9 @@ def import_bvh(path: str, metres_per_unit: float | None = None, fast: bool = Tru
     if not arms:
         raise MotionError(f"{path}: the BVH importer made no armature")
     obj = arms[0]
+    scene = bpy.context.scene
+    if obj.name not in scene.objects:  # a context without a collection (a UI timer)
+        scene.collection.objects.link(obj)
     if fast:
         missing = [j.name for j in joints if j.name not in obj.data.bones]
         if missing:
