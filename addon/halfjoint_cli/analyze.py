@@ -24,10 +24,13 @@ def add_parser(sub):
     p.add_argument("--out", required=True, metavar="DIR", help="folder for the reports")
     p.add_argument("--frames", metavar="A:B", help="frame range (default: the whole clip)")
     p.add_argument("--step", type=int, default=1, metavar="N", help="analyse every N-th frame")
-    p.add_argument("--body-mass", type=float, default=75.0, metavar="KG")
-    p.add_argument("--sex", choices=("male", "female"), default="male")
+    p.add_argument("--body-mass", type=float, metavar="KG", help="default: the scene's (75)")
+    p.add_argument("--sex", choices=("male", "female"), help="default: the scene's (male)")
     p.add_argument(
-        "--percentile", type=float, default=50.0, metavar="P", help="strength percentile"
+        "--percentile",
+        type=float,
+        metavar="P",
+        help="strength percentile (default: the scene's, 50)",
     )
     p.add_argument("--strength-multiplier", type=float, metavar="X")
     p.add_argument("--factors", choices=("continuous", "paper_literal"))
@@ -89,9 +92,9 @@ def run(args) -> int:
         )
     if args.step < 1:
         raise UsageError(f"--step must be >= 1, got {args.step}")
-    if not args.body_mass > 0:
+    if args.body_mass is not None and not args.body_mass > 0:
         raise UsageError(f"--body-mass must be positive, got {args.body_mass}")
-    if not 0 < args.percentile < 100:
+    if args.percentile is not None and not 0 < args.percentile < 100:
         raise UsageError(f"--percentile must be between 0 and 100, got {args.percentile}")
     for name in ("strength_multiplier", "w_rest", "w_load", "bvh_scale"):
         v = getattr(args, name)

@@ -414,3 +414,35 @@ def test_blend_and_fbx_of_the_clip_give_the_same_contacts(kind, tmp_path):
         assert np.abs(a - b).max() < 0.01, col
     same = np.mean([x["support"] == y["support"] for x, y in zip(ref[:n], got[:n], strict=True)])
     assert same > 0.95
+
+
+def test_population_options_reach_the_model(tmp_path):
+    clip = _short_bvh(tmp_path, n=60)
+    out = str(tmp_path / "out")
+    r = _cli(
+        "analyze", clip, "--out", out, "--body-mass", "60", "--sex", "female", "--percentile", "25"
+    )
+    assert r.returncode == 0, r.stderr
+    with open(os.path.join(out, "summary.json")) as fh:
+        s = json.load(fh)["settings"]
+    assert (s["body_mass_kg"], s["sex"], s["percentile"]) == (60.0, "female", 25.0)
+    # Mass fractions of the body (Dempster/de Leva): the mapped segments carry at most it.
+    assert 0.8 * 60 < sum(s["segment_masses_kg"].values()) <= 60.0 + 1e-6
+
+
+def test_bad_options_are_named(tmp_path):
+    clip = _short_bvh(tmp_path, n=60)
+    out = str(tmp_path / "out")
+    for args, message in (
+        (("--step", "0"), "--step must be >= 1"),
+        (("--frames", "10:5"), "the end comes before the start"),
+        (("--frames", "1:999"), "outside the clip's frames 1:60"),
+        (("--body-mass", "-3"), "--body-mass must be positive"),
+    ):
+        r = _cli("analyze", clip, "--out", out, *args)
+        assert r.returncode == 2 and message in r.stderr, (args, r.stderr)
+        assert not os.path.exists(out)
+    r = _cli("analyze", str(tmp_path / "missing.bvh"), "--out", out)
+    assert r.returncode == 2 and "no such readable file" in r.stderr
+    r = _cli("analyze", _write(tmp_path / "clip.txt", "x"), "--out", out)
+    assert r.returncode == 2 and "unknown clip type '.txt'" in r.stderr
