@@ -343,6 +343,11 @@ class AnalysisJob:
                 else contact_rules.FLIGHT
             )  # fmt: skip
         self.dt = self.frame_step / self.fps
+        # No foot down: flight only if the centre of mass falls freely (core/contacts.py).
+        com_z = self.com_world[keep][:, 2] * self._unit
+        self.phases, self.airborne = contact_rules.classify_flight(self.phases, com_z, self.dt)
+        self.supports = [() if p in (contact_rules.FLIGHT, contact_rules.UNSUPPORTED) else sp
+                         for p, sp in zip(self.phases, self.supports, strict=True)]  # fmt: skip
         self._load_key = None
         self.timings["setup_s"] = t1 - t0
         self.timings["read_poses_s"] = t2 - t1
@@ -362,12 +367,15 @@ class AnalysisJob:
         idx = [f.bone for f in self.feet]
         heads = np.zeros((len(q_all), 2, 3))
         tails = np.zeros((len(q_all), 2, 3))
+        com = np.zeros((len(q_all), 3))
         for k, q in enumerate(q_all):
             sk.set_angles(q)
             heads[k] = sk.heads()[idx]
             tails[k] = sk.tails()[idx]
+            com[k] = sk.center_of_mass()
         heads += offsets[:, idx]
         tails += offsets[:, idx]
+        com += offsets[:, 0]  # the first root's translation (parents come first)
         mw = np.array(self.obj.matrix_world)
         inv_s = 1.0 / self.rig.scale
 
@@ -378,6 +386,7 @@ class AnalysisJob:
         for j, foot in enumerate(self.feet):
             out[(foot.side, "heel")] = world(heads[:, j])
             out[(foot.side, "ball")] = world(tails[:, j])
+        self.com_world = world(com)
         return out
 
     def _supports_at(self, k) -> tuple:
@@ -400,10 +409,13 @@ class AnalysisJob:
                 break
             k = self.next_index
             sup = self.supports[k]
-            if sup != self._load_key:
-                # Flight: free fall, no gravity load on the joints (module docstring).
-                sim.set_loads(loads=[], gravity=self.gravity if sup else zero, supports=list(sup))
-                self._load_key = sup
+            flight = self.phases[k] == contact_rules.FLIGHT
+            if (sup, flight) != self._load_key:
+                # Flight: free fall, no gravity load on the joints (module docstring);
+                # unsupported: gravity, held at the root (where else is unknown).
+                g = zero if flight else self.gravity
+                sim.set_loads(loads=[], gravity=g, supports=list(sup))
+                self._load_key = (sup, flight)
             t0 = time.perf_counter()
             sim.set_angles(self.q[k])
             self.outputs.append(sim.step(self.dt, self.dt))
@@ -488,6 +500,7 @@ class AnalysisJob:
             "strength_notes": list(rig.strength_notes),
             "model": simulation_builder.sim_options(s, False),
             "flight": "free fall: zero gravity load, no support (static torques 0, muscles recover)",
+            "unsupported": "no foot down, not falling: gravity, the body held at its root bone",
             "timings_s": dict(self.timings),
         }
         n = len(self.outputs)
@@ -501,7 +514,7 @@ class AnalysisJob:
 
     def contacts_summary(self) -> dict:
         r = self.result
-        counts = {p: r.phases.count(p) for p in ("double", "single_L", "single_R", "flight")}
+        counts = {p: r.phases.count(p) for p in contact_rules.PHASES}
         return {
             "feet": {side: name for side, name in r.foot_bones.items()},
             "floor_z_m": r.floor_z,
@@ -509,6 +522,12 @@ class AnalysisJob:
             "overridden": r.overridden,
             "frames_by_support": counts,
             "flight_frames": counts["flight"],
+            "unsupported_frames": counts["unsupported"],
+            "airborne_runs": [
+                dict(run, frames=[r.frames[run["frames"][0]], r.frames[run["frames"][1]]])
+                for run in self.airborne
+                if run["frames"][1] < len(r.frames)
+            ],
             "intervals": contact_rules.intervals(r.phases, r.frames),
             "per_frame": r.phases,
             "settings": dict(self.contact_settings.__dict__),

@@ -133,7 +133,8 @@ def test_flight_frames_are_reported_and_carry_no_static_load(run01):
     _, summary, contacts, fatigue, _ = run01
     phases = [r["support"] for r in contacts]
     counts = summary["contacts"]["frames_by_support"]
-    assert counts == {p: phases.count(p) for p in ("double", "single_L", "single_R", "flight")}
+    kinds = ("double", "single_L", "single_R", "flight", "unsupported")
+    assert counts == {p: phases.count(p) for p in kinds}
     assert summary["flight_frames"] == phases.count("flight")
     assert summary["contacts"]["per_frame"] == phases
     # A free-falling body: gravity loads no joint (the static torques are zero).
@@ -446,3 +447,29 @@ def test_bad_options_are_named(tmp_path):
     assert r.returncode == 2 and "no such readable file" in r.stderr
     r = _cli("analyze", _write(tmp_path / "clip.txt", "x"), "--out", out)
     assert r.returncode == 2 and "unknown clip type '.txt'" in r.stderr
+
+
+def test_01_01_jumps_fall_at_g(run01):
+    # The clip's own physics: in each jump the centre of mass falls on a parabola whose
+    # acceleration is g. That checks the length unit (cm would give g / 1.78) and the
+    # clip's time (120 Hz) together; such runs are flight, no foot down and free fall.
+    _, summary, _, _, _ = run01
+    jumps = [r for r in summary["contacts"]["airborne_runs"] if r["duration_s"] > 0.2]
+    assert len(jumps) >= 3
+    for r in jumps:
+        assert r["kind"] == "flight"
+        assert r["g_fit"] == pytest.approx(9.81, rel=0.1), r
+
+
+def test_01_03_hanging_is_not_flight(run03):
+    # CMU 01_03 climbs and hangs on playground bars: seconds without a foot down, the centre
+    # of mass not falling. That is "unsupported" (held by something else), computed with
+    # gravity (held at the root), not a free fall with zero torque.
+    _, summary, contacts, fatigue, _ = run03
+    long_runs = [r for r in summary["contacts"]["airborne_runs"] if r["duration_s"] > 1.2]
+    assert long_runs, "the range holds a hang"
+    assert all(r["kind"] == "unsupported" and abs(r["g_fit"]) < 2.0 for r in long_runs)
+    hang = {r["frame"] for r in contacts if r["support"] == "unsupported"}
+    assert summary["contacts"]["unsupported_frames"] == len(hang) > 100
+    loaded = [abs(float(r["torque_nm"])) for r in fatigue if int(r["frame"]) in hang]
+    assert max(loaded) > 5.0

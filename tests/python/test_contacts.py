@@ -179,3 +179,22 @@ def test_analysis_csv_is_the_bakes_byte_for_byte(tmp_path):
     reports.write_csv(rec, str(a))
     mod.write_fatigue_csv(rec, str(b))
     assert a.read_bytes() == b.read_bytes()
+
+
+def test_free_fall_is_flight_and_a_hang_is_unsupported():
+    n = 240
+    t = np.arange(n) * DT
+    phases = ["double"] * 20 + ["flight"] * 60 + ["double"] * 20 + ["flight"] * 140
+    z = np.full(n, 1.0)
+    tf = t[20:80] - t[20]
+    z[20:80] = 1.0 + 1.4 * tf - 0.5 * 9.81 * tf**2  # thrown up at 1.4 m/s: a 0.5 s jump
+    z[100:] = 1.3 + 0.01 * np.sin(t[100:] * 3)  # held up 1.17 s, barely moving: a hang
+    out, runs = contacts.classify_flight(phases, z, DT)
+    assert out[20:80] == ["flight"] * 60
+    assert runs[0]["g_fit"] == pytest.approx(9.81, rel=1e-6)
+    assert out[100:] == ["unsupported"] * 140 and runs[1]["kind"] == "unsupported"
+    # A fall lasting longer than any jump (1.5 s at g) is not taken for a jump either.
+    long = ["flight"] * 180
+    tl = np.arange(180) * DT
+    out, runs = contacts.classify_flight(long, 10 - 0.5 * 9.81 * tl**2, DT)
+    assert set(out) == {"unsupported"} and runs[0]["g_fit"] == pytest.approx(9.81, rel=1e-6)

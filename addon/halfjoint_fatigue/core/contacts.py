@@ -25,6 +25,9 @@ import numpy as np
 
 POINTS = ("heel", "ball")
 DOUBLE, SINGLE_LEFT, SINGLE_RIGHT, FLIGHT = "double", "single_L", "single_R", "flight"
+UNSUPPORTED = "unsupported"  # no foot down, but not falling: held by something else
+PHASES = (DOUBLE, SINGLE_LEFT, SINGLE_RIGHT, FLIGHT, UNSUPPORTED)
+G = 9.81
 
 
 @dataclass
@@ -193,3 +196,41 @@ def intervals(values: list, frames: list) -> list:
         else:
             out.append({"support": v, "frames": [f, f]})
     return out
+
+
+def ballistic_g(z: np.ndarray, dt: float) -> float:
+    """Downward acceleration (m/s^2) of a least-squares parabola through heights ``z``."""
+    t = np.arange(len(z)) * dt
+    a = np.polyfit(t, np.asarray(z, dtype=float), 2)[0]
+    return float(-2.0 * a)
+
+
+def classify_flight(phases: list, com_z: np.ndarray, dt: float, max_flight_s: float = 1.2,
+                    g_range: tuple = (0.5 * G, 1.5 * G), min_fit: int = 6) -> tuple:  # fmt: skip
+    """Splits the no-foot-down runs into flight and ``unsupported``.
+
+    A run is flight (free fall) when the centre of mass falls like a thrown body: its height
+    fits a parabola with a downward acceleration within ``g_range``, and it lasts at most
+    ``max_flight_s`` (a 1.2 s flight needs a 1.8 m jump). Anything else — hanging from a bar,
+    sitting on a wall, lifted — is ``unsupported``: the feet carry nothing, but something
+    does. Runs shorter than ``min_fit`` frames cannot be fitted and are kept as flight.
+    Returns (phases, [{"frames": [i, j] (indices), "g_fit", "kind"}]).
+    """
+    out = list(phases)
+    runs = []
+    i, n = 0, len(phases)
+    while i < n:
+        if phases[i] != FLIGHT:
+            i += 1
+            continue
+        j = i
+        while j < n and phases[j] == FLIGHT:
+            j += 1
+        duration = (j - i) * dt
+        g_fit = ballistic_g(com_z[i:j], dt) if j - i >= min_fit else None
+        falling = g_fit is None or (g_range[0] <= g_fit <= g_range[1] and duration <= max_flight_s)
+        kind = FLIGHT if falling else UNSUPPORTED
+        out[i:j] = [kind] * (j - i)
+        runs.append({"frames": [i, j - 1], "duration_s": duration, "g_fit": g_fit, "kind": kind})
+        i = j
+    return out, runs
