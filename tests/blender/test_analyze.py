@@ -471,5 +471,5 @@ def test_01_03_hanging_is_not_flight(run03):
     assert all(r["kind"] == "unsupported" and abs(r["g_fit"]) < 2.0 for r in long_runs)
     hang = {r["frame"] for r in contacts if r["support"] == "unsupported"}
     assert summary["contacts"]["unsupported_frames"] == len(hang) > 100
-    loaded = [abs(float(r["torque_nm"])) for r in fatigue if int(r["frame"]) in hang]
+    loaded = [abs(float(r["torque_nm"])) for r in fatigue if r["frame"] in hang]
     assert max(loaded) > 5.0
