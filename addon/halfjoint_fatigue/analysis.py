@@ -205,25 +205,32 @@ def check_finite(q: np.ndarray, offsets: np.ndarray, rig, frames) -> None:
 
 
 def find_feet(rig) -> list:
-    """[Foot L, Foot R]: the topmost bone of each foot segment, its side from the body map
-    (``side``), else the name, else which side of the body it is on."""
+    """[Foot L, Foot R]: the topmost bone of each foot of the body map (``part`` "foot"; the
+    mass segment "foot" for a rig model without parts), its side from the body map, else
+    the name, else which side of the body it is on."""
+
+    def is_foot(b):
+        return (b.part == "foot") if getattr(b, "part", None) is not None else b.segment == "foot"
+
     feet = []
     for i, b in enumerate(rig.bones):
-        if b.segment != "foot":
-            continue
-        if b.parent >= 0 and rig.bones[b.parent].segment == "foot":
+        if not is_foot(b) or (b.parent >= 0 and is_foot(rig.bones[b.parent])):
             continue
         side = getattr(b, "side", None) or naming.parse(b.name).side
         feet.append(Foot(side, i, b.name))
     if len(feet) != 2:
         names = [b.name for b in rig.bones]
+        notes = "; ".join(getattr(rig, "body_notes", [])[:3])
         raise AnalysisError(
             f"no humanoid in armature {rig.armature!r}: {len(feet)} foot bone(s) found "
-            f"({[f.name for f in feet]}), two needed for the contacts; bones: {names[:40]}"
+            f"({[f.name for f in feet]}), two needed for the contacts"
+            + (f" (body map: {notes})" if notes else "")
+            + f"; bones: {names[:40]}"
         )
     if {f.side for f in feet} != {"L", "R"}:
-        # Sides by geometry: left is +X for a figure facing -Y (Blender's convention).
-        feet.sort(key=lambda f: -rig.bones[f.bone].head[0])
+        # Sides by geometry: the body map's left direction (+X for a figure facing -Y).
+        left = np.asarray(getattr(rig, "body_left", (1.0, 0.0, 0.0)), dtype=float)
+        feet.sort(key=lambda f: -float(np.dot(rig.bones[f.bone].head, left)))
         feet[0].side, feet[1].side = "L", "R"
     feet.sort(key=lambda f: f.side)
     return feet
