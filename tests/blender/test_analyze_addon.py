@@ -126,3 +126,35 @@ def test_viewport_marks_sit_under_the_feet_in_contact(tmp_path):
 def test_panel_is_registered():
     assert hasattr(bpy.types, "HALFJOINT_PT_contacts")
     assert hasattr(bpy.types, "HALFJOINT_OT_analyse_animation")
+
+
+def test_fast_bvh_keys_are_blenders_importer_keys(tmp_path):
+    # motion_import keys the motion itself (the importer's per-key loop is slow); the keys
+    # must be the importer's own: same curves, values to float32 round-off, same rest.
+    from halfjoint_fatigue import compat, motion_import
+
+    def keys(o):
+        out = {}
+        for fc in compat.all_fcurves(o.animation_data.action):
+            co = np.empty(2 * len(fc.keyframe_points))
+            fc.keyframe_points.foreach_get("co", co)
+            out[(fc.data_path, fc.array_index)] = co
+        return out
+
+    with open(CLIP) as fh:
+        lines = fh.read().splitlines()
+    i = lines.index("MOTION")
+    path = str(tmp_path / "clip.bvh")
+    with open(path, "w") as fh:
+        rows = lines[i + 3 + 500 : i + 3 + 800]  # a jump: large and fast rotations
+        fh.write("\n".join(lines[: i + 1] + ["Frames: 300", "Frame Time: .0083333"] + rows) + "\n")
+    slow, _ = motion_import.load_clip(path, fast_bvh=False)
+    a = keys(slow)
+    rest = {b.name: np.array(b.matrix_local) for b in slow.data.bones}
+    fast, _ = motion_import.load_clip(path, fast_bvh=True)
+    b = keys(fast)
+    assert set(a) == set(b) and len(a) == 96
+    assert max(np.abs(a[k] - b[k]).max() for k in a) < 1e-5
+    assert (
+        max(np.abs(rest[n] - np.array(fast.data.bones[n].matrix_local)).max() for n in rest) == 0.0
+    )
