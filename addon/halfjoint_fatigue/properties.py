@@ -91,6 +91,25 @@ class HALFJOINT_PG_scene(bpy.types.PropertyGroup):
         default="exact",
         update=_invalidate,
     )
+    # The native table kSupportSplits (static_torques.hpp; halfjoint.SUPPORT_SPLITS).
+    support_split: EnumProperty(
+        name="Two-foot split",
+        items=[
+            (
+                "resultant",
+                "Resultant",
+                "Share the floor's reaction between two feet by where the resultant of all "
+                "vertical forces (segment weights, loads, external forces) meets the floor",
+            ),
+            (
+                "segment_mass",
+                "Segment mass",
+                "Share it by the segments' centre of mass only, loads ignored (the first rule)",
+            ),
+        ],
+        default="resultant",
+        update=_invalidate,
+    )
     w_rest: FloatProperty(name="Window at rest (s)", default=120.0, min=0.1, update=_invalidate)
     w_load: FloatProperty(name="Window under load (s)", default=10.0, min=0.1, update=_invalidate)
     guards: BoolProperty(name="Fatigue guards", default=True, update=_invalidate)
@@ -176,6 +195,15 @@ class HALFJOINT_PG_object(bpy.types.PropertyGroup):
     )
     goal_priority: IntProperty(name="Goal priority", default=1, min=0, update=_invalidate)
     goal_weight: FloatProperty(name="Goal weight", default=1.0, min=0.0, update=_invalidate)
+    goal_chain_count: IntProperty(
+        name="Goal chain",
+        description="Bones the goal moves, the goal bone and its parents (0: up to the root), "
+        "as an IK constraint's chain length",
+        default=0,
+        min=0,
+        max=255,
+        update=_invalidate,
+    )
 
 
 CLASSES = (HALFJOINT_PG_scene, HALFJOINT_PG_bone, HALFJOINT_PG_object)

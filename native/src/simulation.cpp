@@ -115,8 +115,18 @@ Simulation::Simulation(const Skeleton& model, std::optional<StrengthModel> stren
   }
   f.overloaded.setConstant(nh, false);
   f.exhausted.setConstant(nh, false);
+  current_loads_.split = rest_loads_.split = options_.support_split;
+  f.passive.setConstant(nh, false);
+  for (int h = 0; h < nh; ++h) f.passive[h] = strength_.passive(h);
+  fatigue_torque_.setZero(nh);
   fingerprint_ = {hash_skeleton(model_), hash_strength(strength_), hash_fatigue(params_of(bank_)),
                   hash_options(options_)};
+}
+
+const double* Simulation::muscle_held_torque() {
+  if (!frame_.passive.any()) return frame_.torque.data();
+  fatigue_torque_ = (frame_.passive).select(0.0, frame_.torque);
+  return fatigue_torque_.data();
 }
 
 // ---------------------------------------------------------------------------------------
@@ -252,7 +262,8 @@ Mat3 Simulation::task_rotation(int id) {
 void Simulation::set_loads(const LoadCase& rest_loads) {
   validate(model_, rest_loads);
   rest_loads_ = rest_loads;
-  current_loads_ = rest_loads;
+  rest_loads_.split = options_.support_split;  // the option decides (simulation.hpp)
+  current_loads_ = rest_loads_;
 }
 
 void Simulation::set_angles(const Eigen::VectorXd& q) {
@@ -428,6 +439,13 @@ double Simulation::ik_iteration(const Eigen::VectorXd& lower, const Eigen::Vecto
       const int h = half_joint_of(d, tau_m_[d] >= 0.0);
       const double tau_h = std::abs(tau_m_[d]);
       const double sign = tau_m_[d] >= 0.0 ? 1.0 : -1.0;
+      if (frame_.passive[h]) {
+        // No muscle holds it: no guard, no comfort weight (its torque still counts in
+        // every muscle's through the statics).
+        comfort_gradient_[d] = 0.0;
+        weights_[d] = 0.0;
+        continue;
+      }
       // MODEL.md 5.2: row d tau_h/dq . dq = -beta ((f_h - f_guard)/(1 - f_guard)) tau_h.
       // That is the first IK step of the frame; later steps aim at the same per-frame
       // target (1 - beta x) tau_h(q_start), Newton-corrected from the current pose, so the
@@ -480,6 +498,10 @@ FatigueOutputs Simulation::fatigue_outputs() {
 void Simulation::evaluate_outputs() {
   evaluate_pose(q_);
   muscle_torques(model_, ws_, current_loads_, frame_.muscle_torque);
+  const SupportShares split = split_supports(model_, ws_, current_loads_);
+  frame_.support_t = split.t;
+  frame_.support_t_unclamped = split.t_unclamped;
+  frame_.tipping = split.tipping;
   split_half_joints(frame_.muscle_torque, frame_.torque);
   strength_.evaluate(model_, ws_, nullptr, frame_.st0.data(), nullptr, nullptr);
   frame_.angles = q_;
@@ -536,7 +558,7 @@ const SimulationFrame& Simulation::step(double dt_anim, double dt_sim) {
     for (int c : report_.active_guards) frame_.active_guards.push_back(guard_half_joint_[c]);
     std::sort(frame_.active_guards.begin(), frame_.active_guards.end());
     evaluate_outputs();
-    bank_.step(frame_.torque.data(), frame_.st0.data(), dt_sim, fatigue_outputs());
+    bank_.step(muscle_held_torque(), frame_.st0.data(), dt_sim, fatigue_outputs());
   } catch (...) {
     q_ = q_start_;  // a failed frame leaves the state as it was
     throw;
@@ -549,7 +571,7 @@ const SimulationFrame& Simulation::step(double dt_anim, double dt_sim) {
 
 const SimulationFrame& Simulation::evaluate() {
   evaluate_outputs();
-  bank_.evaluate(frame_.torque.data(), frame_.st0.data(), fatigue_outputs());
+  bank_.evaluate(muscle_held_torque(), frame_.st0.data(), fatigue_outputs());
   frame_.iterations = 0;
   frame_.converged = false;
   frame_.active_guards.clear();

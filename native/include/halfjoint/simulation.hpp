@@ -21,6 +21,7 @@
 // points are at the current pose). Forces keep their armature-space direction.
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -74,6 +75,9 @@ struct SimulationOptions {
   // whole, which keeps the priorities (every level's J dq scales alike). Near singular
   // poses the damped inverse can amplify errors by up to 1 / (2 lambda).
   double max_step = 0.05;
+  // Where the two-foot split point t comes from (MODEL.md 2; static_torques.hpp). It
+  // overrides the split of the LoadCase given to set_loads.
+  SupportSplit support_split = SupportSplit::Resultant;
 
   // Throws Error naming the field.
   void validate() const;
@@ -87,11 +91,21 @@ struct SimulationFrame {
   Eigen::VectorXd torque, st0, strength, normalized_torque, mht, fatigue_factor, recovery_factor,
       mean_normalized_torque, window, mdr, fatigue;
   Eigen::Array<bool, Eigen::Dynamic, 1> overloaded, exhausted;
+  // Half-joints no muscle group drives (StrengthModel::passive): their torque is reported,
+  // their fatigue is fed no load, they get no guard and no comfort weight.
+  Eigen::Array<bool, Eigen::Dynamic, 1> passive;
   Eigen::VectorXd task_errors;  // per task id: |e| at the final pose (0 when disabled)
   int iterations = 0;           // IK steps done
   bool converged = false;
   double time = 0.0;               // simulated seconds after the step
   std::vector<int> active_guards;  // half-joints with an active guard row (last IK step)
+  // Two supports (MODEL.md 2): the split point t used (clamped to [0, 1]), where the
+  // floor point really projects (t_unclamped), and tipping = t_unclamped outside [0, 1]
+  // (the pose would tip over; the torques are those of the clamped t). NaN, NaN, false
+  // with fewer than two supports.
+  double support_t = std::numeric_limits<double>::quiet_NaN();
+  double support_t_unclamped = std::numeric_limits<double>::quiet_NaN();
+  bool tipping = false;
 };
 
 // The evolving state; a plain value. `fingerprint` says what it was saved with
@@ -187,6 +201,8 @@ class Simulation {
   const SimulationFrame& last_frame() const { return frame_; }
 
  private:
+  // frame_.torque without the passive half-joints' share: what the muscles hold.
+  const double* muscle_held_torque();
   void check_task_id(int id) const;
   void check_level_rows(int priority, int extra_rows, int skip_id) const;
   void rebuild_levels();
@@ -227,6 +243,7 @@ class Simulation {
   std::vector<std::vector<int>> level_tasks_;  // task ids per level, in id order
   std::vector<int> guard_half_joint_;          // candidate -> half-joint
   std::vector<double> fatigue_scratch_;
+  Eigen::VectorXd fatigue_torque_;  // frame_.torque with passive half-joints at 0
 };
 
 }  // namespace halfjoint
