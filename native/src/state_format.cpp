@@ -112,6 +112,7 @@ std::uint64_t hash_strength(const StrengthModel& strength) {
   img.u64(static_cast<std::uint64_t>(strength.half_joint_count()));
   for (int h = 0; h < strength.half_joint_count(); ++h) {
     const StrengthAssignment& a = strength.assignment(h);
+    img.str(strength.action(h));  // "passive" and "constant" are not in the assignment
     img.str(a.action);
     img.i64(a.proximal);
     img.i64(a.distal);

@@ -235,6 +235,12 @@ TEST(StateFormat, OtherStrengthOrOptionsAreRefusedAndNamed) {
   strong.set_constant(0, 120.0);
   Simulation other(make_arm(), strong);
   expect_refused(other, bytes, "different strength model");
+  StrengthModel passive(make_arm());
+  StrengthAssignment none;
+  none.action = kPassiveAction;  // stored as generic: only action() tells them apart
+  passive.assign(1, none);
+  Simulation with_passive(make_arm(), passive);
+  expect_refused(with_passive, bytes, "different strength model");
   SimulationOptions o;
   o.f_guard = 0.5;
   Simulation opts = arm_simulation(o);

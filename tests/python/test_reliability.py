@@ -1,6 +1,7 @@
 """Issue 11 on the binding side: no input crashes the process, every native Error is a
 ValueError naming the parameter, and saved states are refused when they belong to another
 simulation or are damaged (docs/RELIABILITY.md)."""
+
 import struct
 
 import numpy as np
@@ -15,10 +16,26 @@ HAND = (0.0, 0.0, -0.59)
 def arm(forearm_mass=1.18):
     sk = hj.Skeleton()
     flex = (-1.0, 0.0, 0.0)
-    sk.add_bone("upper_arm", -1, (0, 0, 0), (0, 0, -0.2817), [flex],
-                limits=[(-60 * DEG, 180 * DEG)], mass=1.98, com=0.5772)
-    sk.add_bone("forearm", 0, (0, 0, -0.2817), (0, 0, -0.5506), [flex],
-                limits=[(0.0, 150 * DEG)], mass=forearm_mass, com=0.4574)
+    sk.add_bone(
+        "upper_arm",
+        -1,
+        (0, 0, 0),
+        (0, 0, -0.2817),
+        [flex],
+        limits=[(-60 * DEG, 180 * DEG)],
+        mass=1.98,
+        com=0.5772,
+    )
+    sk.add_bone(
+        "forearm",
+        0,
+        (0, 0, -0.2817),
+        (0, 0, -0.5506),
+        [flex],
+        limits=[(0.0, 150 * DEG)],
+        mass=forearm_mass,
+        com=0.4574,
+    )
     sk.add_bone("hand", 1, (0, 0, -0.5506), (0, 0, -0.6368), [], mass=0.45, com=0.79)
     return sk
 
@@ -34,6 +51,7 @@ def tired_sim(skeleton=None, **options):
 
 # ---- 0 dofs (was SIGSEGV in Simulation::ik_iteration) ----------------------------------
 
+
 def test_zero_dof_skeleton_steps_as_an_empty_frame():
     sk = hj.Skeleton()
     sk.add_bone("a", -1, (0, 0, 0), (1, 0, 0), [], mass=1.0)  # the issue's reproduction
@@ -42,8 +60,18 @@ def test_zero_dof_skeleton_steps_as_an_empty_frame():
     for i in range(1, 25):
         out = sim.step(1 / 24, 1 / 24)
         assert out["time"] == pytest.approx(i / 24)
-    for key in ("angles", "muscle_torque", "torque", "strength", "fatigue", "mdr",
-                "overloaded", "exhausted", "task_errors", "active_guards"):
+    for key in (
+        "angles",
+        "muscle_torque",
+        "torque",
+        "strength",
+        "fatigue",
+        "mdr",
+        "overloaded",
+        "exhausted",
+        "task_errors",
+        "active_guards",
+    ):
         assert out[key].shape == (0,), key
     assert out["converged"] and out["iterations"] == 0
     assert sim.evaluate()["fatigue"].shape == (0,)
@@ -79,16 +107,20 @@ def test_zero_dof_overlay_batch_is_empty():
 
 # ---- size and range caps (were std::bad_alloc or NaN) ------------------------------------
 
+
 def test_huge_fatigue_bank_names_n_and_the_limit():
     with pytest.raises(ValueError, match=r"n \(half-joints\) = 1000000000 exceeds the limit"):
         hj.FatigueBank(10**9)
 
 
-@pytest.mark.parametrize("key, value, words", [
-    ("w_rest", 1e12, "w_rest"),
-    ("w_load", 1e12, "w_load"),
-    ("bin_width", 1e-12, "bin_width"),
-])
+@pytest.mark.parametrize(
+    "key, value, words",
+    [
+        ("w_rest", 1e12, "w_rest"),
+        ("w_load", 1e12, "w_load"),
+        ("bin_width", 1e-12, "bin_width"),
+    ],
+)
 def test_windows_and_bins_name_the_parameter(key, value, words):
     with pytest.raises(ValueError, match=words):
         hj.FatigueBank(4, **{key: value})
@@ -122,6 +154,7 @@ def test_huge_lengths_gravity_and_forces_are_refused():
 
 
 # ---- saved states: fingerprint, checksum, range checks -----------------------------------
+
 
 def test_state_round_trip_is_bit_identical():
     a = tired_sim()
