@@ -6,6 +6,7 @@
 
 #include "halfjoint/errors.hpp"
 #include "halfjoint/fast_math.hpp"
+#include "halfjoint/limits.hpp"
 
 namespace halfjoint {
 namespace {
@@ -155,15 +156,20 @@ Population StrengthModel::resolve(const Population& p) {
   if (!std::isfinite(p.scale) || p.scale <= 0.0) {
     throw Error("population: scale must be finite and > 0, got " + fmt(p.scale));
   }
+  // Bounded so that every strength is finite and > 0 (fuzz finding: a scale of 1e308
+  // gave st0 = inf, a denormal one st0 = 0; limits.hpp).
+  require_range(p.scale, kMinStrengthScale, kMaxStrengthScale, "population: scale");
   Population r = p;
   if (!r.body_mass) r.body_mass = default_body_mass(p.sex);
   if (!r.height) r.height = default_height(p.sex);
   if (!std::isfinite(*r.body_mass) || *r.body_mass <= 0.0) {
     throw Error("population: body_mass must be finite and > 0 kg, got " + fmt(*r.body_mass));
   }
+  require_range(*r.body_mass, 1.0, kMaxBodyMass, "population: body_mass (kg)");
   if (!std::isfinite(*r.height) || *r.height <= 0.0) {
     throw Error("population: height must be finite and > 0 m, got " + fmt(*r.height));
   }
+  require_range(*r.height, 0.1, kMaxBodyHeight, "population: height (m)");
   return r;
 }
 
@@ -333,9 +339,14 @@ void StrengthModel::assign(int h, const StrengthAssignment& assignment) {
   if (a.constant && (!std::isfinite(*a.constant) || *a.constant <= 0.0)) {
     throw Error(who + ": constant strength must be finite and > 0 N m, got " + fmt(*a.constant));
   }
+  if (a.constant) {
+    require_range(*a.constant, kMinConstantStrength, kMaxConstantStrength,
+                  who + ": constant strength (N m)");
+  }
   if (!std::isfinite(a.scale) || a.scale <= 0.0) {
     throw Error(who + ": scale must be finite and > 0, got " + fmt(a.scale));
   }
+  require_range(a.scale, kMinStrengthScale, kMaxStrengthScale, who + ": scale");
   if (a.sign != 1.0 && a.sign != -1.0) {
     throw Error(who + ": sign must be +1 or -1, got " + fmt(a.sign));
   }

@@ -3,6 +3,7 @@
 // and options, then a few steps, evaluate and a save/restore round trip
 // (docs/RELIABILITY.md). The core may refuse any of it with halfjoint::Error; what it
 // accepts must give finite outputs and fatigue in [0, 1], and must restore bit for bit.
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -81,8 +82,13 @@ SimulationOptions build_options(FuzzedDataProvider& in) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   FuzzedDataProvider in(data, size);
   const Skeleton sk = build_skeleton(in);
+  const SimulationOptions options = build_options(in);
+  // Histories within the caps can still be 512 MB (one day's window on many half-joints):
+  // valid, but far too slow for thousands of runs a second. The caps themselves are
+  // tested in tests/native/test_input_limits.cpp.
+  if (std::max(options.fatigue.w_rest, options.fatigue.w_load) > 60.0) return 0;
   try {
-    Simulation sim(sk, std::nullopt, build_options(in));
+    Simulation sim(sk, std::nullopt, options);
     LoadCase lc;
     if (in.ConsumeBool()) lc.gravity = vec3(in, 20.0);
     const int loads = in.ConsumeIntegralInRange<int>(0, 3);

@@ -12,6 +12,7 @@
 #include "halfjoint/limits.hpp"
 #include "halfjoint/simulation.hpp"
 #include "halfjoint/static_torques.hpp"
+#include "halfjoint/strength.hpp"
 #include "test_support.hpp"
 
 using namespace halfjoint;
@@ -180,4 +181,48 @@ TEST(InputLimits, FuzzFindingDenormalMaxSubstep) {
   expect_error([&] { advance_three_compartment(s, 0.5, 1e300, tc); }, {"1e7 substeps"});
   advance_three_compartment(s, 0.5, 3600.0, tc);  // the largest bank step still works
   EXPECT_GT(s.MF, 0.0);
+}
+
+TEST(InputLimits, FuzzFindingStrengthScalesGiveFiniteStrengths) {
+  // fuzz_option_parsers, 2026-12-15: a population or half-joint scale of 1e308 passed
+  // (finite, > 0) and gave st0 = inf; a denormal one st0 = 0. Multipliers are now in
+  // [1e-3, 1e3], body mass in [1, 1000] kg, height in [0.1, 10] m, constants in
+  // [1e-6, 1e7] N m.
+  const Skeleton sk = halfjoint::test::make_arm();
+  StrengthModel sm(sk);
+  Population p;
+  p.scale = 1e308;
+  expect_error([&] { sm.set_population(p); }, {"population: scale", "1e+308"});
+  p.scale = 4.9e-324;
+  expect_error([&] { sm.set_population(p); }, {"population: scale"});
+  p = {};
+  p.body_mass = 1e308;
+  expect_error([&] { sm.set_population(p); }, {"body_mass"});
+  p = {};
+  p.height = 1e300;
+  expect_error([&] { sm.set_population(p); }, {"height"});
+  StrengthAssignment a;
+  a.scale = 1e308;
+  expect_error([&] { sm.assign(0, a); }, {"scale"});
+  expect_error([&] { sm.set_constant(1, 1e300); }, {"constant strength"});
+  // The extremes that are allowed give finite, positive strengths.
+  p = {};
+  p.scale = kMaxStrengthScale;
+  p.body_mass = kMaxBodyMass;
+  p.height = kMaxBodyHeight;
+  p.percentile = 99.999;
+  sm.set_population(p);
+  a = {};
+  a.scale = kMaxStrengthScale;
+  sm.assign(0, a);
+  sm.set_constant(1, kMaxConstantStrength);
+  Workspace ws(sk);
+  forward_kinematics(sk, Eigen::Vector2d(0.3, 1.1), ws);
+  double st0[4], st[4];
+  const double fatigue[4] = {0.0, 1.0, 0.5, 1.0};
+  sm.evaluate(sk, ws, fatigue, st0, st, nullptr);
+  for (int h = 0; h < 4; ++h) {
+    EXPECT_TRUE(std::isfinite(st0[h]) && st0[h] > 0.0) << h << " " << st0[h];
+    EXPECT_TRUE(std::isfinite(st[h]) && st[h] > 0.0) << h << " " << st[h];
+  }
 }

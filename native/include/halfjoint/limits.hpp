@@ -34,6 +34,14 @@ constexpr double kMaxComFraction = 1e3;  // |com| as a fraction of head -> tail
 constexpr double kMaxForce = 1e9;        // N, |component| of an external force
 constexpr double kMaxGravity = 1e4;      // m/s^2, |component| of gravity
 constexpr double kMaxTaskWeight = 1e6;   // IK task weight (rows scale by its square root)
+// Strength (StrengthModel): multipliers, the Anderson rows' body mass (kg) and height (m),
+// and user constants (N m), so that every st0 is finite and > 0.
+constexpr double kMinStrengthScale = 1e-3;
+constexpr double kMaxStrengthScale = 1e3;
+constexpr double kMaxBodyMass = 1000.0;
+constexpr double kMaxBodyHeight = 10.0;
+constexpr double kMinConstantStrength = 1e-6;
+constexpr double kMaxConstantStrength = 1e7;
 // s: a floating-average window (one day) and the smallest history bin. Their ratio is
 // also capped by kMaxHistorySamples.
 constexpr double kMaxWindow = 86400.0;
