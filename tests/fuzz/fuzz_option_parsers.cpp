@@ -211,7 +211,12 @@ void strength_numbers(FuzzedDataProvider& in) {
   } catch (const Error&) {
   }
   Workspace ws(sk);
-  forward_kinematics(sk, Eigen::Vector2d(number(in, -3, 3), number(in, -3, 3)), ws);
+  try {
+    // Non-finite angles are refused (Error), as they should be.
+    forward_kinematics(sk, Eigen::Vector2d(number(in, -3, 3), number(in, -3, 3)), ws);
+  } catch (const Error&) {
+    return;
+  }
   double st0[4], st[4], mean[4];
   const double fatigue[4] = {0.0, 0.5, 1.0, 0.25};
   sm.evaluate(sk, ws, fatigue, st0, st, mean);
