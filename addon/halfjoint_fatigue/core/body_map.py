@@ -205,6 +205,9 @@ class _Tree:
             return False
         t = float((self.head[child] - a) @ d) / n
         off = np.linalg.norm(self.head[child] - (a + t * d))
+        child_len = np.linalg.norm(self.tail[child] - self.head[child])
+        if child_len >= np.sqrt(n):  # a twist bone is shorter than the bone it twists
+            return False
         cdir = _unit(self.tail[child] - self.head[child])
         return -0.05 < t < 0.95 and off < 0.1 * np.sqrt(n) and cdir @ _unit(d) > np.cos(np.radians(15))
 
@@ -486,7 +489,7 @@ def _read_arm(tree, path, up) -> dict:
     seg = [float(np.linalg.norm(pts[j + 1] - pts[j])) for j in range(len(path))]
     hand = None
     for j, i in enumerate(path[2:], start=2):
-        kids = [y for y in tree.nbrs[i] if y != path[j - 1] and not tree.along(i, y)]
+        kids = [y for y in tree.nbrs[i] if y != path[j - 1] and not _twist(tree, i, y)]
         if len(kids) >= 2:
             hand = j
             break
@@ -524,6 +527,13 @@ def _read_arm(tree, path, up) -> dict:
         for b in path[h + 1 :]:
             out[b] = "finger"
     return out
+
+
+def _twist(tree, parent, child) -> bool:
+    """A twist bone: a leaf lying along its parent (Unreal's upperarm_twist_01_l); a bone
+    along its parent that goes on (CMU's LeftFingerBase under a zero-length hand) is not."""
+    leaf = all(y == parent for y in tree.nbrs[child])
+    return tree.along(parent, child) and (leaf or "twist" in tree.bones[child].name.lower())
 
 
 def _is_end_helper(name) -> bool:
