@@ -177,9 +177,10 @@ def test_actions_follow_the_motion_whatever_the_axes(seed, placement):
                 assert (v @ up > 0) == (plus == "shoulder_abduction")
             if part == "thigh" and plus in ("hip_abduction", "hip_adduction"):
                 assert (v @ (s * left) > 0) == (plus == "hip_abduction")
-            if part == "upper_arm" and plus in ("shoulder_flexion", "shoulder_extension"):
-                # From a T-pose the arm swings forward in flexion.
-                assert (v @ fwd > 0) == (plus == "shoulder_flexion")
+            if part == "upper_arm" and plus.startswith("shoulder_horizontal"):
+                # From a T-pose the arm swings forward in horizontal adduction.
+                assert (v @ fwd > 0) == (plus == "shoulder_horizontal_adduction")
+            assert part != "upper_arm" or plus not in ("shoulder_flexion", "shoulder_extension")
 
 
 def test_knee_and_elbow_ab_adduction_are_passive():

@@ -13,7 +13,7 @@ Axes and actions of a positive rotation about them, anatomical position:
 
 | joint | -L (sagittal) | s F (frontal) | s x bone (axial) |
 |---|---|---|---|
-| shoulder | flexion | abduction | internal rotation |
+| shoulder | flexion (horizontal adduction for an arm at rest out to the side) | abduction | internal rotation |
 | elbow | flexion | passive | pronation |
 | wrist | flexion | radial deviation | passive |
 | hip | flexion | abduction | generic (no table row) |
@@ -133,6 +133,13 @@ def anatomical_axes(part, frame, side, rest_direction):
     d = np.asarray(rest_direction, dtype=float)
     n = np.linalg.norm(d)
     r0 = _rotation_between(a0, d / n) if n > 1e-12 else np.eye(3)
+    if part == "upper_arm" and n > 1e-12 and abs(float(d @ frame.left)) > 0.7 * n:
+        # An arm at rest out to the side (T-pose, within 45 deg of the lateral axis): the
+        # forward swing about the vertical is horizontal adduction, the table's own row.
+        rows = [
+            ("-L", "shoulder_horizontal_adduction", "shoulder_horizontal_abduction"),
+            *rows[1:],
+        ]
     return [(r0 @ vec[name], plus, minus) for name, plus, minus in rows]
 
 
