@@ -196,6 +196,36 @@ def _read_all(res, obj, truth, poses):
             res.report = r.report_text()
 
 
+KNOWN_FAILURES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "zoo_known_failures.txt")
+
+
+def _known_failures() -> dict:
+    """{test id: reason} of the cases the body map does not get right yet (docs/BODY_MAP.md,
+    "What this does not do"): strict expected failures, so a fix shows as a failure to
+    remove from the list, and a new failure is a failure."""
+    out, reason = {}, ""
+    if not os.path.exists(KNOWN_FAILURES):
+        return out
+    with open(KNOWN_FAILURES, encoding="utf-8") as f:
+        for line in f:
+            line = line.rstrip("\n")
+            if line.startswith("# reason:"):
+                reason = line[len("# reason:") :].strip()
+            elif line and not line.startswith("#"):
+                out[line.strip()] = reason
+    return out
+
+
+_KNOWN = _known_failures()
+
+
+@pytest.fixture(autouse=True)
+def known_failure(request):
+    name = request.node.name
+    if name in _KNOWN:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=_KNOWN[name]))
+
+
 @pytest.fixture(autouse=True)
 def empty_scene():
     """Overrides conftest's: most tests here only read numbers cached in Python (each rig

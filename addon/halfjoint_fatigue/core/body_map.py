@@ -209,7 +209,9 @@ class _Tree:
         if child_len >= np.sqrt(n):  # a twist bone is shorter than the bone it twists
             return False
         cdir = _unit(self.tail[child] - self.head[child])
-        return -0.05 < t < 0.95 and off < 0.1 * np.sqrt(n) and cdir @ _unit(d) > np.cos(np.radians(15))
+        return (
+            -0.05 < t < 0.95 and off < 0.1 * np.sqrt(n) and cdir @ _unit(d) > np.cos(np.radians(15))
+        )
 
     def main_path(self, hub, first) -> list:
         """From ``first`` (a neighbour of hub) on to the farthest-reaching branch each time."""

@@ -115,6 +115,8 @@ def tipping_frames(rec: BakeRecord) -> list:
     tipping = rec.arrays.get("tipping")
     if tipping is None:
         return []
+    import numpy as np  # here, not at the top: the launchers import this module without numpy
+
     t = rec.arrays.get("support_t_unclamped")
     return [
         {"frame": rec.frames[i], "t_unclamped": None if t is None else float(t[i])}
