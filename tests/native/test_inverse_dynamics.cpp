@@ -271,14 +271,18 @@ TEST(InverseDynamicsKdl, BranchedTreesWithVelocitiesAccelerationsAndLoads) {
 TEST(InverseDynamicsKdl, TwoSupportsActLikeTheFloorsWrenchOnTheFeet) {
   // With supports the floor supplies sum_b f_b (eq. D5), split between the feet; handed
   // to KDL as external wrenches on the feet, KDL's fixed-base torques must equal ours,
-  // and the root carries nothing.
+  // and the root carries nothing. Still trials check the static split (MODEL.md 2, both
+  // rules) against KDL the same way.
   Rng rng(53);
   for (int trial = 0; trial < 30; ++trial) {
     const Skeleton sk = random_dynamic_skeleton(rng, uniform_int(rng, 3, 14), 0.6);
     const KDL::Tree tree = kdl_tree(sk, rng);
     const int n = sk.dof_count();
     const Eigen::VectorXd q = random_pose(rng, sk, 3.0);
-    const Eigen::VectorXd qd = random_vector(rng, n, 3.0), qdd = random_vector(rng, n, 10.0);
+    // Every third trial still (qd = qdd = 0): then KDL checks the statics' split itself.
+    const bool still = trial % 3 == 0;
+    const Eigen::VectorXd qd = still ? Eigen::VectorXd::Zero(n) : random_vector(rng, n, 3.0);
+    const Eigen::VectorXd qdd = still ? Eigen::VectorXd::Zero(n) : random_vector(rng, n, 10.0);
     Workspace ws(sk);
     forward_kinematics(sk, q, ws);
     LoadCase lc;
@@ -307,6 +311,9 @@ TEST(InverseDynamicsKdl, TwoSupportsActLikeTheFloorsWrenchOnTheFeet) {
     const Eigen::VectorXd theirs = kdl_torques(tree, q, qd, qdd, f_ext, lc.gravity);
     EXPECT_LE(max_abs_diff(ours, theirs), 1e-9) << "trial " << trial;
     for (int d = 0; d < sk.bone(0).dof_count; ++d) EXPECT_NEAR(ours[d], 0.0, 1e-9);
+    if (still) {
+      EXPECT_LE(max_abs_diff(theirs, static_muscle_torques(sk, q, lc)), 1e-9) << "trial " << trial;
+    }
   }
 }
 
