@@ -20,7 +20,7 @@ the toes point (the feet's horizontal direction); left is up x forward, so left 
 come from geometry, and names are only hints (a facing read from names when the rig has no
 feet, Blender's -Y front when nothing tells). Anything else hanging from a mapped bone
 (twist and helper bones, props' sockets) belongs to that bone's segment. Rigs that are not
-humanoid (one arm, a prop) fall back to names for what they have (``name_roles``), with a
+humanoid (one arm, a prop) fall back to names for what they have (``name_part``), with a
 note; nothing here raises on a strange tree.
 
 Segments are de Leva's (``anthropometry.DE_LEVA``); ``part`` is the anatomical part a
@@ -116,18 +116,11 @@ class BodyMap:
     notes: list = field(default_factory=list)  # what was uncertain, and why
     spine: list = field(default_factory=list)  # bone indices, pelvis first
 
-    def bones_of(self, part, side=None) -> list:
-        return [
-            i
-            for i, b in enumerate(self.bones)
-            if b.part == part and b.side == side and b.role in ("primary", "twist")
-        ]
-
     def summary(self) -> dict:
         """{"thigh.L": [bone indices], ...} for the primary parts found."""
         out = {}
         for i, b in enumerate(self.bones):
-            if b.role in ("primary", "twist") and b.part in PRIMARY_PARTS:
+            if b.role == "primary" and b.part in PRIMARY_PARTS:
                 out.setdefault(_label(b.part, b.side), []).append(i)
         return out
 
@@ -163,17 +156,6 @@ class _Tree:
         self.head = {i: np.asarray(bones[i].head, dtype=float) for i in members}
         self.tail = {i: np.asarray(bones[i].tail, dtype=float) for i in members}
         self._branch_cache = {}
-
-    def _component(self, r) -> list:
-        out, stack, seen = [], [r], {r}
-        while stack:
-            x = stack.pop()
-            out.append(x)
-            for y in self.nbrs[x]:
-                if y not in seen:
-                    seen.add(y)
-                    stack.append(y)
-        return out
 
     def branch(self, v, u) -> list:
         """Bones of the component holding u once the edge v-u is cut."""
@@ -291,7 +273,7 @@ def build_body_map(bones: list, gravity=None) -> BodyMap:
     if head_branch is not None:
         for i, part in _read_head(tree, tree.main_path(chest, head_branch), up).items():
             parts[i] = BonePart(part, None, "primary")
-    _roles(bones, tree, parts)
+    _auxiliary_parts(parts)
     _spread(bones, tree, parts)
     _name_check(bones, parts, notes)
     bm = BodyMap(parts, frame, True, notes=notes, spine=spine)
@@ -559,8 +541,9 @@ def _read_head(tree, path, up) -> dict:
     return out
 
 
-def _roles(bones, tree, parts):
-    """Primary bones of one segment that lie along one another (twist bones) share it."""
+def _auxiliary_parts(parts):
+    """Parts whose mass de Leva counts in another segment (pelvis bones and clavicles in the
+    trunk, neck in the head, fingers in the hand, toes in the foot)."""
     for p in parts:
         if p.part in ("hip_bone", "clavicle", "neck", "finger", "toes", "face"):
             p.role = "auxiliary"
