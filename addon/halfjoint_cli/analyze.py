@@ -10,6 +10,7 @@ import json
 import os
 import tempfile
 
+from . import checks
 from .launch import ROOT, ensure_module, run_in_blender
 from .main import UsageError
 
@@ -48,18 +49,8 @@ def add_parser(sub):
 
 
 def parse_frames(text):
-    if text is None:
-        return None
-    parts = text.split(":")
-    try:
-        a, b = int(parts[0]), int(parts[1])
-        if len(parts) != 2:
-            raise ValueError
-    except (ValueError, IndexError):
-        raise UsageError(f"--frames must be A:B with integers, got {text!r}") from None
-    if b < a:
-        raise UsageError(f"--frames {text}: the end comes before the start")
-    return [a, b]
+    """--frames A:B -> [A, B]: the grammar and limits of every subcommand (core/frame_range)."""
+    return checks.frames(text)
 
 
 def check_out(out: str) -> None:
@@ -133,4 +124,4 @@ def run(args) -> int:
     except RuntimeError as exc:
         raise UsageError(str(exc)) from exc
     script = os.path.join(ROOT, "addon", "halfjoint_cli", "blender_analyze.py")
-    return run_in_blender(script, [json.dumps(job)])
+    return run_in_blender(script, [json.dumps(job)], "analyze")

@@ -66,13 +66,15 @@ def test_size_cap_counts_frames_times_half_joints_and_the_frame_overhead():
         fr.check_size(fr.MIN_FRAME, fr.MAX_FRAME, 2)
 
 
-def test_bake_and_render_share_the_grammar():
-    from halfjoint_cli import bake, render
+def test_bake_render_and_analyze_share_the_grammar():
+    from halfjoint_cli import analyze, bake, render
     from halfjoint_cli.main import UsageError
 
     for text in ("1:60", " -4 : 7 "):
-        assert bake.parse_frames(text) == render.parse_frames(text) == list(fr.parse(text))
+        expected = list(fr.parse(text))
+        assert bake.parse_frames(text) == render.parse_frames(text) == expected
+        assert analyze.parse_frames(text) == expected
     for bad in ("12", "9:3", "1:2000000", "1.0:2"):
-        for mod in (bake, render):
+        for mod in (bake, render, analyze):
             with pytest.raises(UsageError, match="--frames"):
                 mod.parse_frames(bad)
