@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from mathutils import Matrix, Quaternion, Vector
 
-from . import compat, native, rig_mapping, simulation_builder
+from . import compat, native, rig_mapping, scene_inputs, simulation_builder
 from .core import contacts as contact_rules
 from .core import euler, naming
 from .core.reports import BakeRecord
@@ -248,9 +248,7 @@ def _support_override(obj, sampler, foot_name, frames):
         fc = sampler.curves.get((path, 0))
         if fc is not None:
             return "keyed", _curve_values(fc, np.asarray(frames, dtype=float)) > 0.5
-    pb = obj.pose.bones[foot_name]
-    props = compat.addon_props(pb)
-    if (props is not None and props.support) or pb.get(SUPPORT_PROP):
+    if scene_inputs.is_support(obj.pose.bones[foot_name]):  # strict: "False" is an error
         return "set", np.ones(len(frames), dtype=bool)
     return "", None
 
