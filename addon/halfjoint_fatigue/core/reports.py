@@ -8,8 +8,8 @@ render) writes into a temporary folder next to the output folder and moves the f
 place only when every one is complete, so a failure or a Ctrl-C midway leaves the folder as
 it was. ``check_out_dir`` is the check before computing: the folder can be created and
 written, and holds no earlier reports unless the caller was told to overwrite them
-(``--force``). numpy is imported where it is used: the command-line launchers import this
-module for those checks under any Python.
+(``--force``). numpy is optional at import: the command-line launchers import this module
+for those checks under any Python.
 """
 
 from __future__ import annotations
@@ -20,10 +20,11 @@ import os
 import shutil
 import tempfile
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:  # numpy only where it is used (see above)
+try:  # the launchers may run under a Python without numpy: they only check folders
     import numpy as np
+except ImportError:  # pragma: no cover - the report writers need it and say so
+    np = None
 
 REPORT_NAMES = ("fatigue.csv", "summary.json", "fatigue.png")
 TMP_PREFIX = ".halfjoint-tmp-"  # temporary folders of unfinished reports start with this
@@ -73,8 +74,6 @@ def write_csv(rec: BakeRecord, path: str) -> None:
 
 
 def summary(rec: BakeRecord) -> dict:
-    import numpy as np
-
     fatigue = rec.arrays["fatigue"]
     exhausted = rec.arrays.get("exhausted")
     hjs = []
@@ -138,7 +137,6 @@ def write_png(rec: BakeRecord, path: str, top: int = 6) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import numpy as np
 
     fatigue = rec.arrays["fatigue"]
     order = np.argsort(-fatigue.max(axis=0))[:top] if fatigue.size else []
@@ -265,8 +263,6 @@ def _write_png_plain(rec: BakeRecord, path: str, top: int, w: int = 640, h: int 
     """Curves without matplotlib: white canvas, frame, one coloured line per half-joint."""
     import struct
     import zlib
-
-    import numpy as np
 
     img = np.full((h, w, 3), 255, dtype=np.uint8)
     x0, x1, y0, y1 = 40, w - 10, h - 30, 10
