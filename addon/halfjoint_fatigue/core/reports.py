@@ -111,13 +111,9 @@ def summary(rec: BakeRecord) -> dict:
 def tipping_frames(rec: BakeRecord) -> list:
     """Frames whose two-foot split point lies beyond a foot (MODEL.md 2: the pose would tip
     over; the torques are those of the clamped split), with the unclamped t."""
-    import numpy as np
-
     tipping = rec.arrays.get("tipping")
     if tipping is None:
         return []
-    import numpy as np  # here, not at the top: the launchers import this module without numpy
-
     t = rec.arrays.get("support_t_unclamped")
     return [
         {"frame": rec.frames[i], "t_unclamped": None if t is None else float(t[i])}
