@@ -64,6 +64,7 @@ INNER_PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin
 # nothing relies on that. The X server itself is the host's (see overlay above).
 COMMON_PACKAGES=(blender libegl1 libegl-mesa0 libgl1-mesa-dri libglx-mesa0 libx11-6
   python3-pytest python3-numpy
+  assimp-testmodels
   g++ cmake make pybind11-dev libeigen3-dev libglm-dev python3-dev
   libgtest-dev libbenchmark-dev liborocos-kdl-dev)
 

@@ -11,6 +11,7 @@ import hashlib
 import json
 import os
 import random
+import re
 import shutil
 import subprocess
 
@@ -169,7 +170,7 @@ def decode(spec):
     return v
 
 for i, (owner, prop, spec) in enumerate(json.loads(open(CASES).read())):
-    print("CASE", i, "START", flush=True)
+    print("\nCASE", i, "START", flush=True)
     bpy.ops.wm.open_mainfile(filepath=PATH, load_ui=False)
     evaluation.invalidate_all()
     scene = bpy.context.scene
@@ -188,7 +189,7 @@ for i, (owner, prop, spec) in enumerate(json.loads(open(CASES).read())):
         else:
             setattr(scene.halfjoint, prop, value)
     except (TypeError, ValueError, OverflowError) as exc:
-        print("CASE", i, json.dumps({"outcome": "refused_by_blender", "msg": str(exc)[:200]}))
+        print("\nCASE", i, json.dumps({"outcome": "refused_by_blender", "msg": str(exc)[:200]}), flush=True)
         continue
     try:
         job = bake.BakeJob(scene, obj, 100, 103)
@@ -200,11 +201,11 @@ for i, (owner, prop, spec) in enumerate(json.loads(open(CASES).read())):
         )
         fat = [float(x) for x in outs[-1]["fatigue"]]
         in_range = all(0.0 <= f <= 1.0 for f in fat)
-        print("CASE", i, json.dumps({"outcome": "ok", "finite": bool(finite), "fatigue_in_0_1": in_range}))
+        print("\nCASE", i, json.dumps({"outcome": "ok", "finite": bool(finite), "fatigue_in_0_1": in_range}), flush=True)
     except ValueError as exc:
-        print("CASE", i, json.dumps({"outcome": "ValueError", "msg": str(exc)}))
+        print("\nCASE", i, json.dumps({"outcome": "ValueError", "msg": str(exc)}), flush=True)
     except Exception as exc:
-        print("CASE", i, json.dumps({"outcome": "other", "msg": f"{type(exc).__name__}: {exc}", "tb": traceback.format_exc()}))
+        print("\nCASE", i, json.dumps({"outcome": "other", "msg": f"{type(exc).__name__}: {exc}", "tb": traceback.format_exc()}), flush=True)
 print("ALL DONE", flush=True)
 """
 
@@ -253,11 +254,12 @@ def test_random_property_values_never_crash(tmp_path):
         + r.stderr[-3000:]
     )
     results = {}
-    for ln in r.stdout.splitlines():
-        parts = ln.split(" ", 2)
-        if parts[0] == "CASE" and parts[2] != "START":
-            results[int(parts[1])] = json.loads(parts[2])
-    assert sorted(results) == list(range(len(all_cases)))
+    # Blender's own C-level messages can land on the same line as a case's (both write to
+    # the pipe, unsynchronised): find the case record wherever it is in the line.
+    for m in re.finditer(r"CASE (\d+) (\{.*?\})(?=CASE |$)", r.stdout, re.MULTILINE):
+        results[int(m.group(1))] = json.loads(m.group(2))
+    missing = sorted(set(range(len(all_cases))) - set(results))
+    assert not missing, f"no result for cases {missing[:10]}:\n" + r.stdout[-3000:]
     counts = {}
     for i, res in results.items():
         owner, prop, spec = all_cases[i]
