@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.18)
 project(halfjoint VERSION 0.1.0 LANGUAGES CXX)
 
 # halfjoint: joint-level fatigue model (Rodriguez, Boulic & Meziat) as a C++ core,
-# a thin pybind11 module and a Blender add-on. See README.md and ../shared/MODEL.md.
+# a thin pybind11 module and a Blender add-on. See README.md and docs/MODEL.md.
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
