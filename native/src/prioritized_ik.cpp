@@ -28,6 +28,24 @@ constexpr double kWellConditioned = 1e-3;
 // A level with |J P|_F <= this x |J D|_F is zero up to rounding: no rank and no step.
 constexpr double kZeroLevel = 1e-12;
 
+// Whether the Gram eigen-decomposition of a level decides its rank as an SVD would, and how
+// many of its smallest eigenvalues (p) must be resolved by an SVD of (J P)^T V_small.
+// The eigenvalues carry an absolute error ~ m eps lmax: the p smallest (kGramSmall,
+// kGramAccurate) need a clear gap above them (kGramGap), and no singular value may sit
+// within 0.1 % of the rank threshold.
+bool gram_decides_rank(const Eigen::VectorXd& ev, double lmax, double thr2, double lambda2,
+                       int* small_count) {
+  const int m = static_cast<int>(ev.size());
+  int p = 0;
+  while (p < m && (ev[p] < kGramSmall * lmax || ev[p] + lambda2 < kGramAccurate * lmax)) ++p;
+  *small_count = p;
+  if (p > 0 && ev[p] < kGramGap * lmax) return false;
+  for (int i = p; i < m; ++i) {
+    if (std::abs(ev[i] - thr2) <= 2e-3 * thr2) return false;
+  }
+  return true;
+}
+
 void size_level_storage(Eigen::MatrixXd& J, Eigen::VectorXd& e, int rows, int n) {
   if (J.rows() != rows || J.cols() != n) J.resize(rows, n);
   if (e.size() != rows) e.resize(rows);
@@ -207,19 +225,10 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
   const double lmax = level.eig.info() == Eigen::Success ? ev[m - 1] : 0.0;
   const double threshold = options.rank_tolerance * level.scale;
   const double thr2 = threshold * threshold;
-  // The eigenvalues carry an absolute error ~ m eps lmax. The p smallest (see
-  // kGramSmall, kGramAccurate) are resolved by an SVD of (J P)^T V_small (n x p), which is as
-  // accurate as the SVD of the whole level; that needs a clear gap above them.
-  bool gram = !options.reference_svd && std::isfinite(lmax) && lmax > 1e-280;
+  const double lambda2 = options.damping * options.damping;
   int p = 0;
-  if (gram) {
-    const double lambda2 = options.damping * options.damping;
-    while (p < m && (ev[p] < kGramSmall * lmax || ev[p] + lambda2 < kGramAccurate * lmax)) ++p;
-    if (p > 0 && ev[p] < kGramGap * lmax) gram = false;
-    for (int i = p; i < m && gram; ++i) {
-      if (std::abs(ev[i] - thr2) <= 2e-3 * thr2) gram = false;
-    }
-  }
+  const bool gram = !options.reference_svd && std::isfinite(lmax) && lmax > 1e-280 &&
+                    gram_decides_rank(ev, lmax, thr2, lambda2, &p);
   if (!gram) {
     solve_level_svd(level, options, dq, rank);
     return;
@@ -227,7 +236,6 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
   const auto& V = level.eig.eigenvectors();
   if (level.tmp.size() != m) level.tmp.resize(m);
   level.tmp.noalias() = V.transpose() * level.r;
-  const double lambda2 = options.damping * options.damping;
   if (level.U.rows() != n_ || level.U.cols() != m) level.U.resize(n_, m);
   auto U = level.U.topRows(nf);
   U.noalias() = At * V;  // column i: s_i u_i
