@@ -7,6 +7,7 @@
 #include <pybind11/stl.h>
 
 #include <string>
+#include <vector>
 
 #include "halfjoint/errors.hpp"
 #include "halfjoint/skeleton.hpp"
@@ -28,6 +29,15 @@ inline int to_bone_index(const Skeleton& model, const py::handle& bone, const st
     return i;
   }
   throw Error(what + ": a bone is given by index (int) or name (str)");
+}
+
+using RowMatrix3X = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+
+// n 3-vectors as an (n, 3) array.
+inline RowMatrix3X stack(const std::vector<Vec3>& vectors) {
+  RowMatrix3X out(vectors.size(), 3);
+  for (size_t i = 0; i < vectors.size(); ++i) out.row(i) = vectors[i].transpose();
+  return out;
 }
 
 // A 3-vector from any sequence of three numbers.

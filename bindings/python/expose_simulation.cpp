@@ -11,180 +11,13 @@
 #include "halfjoint/kinematics.hpp"
 #include "halfjoint/simulation.hpp"
 #include "halfjoint/strength.hpp"
+#include "simulation_options.hpp"
 #include "skeleton_handle.hpp"
 
 namespace halfjoint::python {
 namespace {
 
 using RowMatrix3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
-
-double option_number(const std::string& key, const py::handle& v) {
-  try {
-    return v.cast<double>();
-  } catch (const py::cast_error&) {
-    throw Error(key + ": expected a number");
-  }
-}
-
-std::string option_string(const std::string& key, const py::handle& v) {
-  if (!py::isinstance<py::str>(v)) throw Error(key + ": expected a string");
-  return v.cast<std::string>();
-}
-
-// The fatigue keys both option sets take the same way; false for any other key.
-bool set_fatigue_option(FatigueParams& p, const std::string& key, const py::handle& v) {
-  if (key == "factors")
-    p.factors = parse_factor_mode(option_string(key, v));
-  else if (key == "integrator")
-    p.integrator = parse_integrator(option_string(key, v));
-  else if (key == "model")
-    p.model = parse_fatigue_model(option_string(key, v));
-  else if (key == "w_rest")
-    p.w_rest = option_number(key, v);
-  else if (key == "w_load")
-    p.w_load = option_number(key, v);
-  else if (key == "bin_width")
-    p.bin_width = option_number(key, v);
-  else
-    return false;
-  return true;
-}
-
-SimulationOptions parse_options(const py::kwargs& kw) {
-  SimulationOptions o;
-  std::string curve = "manenica", region = "general", three_compartment = "general";
-  for (const auto& item : kw) {
-    const std::string key = item.first.cast<std::string>();
-    const py::handle v = item.second;
-    auto num = [&]() { return option_number(key, v); };
-    auto str = [&]() { return option_string(key, v); };
-    if (set_fatigue_option(o.fatigue, key, v))
-      continue;
-    else if (key == "curve")
-      curve = str();
-    else if (key == "region")
-      region = str();
-    else if (key == "three_compartment")
-      three_compartment = str();
-    else if (key == "f_guard")
-      o.f_guard = num();
-    else if (key == "beta")
-      o.beta = num();
-    else if (key == "comfort_k")
-      o.comfort_k = num();
-    else if (key == "v_max")
-      o.v_max = num();
-    else if (key == "guards")
-      o.guards = v.cast<bool>();
-    else if (key == "comfort")
-      o.comfort = v.cast<bool>();
-    else if (key == "guard_activation")
-      o.guard_activation = parse_guard_activation(str());
-    else if (key == "max_iterations")
-      o.max_iterations = v.cast<int>();
-    else if (key == "tolerance")
-      o.tolerance = num();
-    else if (key == "damping")
-      o.ik.damping = num();
-    else if (key == "rank_tolerance")
-      o.ik.rank_tolerance = num();
-    else if (key == "comfort_gain")
-      o.ik.comfort_gain = num();
-    else if (key == "comfort_max_step")
-      o.ik.comfort_max_step = num();
-    else if (key == "max_step")
-      o.max_step = num();
-    else if (key == "max_position_error")
-      o.max_position_error = num();
-    else if (key == "max_orientation_error")
-      o.max_orientation_error = num();
-    else
-      throw Error("Simulation: unknown option '" + key + "'");
-  }
-  o.fatigue.curve = parse_endurance_curve(curve, region);
-  o.fatigue.three_compartment = three_compartment_params(three_compartment);
-  o.validate();
-  return o;
-}
-
-// sim.set_half_joint_fatigue(h, **kw): starts from half-joint h's current parameters.
-// region="elbow" alone selects that region's standard tables: the Frey-Law & Avin curve
-// and the Frey-Law 2012 three-compartment F, R (whichever `model` uses); curve=, model=,
-// three_compartment= (a table name or dict(F=, R=, r=, LD=, LR=)) override.
-FatigueParams parse_half_joint_fatigue(FatigueParams p, const py::kwargs& kw) {
-  std::optional<std::string> curve, region;
-  bool tc_given = false;
-  for (const auto& item : kw) {
-    const std::string key = item.first.cast<std::string>();
-    const py::handle v = item.second;
-    if (set_fatigue_option(p, key, v))
-      continue;
-    else if (key == "curve")
-      curve = option_string(key, v);
-    else if (key == "region")
-      region = option_string(key, v);
-    else if (key == "three_compartment") {
-      tc_given = true;
-      if (py::isinstance<py::str>(v)) {
-        p.three_compartment = three_compartment_params(v.cast<std::string>());
-      } else if (py::isinstance<py::dict>(v)) {
-        for (const auto& kv : v.cast<py::dict>()) {
-          const std::string k = kv.first.cast<std::string>();
-          const double x = option_number("three_compartment." + k, kv.second);
-          if (k == "F")
-            p.three_compartment.F = x;
-          else if (k == "R")
-            p.three_compartment.R = x;
-          else if (k == "r")
-            p.three_compartment.r = x;
-          else if (k == "LD")
-            p.three_compartment.LD = x;
-          else if (k == "LR")
-            p.three_compartment.LR = x;
-          else
-            throw Error("three_compartment: unknown key '" + k + "' (F, R, r, LD, LR)");
-        }
-      } else {
-        throw Error("three_compartment: expected a table name or a dict(F=, R=, r=)");
-      }
-    } else {
-      throw Error("set_half_joint_fatigue: unknown option '" + key + "'");
-    }
-  }
-  if (curve || region) {
-    const std::string c = curve ? *curve : (region ? "frey_law" : to_string(p.curve.kind));
-    p.curve = parse_endurance_curve(c, region ? *region : to_string(p.curve.region));
-  }
-  if (region && !tc_given) {
-    const std::string r = *region == "general" || *region == "ankle" || *region == "trunk" ||
-                                  *region == "elbow" || *region == "hand" || *region == "grip" ||
-                                  *region == "knee" || *region == "shoulder"
-                              ? *region
-                              : "general";
-    p.three_compartment = three_compartment_params(r);
-  }
-  return p;
-}
-
-py::dict half_joint_fatigue_dict(const FatigueParams& p) {
-  py::dict d;
-  d["factors"] = to_string(p.factors);
-  d["integrator"] = to_string(p.integrator);
-  d["curve"] = to_string(p.curve.kind);
-  d["region"] = to_string(p.curve.region);
-  d["model"] = to_string(p.model);
-  d["w_rest"] = p.w_rest;
-  d["w_load"] = p.w_load;
-  d["bin_width"] = p.bin_width;
-  py::dict tc;
-  tc["F"] = p.three_compartment.F;
-  tc["R"] = p.three_compartment.R;
-  tc["r"] = p.three_compartment.r;
-  tc["LD"] = p.three_compartment.LD;
-  tc["LR"] = p.three_compartment.LR;
-  d["three_compartment"] = tc;
-  return d;
-}
 
 Mat3 to_rotation(const py::handle& value, const std::string& what) {
   auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(value);
@@ -250,6 +83,8 @@ py::dict frame_dict(const SimulationFrame& f) {
   d["overloaded"] = bools(f.overloaded);
   d["exhausted"] = bools(f.exhausted);
   d["task_errors"] = f.task_errors;
+  d["dof_origins"] = stack(f.dof_origins);  // (n_dofs, 3) armature space, final pose
+  d["dof_axes"] = stack(f.dof_axes);
   d["iterations"] = f.iterations;
   d["converged"] = f.converged;
   d["time"] = f.time;
@@ -279,7 +114,7 @@ void set_target(Simulation& sim, int id, const py::object& target) {
 
 std::unique_ptr<Simulation> make_simulation(SkeletonHandle& skeleton, const py::object& strength,
                                             const py::kwargs& kw) {
-  const SimulationOptions options = parse_options(kw);
+  const SimulationOptions options = parse_simulation_options(kw);
   std::optional<StrengthModel> sm;
   if (!strength.is_none()) {
     StrengthModel copy = strength.cast<const StrengthModel&>();
@@ -287,6 +122,126 @@ std::unique_ptr<Simulation> make_simulation(SkeletonHandle& skeleton, const py::
     sm = std::move(copy);
   }
   return std::make_unique<Simulation>(skeleton.model, std::move(sm), options);
+}
+
+// A position task's target where the point is now (None given).
+Vec3 current_point(const Simulation& sim, int bone, const Vec3& point) {
+  Workspace ws(sim.skeleton());
+  forward_kinematics(sim.skeleton(), sim.angles(), ws);
+  return transform_point(ws, bone, point);
+}
+
+Mat3 current_rotation(const Simulation& sim, int bone) {
+  Workspace ws(sim.skeleton());
+  forward_kinematics(sim.skeleton(), sim.angles(), ws);
+  return ws.rotation[bone];
+}
+
+std::array<bool, 3> to_axes(const py::handle& axes, const std::string& who) {
+  auto ax = py::reinterpret_borrow<py::sequence>(axes);
+  if (ax.size() != 3) throw Error(who + ": axes must be three booleans");
+  return {ax[0].cast<bool>(), ax[1].cast<bool>(), ax[2].cast<bool>()};
+}
+
+int add_position_task(Simulation& sim, const py::handle& bone, const py::handle& point,
+                      int priority, const py::object& target, double weight, const py::handle& axes,
+                      double tolerance, int chain_length) {
+  const std::string who = "task " + std::to_string(sim.task_count());
+  Task t;
+  t.kind = TaskKind::Position;
+  t.chain_length = chain_length;
+  t.bone = to_bone_index(sim.skeleton(), bone, who);
+  t.point = to_vec3(point, who + " point");
+  t.axes = to_axes(axes, who);
+  t.priority = priority;
+  t.weight = weight;
+  t.tolerance = tolerance;
+  t.target_position =
+      target.is_none() ? current_point(sim, t.bone, t.point) : to_vec3(target, who + " target");
+  return sim.add_task(t);
+}
+
+int add_orientation_task(Simulation& sim, const py::handle& bone, int priority,
+                         const py::object& target, double weight, double tolerance,
+                         int chain_length) {
+  const std::string who = "task " + std::to_string(sim.task_count());
+  Task t;
+  t.kind = TaskKind::Orientation;
+  t.chain_length = chain_length;
+  t.bone = to_bone_index(sim.skeleton(), bone, who);
+  t.priority = priority;
+  t.weight = weight;
+  t.tolerance = tolerance;
+  t.target_rotation =
+      target.is_none() ? current_rotation(sim, t.bone) : to_rotation(target, who + " target");
+  return sim.add_task(t);
+}
+
+int add_com_task(Simulation& sim, int priority, const py::object& target, double weight,
+                 double tolerance) {
+  const std::string who = "task " + std::to_string(sim.task_count());
+  Task t;
+  t.kind = TaskKind::CenterOfMass;
+  t.priority = priority;
+  t.weight = weight;
+  t.tolerance = tolerance;
+  t.target_support_centre = target.is_none();
+  if (!target.is_none()) t.target_com = to_vec2(target, who + " target");
+  return sim.add_task(t);
+}
+
+void set_loads(Simulation& sim, const py::object& loads, const py::handle& gravity,
+               const py::object& supports) {
+  LoadCase lc;
+  lc.gravity = to_vec3(gravity, "gravity");
+  if (!loads.is_none()) lc.loads = to_loads(sim.skeleton(), loads);
+  if (!supports.is_none()) lc.supports = to_supports(sim.skeleton(), supports);
+  sim.set_loads(lc);
+}
+
+Eigen::VectorXd angles(const Simulation& s) { return s.angles(); }
+void set_angles(Simulation& s, const py::handle& q) {
+  s.set_angles(to_vector(q, s.dof_count(), "angles"));
+}
+Eigen::VectorXd fatigue(const Simulation& s) {
+  return Eigen::Map<const Eigen::VectorXd>(s.fatigue().data(), s.fatigue().size());
+}
+void set_fatigue(Simulation& s, const py::handle& f) {
+  s.set_fatigue(to_vector(f, s.half_joint_count(), "fatigue"));
+}
+void set_half_joint_fatigue(Simulation& s, int h, const py::kwargs& kw) {
+  s.set_half_joint_fatigue(h, parse_half_joint_fatigue(s.half_joint_fatigue(h), kw));
+}
+py::dict half_joint_fatigue(const Simulation& s, int h) {
+  return half_joint_fatigue_dict(s.half_joint_fatigue(h));
+}
+
+// sim.step(dt_anim, dt_sim, goals, loads): new targets and loads first, then the frame
+// without the GIL.
+py::dict step(Simulation& s, double dt_anim, double dt_sim, const py::object& goals,
+              const py::object& loads) {
+  if (!goals.is_none()) {
+    for (const auto& item : py::reinterpret_borrow<py::dict>(goals)) {
+      set_target(s, item.first.cast<int>(), py::reinterpret_borrow<py::object>(item.second));
+    }
+  }
+  if (!loads.is_none()) {
+    LoadCase lc = s.loads();
+    lc.loads = to_loads(s.skeleton(), loads);
+    s.set_loads(lc);
+  }
+  const SimulationFrame* f;
+  {
+    py::gil_scoped_release release;
+    f = &s.step(dt_anim, dt_sim);
+  }
+  return frame_dict(*f);
+}
+
+py::dict evaluate(Simulation& s) { return frame_dict(s.evaluate()); }
+py::bytes save_state(const Simulation& s) { return py::bytes(s.serialize_state()); }
+void restore_state(Simulation& s, const py::bytes& state) {
+  s.deserialize_state(std::string(state));
 }
 
 }  // namespace
@@ -297,177 +252,55 @@ void expose_simulation(py::module_& m) {
                          "(MODEL.md 5). Priority 0 is solved first; loads, supports and task "
                          "points are in rest armature space, attached to their bones.")
       .def(py::init(&make_simulation), py::arg("skeleton"), py::arg("strength") = py::none(),
-           "Simulation(skeleton, strength=None, **options). options: factors, integrator, "
-           "w_rest, w_load, curve, region, model, three_compartment, bin_width, f_guard, beta, "
-           "comfort_k, v_max (rad/s of animation time), guards, comfort, guard_activation "
-           "('inequality' or 'raise'), max_iterations, tolerance, damping, rank_tolerance, "
-           "comfort_gain, comfort_max_step, max_step, max_position_error, "
-           "max_orientation_error.")
-      .def(
-          "add_position_task",
-          [](Simulation& sim, const py::handle& bone, const py::handle& point, int priority,
-             const py::object& target, double weight, const py::handle& axes, double tolerance,
-             int chain_length) {
-            const std::string who = "task " + std::to_string(sim.task_count());
-            Task t;
-            t.kind = TaskKind::Position;
-            t.chain_length = chain_length;
-            t.bone = to_bone_index(sim.skeleton(), bone, who);
-            t.point = to_vec3(point, who + " point");
-            auto ax = py::reinterpret_borrow<py::sequence>(axes);
-            if (ax.size() != 3) throw Error(who + ": axes must be three booleans");
-            for (int k = 0; k < 3; ++k) t.axes[k] = ax[k].cast<bool>();
-            t.priority = priority;
-            t.weight = weight;
-            t.tolerance = tolerance;
-            if (target.is_none()) {
-              Workspace ws(sim.skeleton());
-              forward_kinematics(sim.skeleton(), sim.angles(), ws);
-              t.target_position = transform_point(ws, t.bone, t.point);
-            } else {
-              t.target_position = to_vec3(target, who + " target");
-            }
-            return sim.add_task(t);
-          },
-          py::arg("bone"), py::arg("point"), py::arg("priority"), py::arg("target") = py::none(),
-          py::arg("weight") = 1.0, py::arg("axes") = py::make_tuple(true, true, true),
-          py::arg("tolerance") = 1e-3, py::arg("chain_length") = 0,
-          "A point fixed to `bone` (rest armature space) reaches `target` (armature space; "
-          "None: where it is now) on the enabled axes, moving only the `chain_length` bones "
-          "from `bone` up (0: the whole chain; Blender's IK chain_count). Returns the task id.")
-      .def(
-          "add_orientation_task",
-          [](Simulation& sim, const py::handle& bone, int priority, const py::object& target,
-             double weight, double tolerance, int chain_length) {
-            const std::string who = "task " + std::to_string(sim.task_count());
-            Task t;
-            t.kind = TaskKind::Orientation;
-            t.chain_length = chain_length;
-            t.bone = to_bone_index(sim.skeleton(), bone, who);
-            t.priority = priority;
-            t.weight = weight;
-            t.tolerance = tolerance;
-            if (target.is_none()) {
-              Workspace ws(sim.skeleton());
-              forward_kinematics(sim.skeleton(), sim.angles(), ws);
-              t.target_rotation = ws.rotation[t.bone];
-            } else {
-              t.target_rotation = to_rotation(target, who + " target");
-            }
-            return sim.add_task(t);
-          },
-          py::arg("bone"), py::arg("priority"), py::arg("target") = py::none(),
-          py::arg("weight") = 1.0, py::arg("tolerance") = 1e-3, py::arg("chain_length") = 0,
-          "The bone's rotation from rest (armature space, identity = rest) reaches `target` "
-          "(3 x 3; None: as it is now). Returns the task id.")
-      .def(
-          "add_com_task",
-          [](Simulation& sim, int priority, const py::object& target, double weight,
-             double tolerance) {
-            const std::string who = "task " + std::to_string(sim.task_count());
-            Task t;
-            t.kind = TaskKind::CenterOfMass;
-            t.priority = priority;
-            t.weight = weight;
-            t.tolerance = tolerance;
-            t.target_support_centre = target.is_none();
-            if (!target.is_none()) t.target_com = to_vec2(target, who + " target");
-            return sim.add_task(t);
-          },
-          py::arg("priority"), py::arg("target") = py::none(), py::arg("weight") = 1.0,
-          py::arg("tolerance") = 1e-3,
-          "Centre of mass over (x, y) in the floor plane; None: the centre of the supports.")
+           "Simulation(skeleton, strength=None, **options): the options, their defaults, "
+           "ranges and meanings are listed by halfjoint.options().")
+      .def("add_position_task", &add_position_task, py::arg("bone"), py::arg("point"),
+           py::arg("priority"), py::arg("target") = py::none(), py::arg("weight") = 1.0,
+           py::arg("axes") = py::make_tuple(true, true, true), py::arg("tolerance") = 1e-3,
+           py::arg("chain_length") = 0,
+           "A point fixed to `bone` (rest armature space) reaches `target` (armature space; "
+           "None: where it is now) on the enabled axes, moving only the `chain_length` bones "
+           "from `bone` up (0: the whole chain; Blender's IK chain_count). Returns the task id.")
+      .def("add_orientation_task", &add_orientation_task, py::arg("bone"), py::arg("priority"),
+           py::arg("target") = py::none(), py::arg("weight") = 1.0, py::arg("tolerance") = 1e-3,
+           py::arg("chain_length") = 0,
+           "The bone's rotation from rest (armature space, identity = rest) reaches `target` "
+           "(3 x 3; None: as it is now). Returns the task id.")
+      .def("add_com_task", &add_com_task, py::arg("priority"), py::arg("target") = py::none(),
+           py::arg("weight") = 1.0, py::arg("tolerance") = 1e-3,
+           "Centre of mass over (x, y) in the floor plane; None: the centre of the supports.")
       .def("set_target", &set_target, py::arg("tid"), py::arg("target"))
       .def("set_task_enabled", &Simulation::set_task_enabled, py::arg("tid"), py::arg("flag"))
       .def_property_readonly("n_tasks", &Simulation::task_count)
-      .def(
-          "set_loads",
-          [](Simulation& sim, const py::object& loads, const py::handle& gravity,
-             const py::object& supports) {
-            LoadCase lc;
-            lc.gravity = to_vec3(gravity, "gravity");
-            if (!loads.is_none()) lc.loads = to_loads(sim.skeleton(), loads);
-            if (!supports.is_none()) lc.supports = to_supports(sim.skeleton(), supports);
-            sim.set_loads(lc);
-          },
-          py::arg("loads") = py::list(), py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81),
-          py::arg("supports") = py::list(),
-          "loads: [(bone, rest_point, force)], supports: [(bone, rest_point)] (at most 2), "
-          "points in rest armature space, attached to the bones.")
-      .def_property_readonly("angles", [](const Simulation& s) { return s.angles(); })
-      .def(
-          "set_angles",
-          [](Simulation& s, const py::handle& q) {
-            s.set_angles(to_vector(q, s.dof_count(), "angles"));
-          },
-          py::arg("q"))
-      .def_property_readonly(
-          "fatigue",
-          [](const Simulation& s) {
-            return Eigen::Map<const Eigen::VectorXd>(s.fatigue().data(), s.fatigue().size()).eval();
-          })
-      .def(
-          "set_fatigue",
-          [](Simulation& s, const py::handle& f) {
-            s.set_fatigue(to_vector(f, s.half_joint_count(), "fatigue"));
-          },
-          py::arg("f"))
-      .def(
-          "set_half_joint_fatigue",
-          [](Simulation& s, int h, const py::kwargs& kw) {
-            s.set_half_joint_fatigue(h, parse_half_joint_fatigue(s.half_joint_fatigue(h), kw));
-          },
-          py::arg("h"),
-          "Fatigue model of half-joint h (2 d: d+, 2 d + 1: d-), from its current one: "
-          "factors, integrator, w_rest, w_load, bin_width, curve ('manenica', 'rohmert', "
-          "'frey_law', ...), region ('elbow', ...: alone it selects the region's Frey-Law "
-          "curve and three-compartment table), model ('paper', 'three_compartment'), "
-          "three_compartment (a table name or dict(F=, R=, r=, LD=, LR=)). Fatigue levels "
-          "are kept, histories restart.")
-      .def(
-          "half_joint_fatigue",
-          [](const Simulation& s, int h) {
-            return half_joint_fatigue_dict(s.half_joint_fatigue(h));
-          },
-          py::arg("h"))
+      .def("set_loads", &set_loads, py::arg("loads") = py::list(),
+           py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81), py::arg("supports") = py::list(),
+           "loads: [(bone, rest_point, force)], supports: [(bone, rest_point)] (at most 2), "
+           "points in rest armature space, attached to the bones.")
+      .def_property_readonly("angles", &angles)
+      .def("set_angles", &set_angles, py::arg("q"))
+      .def_property_readonly("fatigue", &fatigue)
+      .def("set_fatigue", &set_fatigue, py::arg("f"))
+      .def("set_half_joint_fatigue", &set_half_joint_fatigue, py::arg("h"),
+           "Fatigue model of half-joint h (2 d: d+, 2 d + 1: d-), from its current one: the "
+           "options of halfjoint.options() marked per_half_joint: factors, integrator, "
+           "w_rest, w_load, bin_width, curve ('manenica', 'rohmert', 'frey_law', ...), "
+           "region ('elbow', ...: alone it selects the region's Frey-Law curve and "
+           "three-compartment table), model ('paper', 'three_compartment'), "
+           "three_compartment (a table name or dict(F=, R=, r=, LD=, LR=)). Fatigue levels "
+           "are kept, histories restart.")
+      .def("half_joint_fatigue", &half_joint_fatigue, py::arg("h"))
       .def_property_readonly("time", &Simulation::time)
       .def_property_readonly("n_dofs", &Simulation::dof_count)
       .def_property_readonly("n_half_joints", &Simulation::half_joint_count)
-      .def(
-          "step",
-          [](Simulation& s, double dt_anim, double dt_sim, const py::object& goals,
-             const py::object& loads) {
-            if (!goals.is_none()) {
-              for (const auto& item : py::reinterpret_borrow<py::dict>(goals)) {
-                set_target(s, item.first.cast<int>(),
-                           py::reinterpret_borrow<py::object>(item.second));
-              }
-            }
-            if (!loads.is_none()) {
-              LoadCase lc = s.loads();
-              lc.loads = to_loads(s.skeleton(), loads);
-              s.set_loads(lc);
-            }
-            const SimulationFrame* f;
-            {
-              py::gil_scoped_release release;
-              f = &s.step(dt_anim, dt_sim);
-            }
-            return frame_dict(*f);
-          },
-          py::arg("dt_anim"), py::arg("dt_sim"), py::arg("goals") = py::none(),
-          py::arg("loads") = py::none(),
-          "One frame: IK (speed-limited by v_max dt_anim), torques, strengths, fatigue over "
-          "dt_sim seconds. goals: {tid: target}; loads: [(bone, rest_point, force)] or None "
-          "(keep). Returns a dict of numpy arrays.")
-      .def(
-          "evaluate", [](Simulation& s) { return frame_dict(s.evaluate()); },
-          "The outputs at the current pose, without IK or fatigue change.")
-      .def("save_state", [](const Simulation& s) { return py::bytes(s.serialize_state()); })
-      .def(
-          "restore_state",
-          [](Simulation& s, const py::bytes& state) { s.deserialize_state(std::string(state)); },
-          py::arg("state"));
+      .def("step", &step, py::arg("dt_anim"), py::arg("dt_sim"), py::arg("goals") = py::none(),
+           py::arg("loads") = py::none(),
+           "One frame: IK (speed-limited by v_max dt_anim), torques, strengths, fatigue over "
+           "dt_sim seconds. goals: {tid: target}; loads: [(bone, rest_point, force)] or None "
+           "(keep). Returns a dict of numpy arrays.")
+      .def("evaluate", &evaluate, "The outputs at the current pose, without IK or fatigue change.")
+      .def("save_state", &save_state)
+      .def("restore_state", &restore_state, py::arg("state"));
+  expose_options(m);
 }
 
 }  // namespace halfjoint::python

@@ -12,14 +12,6 @@
 namespace halfjoint::python {
 namespace {
 
-using RowMatrix3X = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
-
-RowMatrix3X stack(const std::vector<Vec3>& vectors) {
-  RowMatrix3X out(vectors.size(), 3);
-  for (size_t i = 0; i < vectors.size(); ++i) out.row(i) = vectors[i].transpose();
-  return out;
-}
-
 LoadCase to_load_case(const Skeleton& model, const py::iterable& loads, const py::handle& gravity,
                       const py::iterable& supports) {
   LoadCase lc;
@@ -84,8 +76,8 @@ void expose_skeleton(py::module_& m) {
                              "evaluated at the angles last set (MODEL.md 8).")
       .def(py::init<>())
       .def("add_bone", &add_bone, py::arg("name"), py::arg("parent"), py::arg("head"),
-           py::arg("tail"), py::arg("axes"), py::arg("limits") = py::none(),
-           py::arg("mass") = 0.0, py::arg("com") = 0.5,
+           py::arg("tail"), py::arg("axes"), py::arg("limits") = py::none(), py::arg("mass") = 0.0,
+           py::arg("com") = 0.5,
            "Adds a bone; returns its index. Axes in armature space at rest, outermost first.")
       .def(
           "set_angles",
@@ -102,11 +94,14 @@ void expose_skeleton(py::module_& m) {
             sk.evaluated = false;
           },
           py::arg("bone"), py::arg("mass"), py::arg("com") = 0.5)
-      .def_property_readonly("n_bones", [](const SkeletonHandle& sk) { return sk.model.bone_count(); })
-      .def_property_readonly("n_dofs", [](const SkeletonHandle& sk) { return sk.model.dof_count(); })
+      .def_property_readonly("n_bones",
+                             [](const SkeletonHandle& sk) { return sk.model.bone_count(); })
+      .def_property_readonly("n_dofs",
+                             [](const SkeletonHandle& sk) { return sk.model.dof_count(); })
       .def_property_readonly("n_half_joints",
                              [](const SkeletonHandle& sk) { return sk.model.half_joint_count(); })
-      .def_property_readonly("total_mass", [](const SkeletonHandle& sk) { return sk.model.total_mass(); })
+      .def_property_readonly("total_mass",
+                             [](const SkeletonHandle& sk) { return sk.model.total_mass(); })
       .def_property_readonly("bone_names",
                              [](const SkeletonHandle& sk) {
                                std::vector<std::string> names;
@@ -116,25 +111,29 @@ void expose_skeleton(py::module_& m) {
       .def_property_readonly("parents",
                              [](const SkeletonHandle& sk) {
                                Eigen::VectorXi p(sk.model.bone_count());
-                               for (int b = 0; b < sk.model.bone_count(); ++b) p[b] = sk.model.bone(b).parent;
+                               for (int b = 0; b < sk.model.bone_count(); ++b)
+                                 p[b] = sk.model.bone(b).parent;
                                return p;
                              })
       .def_property_readonly("masses",
                              [](const SkeletonHandle& sk) {
                                Eigen::VectorXd m(sk.model.bone_count());
-                               for (int b = 0; b < sk.model.bone_count(); ++b) m[b] = sk.model.bone(b).mass;
+                               for (int b = 0; b < sk.model.bone_count(); ++b)
+                                 m[b] = sk.model.bone(b).mass;
                                return m;
                              })
       .def_property_readonly("dof_bones",
                              [](const SkeletonHandle& sk) {
                                Eigen::VectorXi b(sk.model.dof_count());
-                               for (int d = 0; d < sk.model.dof_count(); ++d) b[d] = sk.model.dof(d).bone;
+                               for (int d = 0; d < sk.model.dof_count(); ++d)
+                                 b[d] = sk.model.dof(d).bone;
                                return b;
                              })
       .def_property_readonly("dof_axis_index",
                              [](const SkeletonHandle& sk) {
                                Eigen::VectorXi j(sk.model.dof_count());
-                               for (int d = 0; d < sk.model.dof_count(); ++d) j[d] = sk.model.dof(d).index;
+                               for (int d = 0; d < sk.model.dof_count(); ++d)
+                                 j[d] = sk.model.dof(d).index;
                                return j;
                              })
       .def_property_readonly("limits",
@@ -148,19 +147,22 @@ void expose_skeleton(py::module_& m) {
                              })
       .def(
           "bone_index",
-          [](const SkeletonHandle& sk, const std::string& name) { return sk.model.bone_index(name); },
+          [](const SkeletonHandle& sk, const std::string& name) {
+            return sk.model.bone_index(name);
+          },
           py::arg("name"))
       // Forward kinematics results at the current angles (armature space, metres).
       .def("heads", [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().head); })
       .def("tails", [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().tail); })
-      .def("centers_of_mass", [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().com); })
+      .def("centers_of_mass",
+           [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().com); })
       .def("dof_axes", [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().axis); })
       .def("dof_origins", [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().origin); })
       .def("bone_rotations",
            [](SkeletonHandle& sk) {
              const Workspace& ws = sk.evaluated_workspace();
-             py::array_t<double> out({static_cast<py::ssize_t>(ws.rotation.size()), py::ssize_t{3},
-                                      py::ssize_t{3}});
+             py::array_t<double> out(
+                 {static_cast<py::ssize_t>(ws.rotation.size()), py::ssize_t{3}, py::ssize_t{3}});
              auto r = out.mutable_unchecked<3>();
              for (size_t b = 0; b < ws.rotation.size(); ++b)
                for (int i = 0; i < 3; ++i)
@@ -221,8 +223,8 @@ void expose_skeleton(py::module_& m) {
       .def(
           "support_shares",
           [](SkeletonHandle& sk, const py::iterable& supports) {
-            const LoadCase lc = to_load_case(sk.model, py::list(), py::make_tuple(0.0, 0.0, -9.81),
-                                             supports);
+            const LoadCase lc =
+                to_load_case(sk.model, py::list(), py::make_tuple(0.0, 0.0, -9.81), supports);
             return support_shares(sk.evaluated_workspace(), lc);
           },
           py::arg("supports"));

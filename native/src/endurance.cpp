@@ -104,63 +104,18 @@ double max_holding_time_checked(const EnduranceCurve& curve, double T) {
 }
 
 EnduranceCurveKind parse_endurance_curve_kind(const std::string& name) {
-  if (name == "manenica") return EnduranceCurveKind::Manenica;
-  if (name == "rohmert") return EnduranceCurveKind::Rohmert;
-  if (name == "rohmert_ce") return EnduranceCurveKind::RohmertConsumedEndurance;
-  if (name == "frey_law") return EnduranceCurveKind::FreyLaw;
-  throw Error("curve: unknown endurance curve '" + name +
-              "' (expected 'manenica', 'rohmert', 'rohmert_ce' or 'frey_law')");
+  return parse_enum(kEnduranceCurveNames, name, "curve", "endurance curve");
 }
 
 BodyRegion parse_body_region(const std::string& name) {
-  if (name == "general") return BodyRegion::General;
-  if (name == "ankle") return BodyRegion::Ankle;
-  if (name == "trunk") return BodyRegion::Trunk;
-  if (name == "elbow") return BodyRegion::Elbow;
-  if (name == "hand" || name == "grip") return BodyRegion::Hand;
-  if (name == "knee") return BodyRegion::Knee;
-  if (name == "shoulder") return BodyRegion::Shoulder;
-  throw Error("region: unknown body region '" + name +
-              "' (expected 'general', 'ankle', 'trunk', 'elbow', 'hand', 'grip', 'knee' or "
-              "'shoulder')");
+  return parse_enum(kBodyRegionNames, name, "region", "body region");
 }
 
 EnduranceCurve parse_endurance_curve(const std::string& curve, const std::string& region) {
   return {parse_endurance_curve_kind(curve), parse_body_region(region)};
 }
 
-std::string to_string(EnduranceCurveKind kind) {
-  switch (kind) {
-    case EnduranceCurveKind::Manenica:
-      return "manenica";
-    case EnduranceCurveKind::Rohmert:
-      return "rohmert";
-    case EnduranceCurveKind::RohmertConsumedEndurance:
-      return "rohmert_ce";
-    case EnduranceCurveKind::FreyLaw:
-      return "frey_law";
-  }
-  return "unknown";
-}
-
-std::string to_string(BodyRegion region) {
-  switch (region) {
-    case BodyRegion::General:
-      return "general";
-    case BodyRegion::Ankle:
-      return "ankle";
-    case BodyRegion::Trunk:
-      return "trunk";
-    case BodyRegion::Elbow:
-      return "elbow";
-    case BodyRegion::Hand:
-      return "hand";
-    case BodyRegion::Knee:
-      return "knee";
-    case BodyRegion::Shoulder:
-      return "shoulder";
-  }
-  return "unknown";
-}
+std::string to_string(EnduranceCurveKind kind) { return enum_name(kEnduranceCurveNames, kind); }
+std::string to_string(BodyRegion region) { return enum_name(kBodyRegionNames, region); }
 
 }  // namespace halfjoint

@@ -88,33 +88,17 @@ inline void write_result(const FatigueOutputs& out, std::size_t i, const Fatigue
 // ---------------------------------------------------------------------------------------
 
 FactorMode parse_factor_mode(const std::string& name) {
-  if (name == "continuous") return FactorMode::Continuous;
-  if (name == "paper_literal") return FactorMode::PaperLiteral;
-  throw Error("factors: unknown mode '" + name + "' (expected 'continuous' or 'paper_literal')");
+  return parse_enum(kFactorModeNames, name, "factors", "mode");
 }
-
 Integrator parse_integrator(const std::string& name) {
-  if (name == "exact") return Integrator::Exact;
-  if (name == "paper_euler") return Integrator::PaperEuler;
-  throw Error("integrator: unknown integrator '" + name + "' (expected 'exact' or 'paper_euler')");
+  return parse_enum(kIntegratorNames, name, "integrator", "integrator");
 }
-
 FatigueModelKind parse_fatigue_model(const std::string& name) {
-  if (name == "paper") return FatigueModelKind::Paper;
-  if (name == "three_compartment") return FatigueModelKind::ThreeCompartment;
-  throw Error("model: unknown fatigue model '" + name +
-              "' (expected 'paper' or 'three_compartment')");
+  return parse_enum(kFatigueModelNames, name, "model", "fatigue model");
 }
-
-std::string to_string(FactorMode mode) {
-  return mode == FactorMode::Continuous ? "continuous" : "paper_literal";
-}
-std::string to_string(Integrator integrator) {
-  return integrator == Integrator::Exact ? "exact" : "paper_euler";
-}
-std::string to_string(FatigueModelKind model) {
-  return model == FatigueModelKind::Paper ? "paper" : "three_compartment";
-}
+std::string to_string(FactorMode mode) { return enum_name(kFactorModeNames, mode); }
+std::string to_string(Integrator integrator) { return enum_name(kIntegratorNames, integrator); }
+std::string to_string(FatigueModelKind model) { return enum_name(kFatigueModelNames, model); }
 
 // ---------------------------------------------------------------------------------------
 // Formulas
@@ -142,11 +126,9 @@ double update_fatigue_level(double f, double dt, double Ff, double Rf, double mh
 }
 
 void FatigueParams::validate() const {
-  require_positive_finite(w_rest, "w_rest");
-  require_positive_finite(w_load, "w_load");
-  if (!std::isfinite(bin_width) || bin_width <= 0.0 || bin_width > kMaxBinWidth) {
-    throw Error("bin_width must be in (0, 0.05] s, got " + std::to_string(bin_width));
-  }
+  require_range(w_rest, kWindowRange, "w_rest");
+  require_range(w_load, kWindowRange, "w_load");
+  require_range(bin_width, kBinWidthRange, "bin_width");
   if (model == FatigueModelKind::ThreeCompartment) three_compartment.validate();
 }
 

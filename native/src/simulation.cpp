@@ -11,11 +11,7 @@
 namespace halfjoint {
 namespace {
 
-void require_positive(double v, const char* what) {
-  if (!(std::isfinite(v) && v > 0.0)) {
-    throw Error(std::string(what) + " must be finite and > 0, got " + std::to_string(v));
-  }
-}
+void require_positive(double v, const char* what) { require_range(v, kPositive, what); }
 
 // Muscle torques at or below this x the largest are rounding noise (ik_iteration).
 constexpr double kTorqueNoise = 1e-12;
@@ -29,36 +25,27 @@ void clamp_norm(Eigen::Ref<Eigen::VectorXd> e, double limit) {
 }  // namespace
 
 GuardActivation parse_guard_activation(const std::string& name) {
-  if (name == "inequality") return GuardActivation::Inequality;
-  if (name == "raise") return GuardActivation::Raise;
-  throw Error("guard_activation: unknown value '" + name + "' (inequality, raise)");
+  return parse_enum(kGuardActivationNames, name, "guard_activation", "value");
+}
+std::string to_string(GuardActivation activation) {
+  return enum_name(kGuardActivationNames, activation);
 }
 
 void SimulationOptions::validate() const {
   fatigue.validate();
-  if (!(std::isfinite(f_guard) && f_guard >= 0.0 && f_guard < 1.0)) {
-    throw Error("f_guard must be in [0, 1), got " + std::to_string(f_guard));
-  }
-  if (!(std::isfinite(beta) && beta >= 0.0)) {
-    throw Error("beta must be finite and >= 0, got " + std::to_string(beta));
-  }
-  if (!(std::isfinite(comfort_k) && comfort_k >= 0.0)) {
-    throw Error("comfort_k must be finite and >= 0, got " + std::to_string(comfort_k));
-  }
-  require_positive(v_max, "v_max");
-  if (max_iterations < 0) throw Error("max_iterations must be >= 0");
-  require_positive(tolerance, "tolerance");
-  if (!(std::isfinite(ik.damping) && ik.damping >= 0.0)) {
-    throw Error("damping must be finite and >= 0, got " + std::to_string(ik.damping));
-  }
-  require_positive(ik.rank_tolerance, "rank_tolerance");
-  if (!(std::isfinite(ik.comfort_gain) && ik.comfort_gain > 0.0 && ik.comfort_gain <= 1.0)) {
-    throw Error("comfort_gain must be in (0, 1], got " + std::to_string(ik.comfort_gain));
-  }
-  require_positive(ik.comfort_max_step, "comfort_max_step");
-  require_positive(max_position_error, "max_position_error");
-  require_positive(max_orientation_error, "max_orientation_error");
-  require_positive(max_step, "max_step");
+  require_range(f_guard, kFatigueGuardRange, "f_guard");
+  require_range(beta, kNonNegative, "beta");
+  require_range(comfort_k, kNonNegative, "comfort_k");
+  require_range(v_max, kPositive, "v_max");
+  require_range(max_iterations, kIterationRange, "max_iterations");
+  require_range(tolerance, kPositive, "tolerance");
+  require_range(ik.damping, kNonNegative, "damping");
+  require_range(ik.rank_tolerance, kPositive, "rank_tolerance");
+  require_range(ik.comfort_gain, kComfortGainRange, "comfort_gain");
+  require_range(ik.comfort_max_step, kPositive, "comfort_max_step");
+  require_range(max_position_error, kPositive, "max_position_error");
+  require_range(max_orientation_error, kPositive, "max_orientation_error");
+  require_range(max_step, kPositive, "max_step");
 }
 
 Simulation::Simulation(const Skeleton& model, std::optional<StrengthModel> strength,
@@ -151,16 +138,12 @@ void Simulation::rebuild_levels() {
   level_priorities_.erase(std::unique(level_priorities_.begin(), level_priorities_.end()),
                           level_priorities_.end());
   level_tasks_.assign(level_priorities_.size(), {});
-  int max_rows = 1;
   for (size_t l = 0; l < level_priorities_.size(); ++l) {
-    int rows = 0;
     for (int i = 0; i < task_count(); ++i) {
       if (tasks_[i].enabled && tasks_[i].priority == level_priorities_[l]) {
         level_tasks_[l].push_back(i);
-        rows += tasks_[i].rows();
       }
     }
-    max_rows = std::max(max_rows, rows);
   }
   task_error_.setZero(3);
   task_jacobian_.setZero(3, model_.dof_count());
@@ -505,6 +488,8 @@ void Simulation::evaluate_outputs() {
   split_half_joints(frame_.muscle_torque, frame_.torque);
   strength_.evaluate(model_, ws_, nullptr, frame_.st0.data(), nullptr, nullptr);
   frame_.angles = q_;
+  frame_.dof_origins = ws_.origin;
+  frame_.dof_axes = ws_.axis;
   for (int id = 0; id < task_count(); ++id) {
     const Task& t = tasks_[id];
     const bool unset = t.kind == TaskKind::CenterOfMass && t.target_support_centre &&

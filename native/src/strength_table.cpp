@@ -146,38 +146,16 @@ void check_parameters(const StrengthRow& row, const std::vector<int>& pcol, cons
 }  // namespace
 
 Sex parse_sex(const std::string& text, const std::string& what) {
-  if (text == "male") return Sex::Male;
-  if (text == "female") return Sex::Female;
-  throw Error(what + ": unknown sex '" + text + "' (expected 'male' or 'female')");
+  return parse_enum(kSexNames, text, what, "sex");
 }
 
-const char* to_string(Sex sex) { return sex == Sex::Male ? "male" : "female"; }
+const char* to_string(Sex sex) { return enum_name(kSexNames, sex); }
 
 StrengthCurve parse_curve(const std::string& text, const std::string& what) {
-  if (text == "constant") return StrengthCurve::Constant;
-  if (text == "chaffin_shoulder") return StrengthCurve::ChaffinShoulder;
-  if (text == "cosine") return StrengthCurve::Cosine;
-  if (text == "anderson") return StrengthCurve::Anderson;
-  if (text == "ratio") return StrengthCurve::Ratio;
-  throw Error(what + ": unknown model '" + text +
-              "' (expected constant, chaffin_shoulder, cosine, anderson or ratio)");
+  return parse_enum(kStrengthCurveNames, text, what, "model");
 }
 
-const char* to_string(StrengthCurve curve) {
-  switch (curve) {
-    case StrengthCurve::Constant:
-      return "constant";
-    case StrengthCurve::ChaffinShoulder:
-      return "chaffin_shoulder";
-    case StrengthCurve::Cosine:
-      return "cosine";
-    case StrengthCurve::Anderson:
-      return "anderson";
-    case StrengthCurve::Ratio:
-      return "ratio";
-  }
-  return "?";
-}
+const char* to_string(StrengthCurve curve) { return enum_name(kStrengthCurveNames, curve); }
 
 StrengthTable StrengthTable::parse(const std::string& text, const std::string& origin) {
   StrengthTable table;

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <string>
 
+#include "halfjoint/named_enum.hpp"
+
 namespace halfjoint {
 
 enum class EnduranceCurveKind {
@@ -61,9 +63,26 @@ inline double max_holding_time(const EnduranceCurve& curve, double T) {
   return max_holding_time_checked(curve, T);
 }
 
-// Names used by the Python module and the add-on: "manenica", "rohmert", "rohmert_ce",
-// "frey_law"; regions "general", "ankle", "trunk", "elbow", "hand" (alias "grip"), "knee",
-// "shoulder". Unknown names throw Error listing the accepted ones.
+// Names used by the Python module and the add-on (named_enum.hpp). Unknown names throw Error
+// listing the accepted ones.
+inline constexpr EnumName<EnduranceCurveKind> kEnduranceCurveNames[] = {
+    {"manenica", EnduranceCurveKind::Manenica, "Manenica 1986, the paper's eq. (1)"},
+    {"rohmert", EnduranceCurveKind::Rohmert, "Rohmert 1960 polynomial"},
+    {"rohmert_ce", EnduranceCurveKind::RohmertConsumedEndurance,
+     "Rohmert as used by Consumed Endurance (CHI 2014)"},
+    {"frey_law", EnduranceCurveKind::FreyLaw,
+     "Frey-Law & Avin 2010 power model of the body region"},
+};
+inline constexpr EnumName<BodyRegion> kBodyRegionNames[] = {
+    {"general", BodyRegion::General, "all joints pooled"},
+    {"ankle", BodyRegion::Ankle, "ankle"},
+    {"trunk", BodyRegion::Trunk, "trunk"},
+    {"elbow", BodyRegion::Elbow, "elbow"},
+    {"hand", BodyRegion::Hand, "hand (grip)"},
+    {"grip", BodyRegion::Hand, "alias of hand"},
+    {"knee", BodyRegion::Knee, "knee"},
+    {"shoulder", BodyRegion::Shoulder, "shoulder"},
+};
 EnduranceCurveKind parse_endurance_curve_kind(const std::string& name);
 BodyRegion parse_body_region(const std::string& name);
 EnduranceCurve parse_endurance_curve(const std::string& curve, const std::string& region);

@@ -10,7 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "halfjoint/checks.hpp"
 #include "halfjoint/endurance.hpp"
+#include "halfjoint/named_enum.hpp"
 #include "halfjoint/three_compartment.hpp"
 
 namespace halfjoint {
@@ -34,7 +36,26 @@ enum class FatigueModelKind {
   ThreeCompartment,  // Xia & Frey-Law 2008 + Looft 2018 r, MODEL.md section 7
 };
 
-// "continuous" | "paper_literal"; "exact" | "paper_euler"; "paper" | "three_compartment".
+// The names of each mode (named_enum.hpp): the one source of parsing, to_string, error texts
+// and the module's option listing.
+inline constexpr EnumName<FactorMode> kFactorModeNames[] = {
+    {"continuous", FactorMode::Continuous,
+     "ramps without jumps for the fatigue and recovery factors (MODEL.md 4.3, 4.4)"},
+    {"paper_literal", FactorMode::PaperLiteral,
+     "the printed formulas, 6.6 T (jumps at 0.15 and 0.30)"},
+};
+inline constexpr EnumName<Integrator> kIntegratorNames[] = {
+    {"exact", Integrator::Exact,
+     "rest clears f in exactly mdr seconds, frame-rate independent (MODEL.md 4.7)"},
+    {"paper_euler", Integrator::PaperEuler,
+     "the printed f + dt Ff/mht - dt RF/mdr (rest clears f in f mdr / 2)"},
+};
+inline constexpr EnumName<FatigueModelKind> kFatigueModelNames[] = {
+    {"paper", FatigueModelKind::Paper, "the paper's fatigue level (MODEL.md 4)"},
+    {"three_compartment", FatigueModelKind::ThreeCompartment,
+     "Xia & Frey-Law 2008 three-compartment model with Looft 2018 r (MODEL.md 7)"},
+};
+
 // Unknown names throw Error naming the argument ("factors", "integrator", "model").
 FactorMode parse_factor_mode(const std::string& name);
 Integrator parse_integrator(const std::string& name);
@@ -47,13 +68,15 @@ std::string to_string(FatigueModelKind model);
 // The formulas of MODEL.md section 4, one function each
 // ---------------------------------------------------------------------------------------
 
-constexpr double kFatigueOnset = 0.15;        // Rohmert 1960: no fatigue below 15 %
-constexpr double kFatigueFull = 0.30;         // fatigue factor reaches 1
-constexpr double kRecoveryEnd = 0.15;         // recovery factor reaches 0
-constexpr double kPaperFactorSlope = 6.6;     // the printed slope of F_f and R_F
-constexpr double kDefaultWindowRest = 120.0;  // W_rest, s (MODEL.md section 6)
-constexpr double kDefaultWindowLoad = 10.0;   // W_load, s
-constexpr double kMaxBinWidth = 0.05;         // history bins, s (MODEL.md 4.5)
+constexpr double kFatigueOnset = 0.15;             // Rohmert 1960: no fatigue below 15 %
+constexpr double kFatigueFull = 0.30;              // fatigue factor reaches 1
+constexpr double kRecoveryEnd = 0.15;              // recovery factor reaches 0
+constexpr double kPaperFactorSlope = 6.6;          // the printed slope of F_f and R_F
+constexpr double kDefaultWindowRest = 120.0;       // W_rest, s (MODEL.md section 6)
+constexpr double kDefaultWindowLoad = 10.0;        // W_load, s
+constexpr double kMaxBinWidth = 0.05;              // history bins, s (MODEL.md 4.5)
+inline constexpr Range kWindowRange = above(0.0);  // w_rest, w_load, s
+inline constexpr Range kBinWidthRange = open_closed(0.0, kMaxBinWidth);  // bin_width, s
 
 // 4.1: T = tau / st (not clamped).
 inline double normalized_torque(double tau, double st) { return tau / st; }

@@ -25,7 +25,9 @@
 #include <string>
 #include <vector>
 
+#include "halfjoint/checks.hpp"
 #include "halfjoint/fatigue.hpp"
+#include "halfjoint/named_enum.hpp"
 #include "halfjoint/prioritized_ik.hpp"
 #include "halfjoint/skeleton.hpp"
 #include "halfjoint/static_torques.hpp"
@@ -42,8 +44,23 @@ constexpr double kDefaultComfortK = 4.0;      // k of the comfort cost, MODEL.md
 constexpr double kDefaultMaxJointSpeed = 3.14159265358979323846;  // 180 deg/s, rad/s
 
 enum class GuardActivation { Inequality, Raise };
-// "inequality" | "raise"; Error naming "guard_activation" otherwise.
+inline constexpr EnumName<GuardActivation> kGuardActivationNames[] = {
+    {"inequality", GuardActivation::Inequality,
+     "a guard row whenever the step violates the guard inequality (also in a held pose)"},
+    {"raise", GuardActivation::Raise,
+     "a guard row only when the step would raise the torque (MODEL.md 5.2 literally)"},
+};
+// Error naming "guard_activation" for an unknown name.
 GuardActivation parse_guard_activation(const std::string& name);
+std::string to_string(GuardActivation activation);
+
+// Ranges of the options (checks.hpp): validate() checks them and halfjoint.options() lists
+// them, so the two cannot disagree.
+inline constexpr Range kFatigueGuardRange = closed_open(0.0, 1.0);  // f_guard
+inline constexpr Range kNonNegative = at_least(0.0);                // beta, comfort_k, damping
+inline constexpr Range kPositive = above(0.0);                      // speeds, tolerances, steps
+inline constexpr Range kComfortGainRange = open_closed(0.0, 1.0);   // comfort_gain
+inline constexpr Range kIterationRange = at_least(0.0);             // max_iterations
 
 struct SimulationOptions {
   FatigueParams fatigue;                  // MODEL.md 4 (factors, integrator, windows, curve, model)
@@ -87,7 +104,11 @@ struct SimulationFrame {
       mean_normalized_torque, window, mdr, fatigue;
   Eigen::Array<bool, Eigen::Dynamic, 1> overloaded, exhausted;
   Eigen::VectorXd task_errors;  // per task id: |e| at the final pose (0 when disabled)
-  int iterations = 0;           // IK steps done
+  // Per dof at the final pose (MODEL.md 1): the joint centre o_d and the unit axis a_d,
+  // armature space: what a viewer needs to draw the half-joints without a second pass of
+  // forward kinematics.
+  std::vector<Vec3> dof_origins, dof_axes;
+  int iterations = 0;  // IK steps done
   bool converged = false;
   double time = 0.0;               // simulated seconds after the step
   std::vector<int> active_guards;  // half-joints with an active guard row (last IK step)

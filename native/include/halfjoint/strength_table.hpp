@@ -8,9 +8,15 @@
 #include <utility>
 #include <vector>
 
+#include "halfjoint/named_enum.hpp"
+
 namespace halfjoint {
 
 enum class Sex { Male, Female };
+inline constexpr EnumName<Sex> kSexNames[] = {
+    {"male", Sex::Male, "male population (reference subject 75 kg, 1.75 m)"},
+    {"female", Sex::Female, "female population (reference subject 62 kg, 1.65 m)"},
+};
 
 // "male" / "female"; throws Error naming `what` for anything else.
 Sex parse_sex(const std::string& text, const std::string& what);
@@ -23,6 +29,14 @@ enum class StrengthCurve {
   Cosine,           // p1 max(cos(p3 (phi - p2)), p4), phi in degrees (Tsunoda fit)
   Anderson,         // c1 m g h max(cos(c2 (theta - c3)), floor), p1..p4 = c1, c2, c3, floor
   Ratio,            // p1 x base action at the same posture; p2 (optional) moves the peak
+};
+
+inline constexpr EnumName<StrengthCurve> kStrengthCurveNames[] = {
+    {"constant", StrengthCurve::Constant, "p1 N m"},
+    {"chaffin_shoulder", StrengthCurve::ChaffinShoulder, "(p1 + p2 aE + p3 aS) p4 (Chaffin)"},
+    {"cosine", StrengthCurve::Cosine, "p1 max(cos(p3 (phi - p2)), p4) (Tsunoda fit)"},
+    {"anderson", StrengthCurve::Anderson, "c1 m g h max(cos(c2 (theta - c3)), floor)"},
+    {"ratio", StrengthCurve::Ratio, "p1 x the base action at the same posture"},
 };
 
 StrengthCurve parse_curve(const std::string& text, const std::string& what);
