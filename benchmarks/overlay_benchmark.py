@@ -1,4 +1,4 @@
-"""Overlay cost per redraw for a 50-bone rig with 200 half-joints (issue 5: <= 1 ms Python).
+"""Overlay cost per redraw for a 50-bone rig with 200 half-joints (goal: <= 1 ms of Python).
 
     xvfb-run -a -s "-screen 0 1280x720x24" blender --factory-startup \
         --python benchmarks/overlay_benchmark.py [-- --json out.json]
@@ -75,7 +75,7 @@ def build_rig():
 
 def publish(obj, names):
     import numpy as np
-    from halfjoint_fatigue import evaluation
+    from halfjoint_fatigue import evaluation, session
 
     dof_names = [n for n in names for _ in "XZ"]
     n = len(dof_names)
@@ -105,7 +105,7 @@ def publish(obj, names):
         dof_axes_world=axes,
         dof_origins_world=origins,
     )
-    evaluation._results[obj.name] = res
+    session.get().publish(res)
     return res
 
 

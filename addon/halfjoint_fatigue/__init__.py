@@ -20,26 +20,45 @@ except ImportError:  # core/ used without Blender (host-side tests, reports)
     bpy = None
 
 if bpy is not None:
-    from . import evaluation, native, operators, overlay, panel, properties, render_arcs
+    from . import (
+        evaluation,
+        native,
+        operators,
+        overlay,
+        overlay_props,
+        panel,
+        properties,
+        render_arcs,
+    )
 
 
 def _classes():
-    return (*properties.CLASSES, *operators.CLASSES, *render_arcs.classes, *panel.CLASSES)
+    return (
+        *properties.CLASSES,
+        *overlay_props.CLASSES,
+        *operators.CLASSES,
+        *render_arcs.CLASSES,
+        *panel.CLASSES,
+    )
 
 
 def register():
     for cls in _classes():
         bpy.utils.register_class(cls)
     properties.register_props()
+    overlay_props.register_props()
     evaluation.register_handlers()
-    overlay.register()  # its settings (overlay_props), draw handler and handlers
+    overlay.register()  # draw handler, handlers, session subscription
+    panel.subscribe()
     if native.load() is None:
         print(f"halfjoint_fatigue: {native.error}")
 
 
 def unregister():
+    panel.unsubscribe()
     overlay.unregister()
     evaluation.unregister_handlers()
+    overlay_props.unregister_props()
     properties.unregister_props()
     for cls in reversed(_classes()):
         bpy.utils.unregister_class(cls)

@@ -6,12 +6,13 @@ changes until ``finish`` writes everything at once, so a cancelled or failed bak
 the file as it was (``finish`` rolls back what it created if writing fails).
 """
 
+import contextlib
 import time
 
 import numpy as np
 from rna_prop_ui import rna_idprop_ui_create
 
-from . import compat, evaluation, pose_writer, rig_mapping
+from . import compat, evaluation, pose_writer, rig_mapping, session
 from .core.reports import BakeRecord
 
 SOURCE_KEY = "hj_source_action"  # on the baked action: the original action's name
@@ -50,6 +51,9 @@ class BakeJob:
         self.action = None
         self.t_start = 0.0
         self.timings = {}
+        # The session is busy from start() to cancel()/finish(): the bake's frame changes and
+        # writes are no user edits (it spans the modal operator's timer ticks).
+        self._busy = contextlib.ExitStack()
 
     @property
     def progress(self) -> float:
@@ -73,7 +77,7 @@ class BakeJob:
         # The un-keyed channels the bake starts from, kept on the baked action: switching
         # back to the original puts them back (the baked keys leave their last values there).
         self._user_pose = rig_mapping.read_unkeyed_channels(self.obj, self.rig)
-        evaluation._busy = True
+        self._busy.enter_context(session.busy())
         # Blender's own IK would be solved on every frame_set for nothing: the goals are
         # tasks now. Muted while computing, restored by cancel/finish.
         self._ik_muted = []
@@ -102,7 +106,7 @@ class BakeJob:
         self.scene.frame_set(self._frame_before)
         _restore_pose(self.obj, self._pose_before)
         evaluation.note_pose(self.obj)  # the add-on's own write: no hand edit
-        evaluation._busy = False
+        self._busy.close()
 
     def cancel(self) -> None:
         """Leaves the file as before ``start``: nothing was written yet."""
@@ -140,7 +144,7 @@ class BakeJob:
             compat.assign_action(self.obj, original) if adt is not None else None
             raise
         finally:
-            evaluation._busy = False
+            self._busy.close()
         self.timings["write_s"] = time.perf_counter() - t0
         self.timings["total_s"] = time.perf_counter() - self.t_start
         self.timings["native_s"] = self.evaluator.native_time
@@ -253,7 +257,6 @@ class BakeJob:
                 )
             },
             "strength_notes": list(self.rig.strength_notes),
-            "limitations": self.rig.limitations(),
         }
         from .simulation_builder import sim_options
 
@@ -303,16 +306,14 @@ def _restore_pose(obj, snap) -> None:
         pb.rotation_axis_angle, pb.scale = aa, scale
 
 
-def switch_action(obj, use_baked: bool) -> None:
-    """Switches between a baked action and its source (the original, never modified)."""
+def use_original_action(obj) -> None:
+    """Switches a baked armature back to its source action (the original, never modified)."""
     import bpy
 
     adt = obj.animation_data
     if adt is None or adt.action is None:
         return
     current = adt.action
-    if use_baked:
-        return
     if SOURCE_KEY not in current.keys():
         return
     for item in filter(None, str(current.get(MUTED_KEY, "")).split(";")):

@@ -204,10 +204,6 @@ def world_to_object(obj, vector) -> tuple:
 # --------------------------------------------------------------------------- the rest
 
 
-def uniform_color_shader_name() -> str:
-    return "UNIFORM_COLOR" if bpy.app.version >= (4, 0, 0) else "3D_UNIFORM_COLOR"
-
-
 def eevee_engine_id(scene=None) -> str:
     """The render engine id of Eevee in this Blender."""
     render = (scene or bpy.context.scene).render

@@ -1,10 +1,11 @@
 """Per-frame evaluation: cached simulation states, forward computation, the overlay cache.
 
 Data flows one way per frame: Blender pose (rig_mapping) -> model arrays -> native step ->
-results -> pose (pose_writer), the bake, and ``last_result`` for the overlay. Fatigue
-depends on history, so every frame's simulation state is cached; a frame is computed
-forward from the last cached frame before it, and an input change drops cached frames from
-the frame it affects.
+results -> pose (pose_writer), the bake, and a FrameResult published on the session
+(session.py) for the overlay and the panel. Fatigue depends on history, so every frame's
+simulation state is cached; a frame is computed forward from the last cached frame before
+it, and an input change drops cached frames from the frame it affects. The evaluators,
+results, status and busy state live on the session, not here.
 """
 
 import math
@@ -15,7 +16,8 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from . import compat, pose_writer, rig_mapping, simulation_builder
+from . import compat, pose_writer, rig_mapping, session, simulation_builder
+from .core import armature_choice
 
 # Per-half-joint output arrays the overlay, the bake and the reports use.
 HALF_JOINT_KEYS = (
@@ -62,35 +64,31 @@ class FrameResult:
 
 
 CHECKPOINT = 24  # live evaluation saves the simulation state every this many frames
-_results: dict = {}  # armature name -> FrameResult
-_evaluators: dict = {}  # armature name -> RigEvaluator
-_busy = False  # true while the add-on itself changes frames (bake, forward computation)
 
 
 def last_result(obj_or_name) -> FrameResult | None:
-    """The last evaluated frame of an armature, or None. Read-only for the overlay."""
+    """The last evaluated frame of an armature, or None (the session's result)."""
     name = obj_or_name if isinstance(obj_or_name, str) else obj_or_name.name
-    return _results.get(name)
+    return session.get().result(name)
 
 
 def rig_model(obj_or_name):
     """The RigModel the current evaluator of an armature uses, or None (not evaluated yet).
 
     Read-only for panels and overlays: bones, dofs, masses, actions, unmapped bones,
-    ``strength_notes`` and ``limitations()``.
+    ``strength_notes``.
     """
     name = obj_or_name if isinstance(obj_or_name, str) else getattr(obj_or_name, "name", None)
-    ev = _evaluators.get(name) if name is not None else None
+    ev = session.get().evaluator(name) if name is not None else None
     return ev.rig if ev is not None else None
 
 
 def invalidate_all() -> None:
-    _evaluators.clear()
-    _results.clear()
+    session.get().clear()
 
 
 def invalidate_from(obj, frame: int) -> None:
-    ev = _evaluators.get(obj.name)
+    ev = session.get().evaluator(obj.name)
     if ev is not None:
         ev.drop_from(frame)
 
@@ -105,7 +103,7 @@ class RigEvaluator:
         self.rig = rig_mapping.read_rig(
             obj, scene, settings.body_mass, settings.sex, com_priority=com_priority
         )
-        self.skeleton, self.sim, self.task_ids = simulation_builder.build(
+        _skeleton, self.sim, self.task_ids = simulation_builder.build(
             self.rig, settings, gravity=rig_mapping.gravity(obj)
         )
         self.start = int(start)
@@ -201,33 +199,31 @@ class RigEvaluator:
 
     def compute(self, frame: int, obj, scene) -> dict | None:
         """Outputs of ``frame``, computing forward from the last cached frame before it."""
-        global _busy
         if frame < self.start:
             return None
         if frame in self.cache:
             return self.cache[frame]
         first = self.resume_point(frame)
         out = None
-        was_busy = _busy
-        _busy = True
-        try:
-            for f in range(first, frame + 1):
-                if scene.frame_current != f:
-                    scene.frame_set(f)
-                out = self.step(f, obj, scene)
-        finally:
-            if scene.frame_current != frame:
-                scene.frame_set(frame)
-            _busy = was_busy
+        with session.busy():
+            try:
+                for f in range(first, frame + 1):
+                    if scene.frame_current != f:
+                        scene.frame_set(f)
+                    out = self.step(f, obj, scene)
+            finally:
+                if scene.frame_current != frame:
+                    scene.frame_set(frame)
         return out
 
     # -- overlay cache -------------------------------------------------------------------
     def publish(self, frame: int, obj, out: dict) -> FrameResult:
-        self.skeleton.set_angles(out["angles"])
+        """The frame's FrameResult, in world space, published on the session."""
+        # The step's own dof origins and axes at the solved pose: no second FK pass.
         mw = np.array(obj.matrix_world)
         inv_s = 1.0 / self.rig.scale
-        origins = self.skeleton.dof_origins() * inv_s
-        axes = self.skeleton.dof_axes()
+        origins = np.asarray(out["dof_origins"]) * inv_s
+        axes = np.asarray(out["dof_axes"])
         origins_w = origins @ mw[:3, :3].T + mw[:3, 3]
         axes_w = axes @ mw[:3, :3].T
         norms = np.linalg.norm(axes_w, axis=1, keepdims=True)
@@ -245,7 +241,7 @@ class RigEvaluator:
             dof_axes_world=axes_w,
             dof_origins_world=origins_w,
         )
-        _results[obj.name] = res
+        session.get().publish(res)
         return res
 
 
@@ -432,8 +428,9 @@ def _matrix_key(ob) -> tuple:
 
 def on_inputs_changed(scene, updated_ids) -> list:
     """Drops cached frames an edit affects; returns [(armature, first frame)] invalidated."""
+    sess = session.get()
     done = []
-    for name, ev in list(_evaluators.items()):
+    for name, ev in list(sess.evaluators.items()):
         if scene.objects.get(name) is None:
             continue
         if ev.inputs is None:
@@ -443,17 +440,17 @@ def on_inputs_changed(scene, updated_ids) -> list:
             continue
         frame = ev.start if first == -math.inf else max(ev.start, int(math.floor(first)))
         ev.drop_from(frame)
-        res = _results.get(name)
+        res = sess.result(name)
         if res is not None and res.frame >= frame:
-            del _results[name]
+            sess.drop_result(name)
         done.append((name, frame))
-        status["message"] = f"input changed: cache dropped from frame {frame}"
+        sess.status.message = f"input changed: cache dropped from frame {frame}"
     return done
 
 
 @persistent
 def on_depsgraph_update(scene, depsgraph=None):
-    if _busy or not _evaluators:
+    if session.get().is_busy or not session.get().evaluators:
         return
     try:
         ids = [u.id for u in depsgraph.updates] if depsgraph is not None else []
@@ -466,14 +463,14 @@ def on_depsgraph_update(scene, depsgraph=None):
 
 def restore_user_pose(obj) -> None:
     """Un-keyed channels back to the user's pose, if live evaluation wrote over them."""
-    ev = _evaluators.get(obj.name)
+    ev = session.get().evaluator(obj.name)
     if ev is not None and ev.inputs is not None:
         ev.inputs.restore_user_pose(obj)
 
 
 def note_pose(obj) -> None:
     """After the add-on itself set the pose (a bake's restore): that is no hand edit."""
-    ev = _evaluators.get(obj.name)
+    ev = session.get().evaluator(obj.name)
     if ev is not None and ev.inputs is not None:
         ev.inputs.pose = rig_mapping.read_unkeyed_channels(obj, ev.rig)
 
@@ -483,61 +480,50 @@ def settings_of(scene):
 
 
 def armature_of(scene):
-    obj = scene.halfjoint.armature
-    if obj is not None:
-        return obj
+    """The armature the add-on works on in ``scene`` (core/armature_choice.py), or None."""
     active = bpy.context.view_layer.objects.active if bpy.context.view_layer else None
-    if active is not None and active.type == "ARMATURE":
-        return active
-    arms = [o for o in scene.objects if o.type == "ARMATURE"]
-    return arms[0] if len(arms) == 1 else None
+    return armature_choice.choose_armature(scene.objects, scene.halfjoint.armature, active)
 
 
 def evaluator(obj, scene) -> RigEvaluator:
-    ev = _evaluators.get(obj.name)
+    ev = session.get().evaluator(obj.name)
     if ev is None:
         ev = RigEvaluator(obj, scene, settings_of(scene), scene.frame_start)
-        _evaluators[obj.name] = ev
+        session.get().add_evaluator(obj.name, ev)
     return ev
-
-
-status = {"message": "", "error": ""}
 
 
 def evaluate_current(scene) -> FrameResult | None:
     """Evaluates the scene's armature at the current frame and shows the result."""
+    status = session.get().status
     obj = armature_of(scene)
     if obj is None:
-        status["error"] = "no armature: set one in the Fatigue sidebar tab"
+        status.error = "no armature: set one in the Fatigue sidebar tab"
         return None
     ev = evaluator(obj, scene)
     frame = scene.frame_current
     out = ev.compute(frame, obj, scene)
     if out is None:
         return None
-    global _busy
     if ev.drives_pose:
-        _busy = True
-        try:
+        with session.busy():
             pose_writer.write_pose(obj, ev.rig, out["angles"], ev.converter)
             if ev.inputs is not None:
                 ev.inputs.note_written(obj)
-        finally:
-            _busy = False
-    status["error"] = ""
-    status["message"] = f"frame {frame}: max fatigue {float(np.max(out['fatigue'], initial=0)):.3f}"
+    status.error = ""
+    status.message = f"frame {frame}: max fatigue {float(np.max(out['fatigue'], initial=0)):.3f}"
     return ev.publish(frame, obj, out)
 
 
 @persistent
 def on_frame_change(scene, depsgraph=None):
-    if _busy or not scene.halfjoint.live:
+    if session.get().is_busy or not scene.halfjoint.live:
         return
     try:
         evaluate_current(scene)
     except Exception as exc:  # a handler must not raise: Blender prints and carries on
-        status["error"] = f"evaluation failed: {exc}"
-        print(f"halfjoint: {status['error']}")
+        session.get().status.error = f"evaluation failed: {exc}"
+        print(f"halfjoint: {session.get().status.error}")
 
 
 @persistent

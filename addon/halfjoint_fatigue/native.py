@@ -6,6 +6,8 @@ The add-on registers without it (the panel and the console say why and how to bu
 import os
 import sys
 
+from .core import paths
+
 BUILD_COMMAND = "bash scripts/build.sh"
 
 module = None
@@ -13,14 +15,8 @@ error = ""
 
 
 def _checkout_build_dirs():
-    # addon/halfjoint_fatigue/native.py -> checkout root: the add-on runs from the checkout.
-    root = os.environ.get("HALFJOINT_ROOT") or os.path.dirname(
-        os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    )
-    build = os.environ.get("HALFJOINT_BUILD") or os.path.join(root, "build")
-    if not os.path.isabs(build):
-        build = os.path.join(root, build)
-    return [os.path.join(build, "python")]
+    # The add-on runs from the checkout: its build folder (core/paths.py).
+    return [paths.module_dir()]
 
 
 def load():

@@ -2,7 +2,7 @@
 
 import bpy
 
-from . import bake, evaluation, native
+from . import bake, evaluation, native, session
 
 
 def _armature(context):
@@ -31,7 +31,7 @@ class HALFJOINT_OT_evaluate(bpy.types.Operator):
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         if res is None:
-            self.report({"WARNING"}, evaluation.status["error"] or "frame before the start")
+            self.report({"WARNING"}, session.get().status.error or "frame before the start")
         return {"FINISHED"}
 
 
@@ -140,7 +140,7 @@ class HALFJOINT_OT_use_original_action(bpy.types.Operator):
         obj = _armature(context)
         if obj is None:
             return {"CANCELLED"}
-        bake.switch_action(obj, use_baked=False)
+        bake.use_original_action(obj)
         evaluation.invalidate_all()
         return {"FINISHED"}
 

@@ -5,7 +5,9 @@ the joint, swept pi * fatigue radians (a half circle is exhaustion); the two hal
 of a pair sweep to opposite sides of the bone, so a pair at double exhaustion closes the
 circle. The geometry for all half-joints of all evaluated armatures is one native batch
 (``halfjoint.fatigue_arc_batch``), rebuilt when the frame, the pose, the evaluation cache
-or a setting changes; the draw callback only binds a shader and draws that batch.
+or a setting changes; the draw callback only binds a shader and draws that batch. Results
+and setting changes arrive from the session (session.py) as events: the overlay subscribes,
+so it needs no timer and no particular order of Blender's handlers.
 
 Between evaluations the arcs still follow the pose: each dof's origin and axis from the
 last evaluated frame are carried by its bone's motion since then (exact for the bone's
@@ -22,12 +24,11 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from . import compat, gpu_compat, overlay_props
+from . import compat, gpu_compat, overlay_props, session
 
 NESTED_RADIUS_STEP = 0.15  # 2nd and 3rd dof of a bone: 85 %, 70 % radius, so circles nest
 STALE_ALPHA = 0.4  # opacity factor when the result is from another frame than the current
 TWIST_COS = 0.9  # axis this close to the bone: the arcs start from the bone's Z instead
-POLL_SECONDS = 0.25  # how often the timer looks for results published without an event
 
 
 class _State:
@@ -54,35 +55,34 @@ _state = _State()
 def frame_results(scene) -> list:
     """(armature object, FrameResult) for every armature of ``scene`` with a result.
 
-    The only place that reads the add-on's evaluation cache (``evaluation.last_result``):
-    per armature the last evaluated frame's half-joint arrays (fatigue, torque, strength,
-    normalized_torque, mht, overloaded, exhausted) and per dof the world axis, origin and
-    pose bone name.
+    The results are the session's: per armature the last evaluated frame's half-joint
+    arrays (fatigue, torque, strength, normalized_torque, mht, overloaded, exhausted) and
+    per dof the world axis, origin and pose bone name.
     """
-    from . import evaluation
-
+    sess = session.get()
     out = []
     for obj in scene.objects:
         if obj.type != "ARMATURE":
             continue
-        res = evaluation.last_result(obj)
+        res = sess.result(obj.name)
         if res is not None and len(res.dof_bone_names) > 0:
             out.append((obj, res))
     return out
 
 
 def result_for(obj):
-    """The FrameResult of one armature, or None (the panel's readout uses this)."""
-    from . import evaluation
+    """The FrameResult of one armature, or None."""
+    return session.get().result(obj.name) if obj is not None else None
 
-    return evaluation.last_result(obj) if obj is not None else None
+
+def last_error() -> str:
+    """The last rebuild's error ("" when it went well), for the panel."""
+    return _state.error
 
 
 def _evaluation_busy() -> bool:
     # The add-on's own frame changes (bake, computing forward) are not frames to show.
-    from . import evaluation
-
-    return bool(getattr(evaluation, "_busy", False))
+    return session.get().is_busy
 
 
 # --------------------------------------------------------------------------- geometry
@@ -273,10 +273,16 @@ def _draw() -> None:
 
 
 # --------------------------------------------------------------------------- events
+def _on_session_event(kind, name) -> None:
+    """A result published or dropped, or a drawing setting changed: rebuild and redraw."""
+    if not _evaluation_busy():
+        request_rebuild()
+
+
 @persistent
 def _on_frame_change(scene, depsgraph=None):
-    # Runs after the add-on's evaluation handler (registered first), so the result of
-    # this frame, when live evaluation is on, is already published.
+    # The pose moved with the frame: the arcs follow it. Whether the evaluation handler
+    # ran before or after this one does not matter: its result arrives as a session event.
     if not _evaluation_busy():
         rebuild(scene)
 
@@ -298,24 +304,6 @@ def _on_load(*_args):
     _state.keys = {}
     _state.batch = None
     _state.positions = _state.colors = None
-
-
-def _poll_results():
-    """Timer: picks up results published without a frame or depsgraph event."""
-    try:
-        scene = bpy.context.scene
-        if scene is not None and not _evaluation_busy():
-            settings = overlay_props.settings(scene)
-            keys = (
-                {o.name: id(r) for o, r in frame_results(scene)}
-                if settings is not None and settings.show_overlay
-                else {}
-            )
-            if keys != _state.keys or scene.name != _state.scene_name:
-                request_rebuild(scene)
-    except Exception as exc:  # a raising timer is unregistered silently: say why instead
-        print(f"halfjoint overlay: poll: {exc}")
-    return POLL_SECONDS
 
 
 # --------------------------------------------------------------------------- UI
@@ -346,12 +334,9 @@ def draw_settings(layout, settings) -> None:
 
 
 # --------------------------------------------------------------------------- register
-classes = ()  # the settings group registers in overlay_props; nothing else here
-CLASSES = classes
-
-
 def register():
-    overlay_props.register()
+    """Draw handler, Blender handlers, the popover entry and the session subscription (the
+    settings group registers with the add-on's other classes, overlay_props.CLASSES)."""
     if _state.handle is None:
         _state.handle = bpy.types.SpaceView3D.draw_handler_add(_draw, (), "WINDOW", "POST_VIEW")
     handlers = bpy.app.handlers
@@ -363,13 +348,11 @@ def register():
         if fn not in lst:
             lst.append(fn)
     bpy.types.VIEW3D_PT_overlay.append(draw_overlay_popover)
-    if not bpy.app.background and not bpy.app.timers.is_registered(_poll_results):
-        bpy.app.timers.register(_poll_results, first_interval=POLL_SECONDS, persistent=True)
+    session.get().subscribe(_on_session_event)
 
 
 def unregister():
-    if bpy.app.timers.is_registered(_poll_results):
-        bpy.app.timers.unregister(_poll_results)
+    session.get().unsubscribe(_on_session_event)
     bpy.types.VIEW3D_PT_overlay.remove(draw_overlay_popover)
     handlers = bpy.app.handlers
     for lst, fn in (
@@ -383,4 +366,3 @@ def unregister():
         bpy.types.SpaceView3D.draw_handler_remove(_state.handle, "WINDOW")
         _state.handle = None
     _on_load()
-    overlay_props.unregister()

@@ -1,17 +1,18 @@
 """Viewport overlay settings: ``scene.halfjoint_overlay`` (an ``OverlaySettings`` group).
 
 Kept apart from ``scene.halfjoint`` because none of these change the model: editing them
-only rebuilds the arc batch, never invalidates the fatigue cache.
+only rebuilds the arc batch, never invalidates the fatigue cache. A change is announced on
+the session; the overlay, which subscribes, rebuilds (this module does not import it).
 """
 
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, PointerProperty
 
+from . import session
+
 
 def _rebuild(self, context):
-    from . import overlay
-
-    overlay.request_rebuild(context.scene)
+    session.get().announce(session.OVERLAY_SETTINGS)
 
 
 class OverlaySettings(bpy.types.PropertyGroup):
@@ -62,8 +63,7 @@ class OverlaySettings(bpy.types.PropertyGroup):
     )
 
 
-classes = (OverlaySettings,)
-CLASSES = classes  # the add-on's __init__ collects CLASSES
+CLASSES = (OverlaySettings,)  # the add-on's __init__ registers them with the others
 
 
 def settings(scene):
@@ -71,13 +71,9 @@ def settings(scene):
     return getattr(scene, "halfjoint_overlay", None)
 
 
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
+def register_props():
     bpy.types.Scene.halfjoint_overlay = PointerProperty(type=OverlaySettings)
 
 
-def unregister():
+def unregister_props():
     del bpy.types.Scene.halfjoint_overlay
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)

@@ -1,13 +1,15 @@
 """The sidebar (N-panel) tab "Fatigue": rig status, settings, bake/export, a live readout.
 
-Panels only read: the rig model and the last evaluated frame come from the add-on's
-evaluation cache through the two adapters below; settings are ``scene.halfjoint`` (model,
+Panels only read: the rig model, the last evaluated frame and the status come from the
+session (session.py) through the adapters below; settings are ``scene.halfjoint`` (model,
 owned by the add-on's properties) and ``scene.halfjoint_overlay`` (drawing, overlay_props).
+The tab subscribes to the session, so a result published without a frame change (the
+Evaluate button, a setting) shows at once.
 """
 
 import bpy
 
-from . import native, overlay, overlay_props
+from . import native, overlay, overlay_props, session
 
 CATEGORY = "Fatigue"
 BAR_CELLS = 20  # text bar resolution on Blender < 4.0 (no layout.progress)
@@ -38,9 +40,13 @@ def armature_of(context):
 
 def rig_model_of(obj):
     """The add-on's RigModel of ``obj`` (from its evaluator), or None before evaluation."""
-    from . import evaluation
+    ev = session.get().evaluator(obj.name) if obj is not None else None
+    return ev.rig if ev is not None else None
 
-    return evaluation.rig_model(obj) if obj is not None else None
+
+def result_of(obj):
+    """The last evaluated frame of ``obj``, or None."""
+    return session.get().result(obj.name) if obj is not None else None
 
 
 # --------------------------------------------------------------------------- helpers
@@ -149,24 +155,22 @@ class HALFJOINT_PT_fatigue(_FatigueTab, bpy.types.Panel):
                     icon="QUESTION",
                 )
             col.label(text="X+ taken as flexion (bone roll)", icon="INFO")
-            for note in [*rig.limitations(), *rig.strength_notes]:
+            for note in rig.strength_notes:
                 sub = col.column(align=True)
                 for i, line in enumerate(_wrap(note, 40)):
                     sub.label(text=line, icon="ERROR" if i == 0 else "BLANK1")
-        res = overlay.result_for(obj)
+        res = result_of(obj)
         if res is not None:
             stale = res.frame != context.scene.frame_current
             layout.label(
                 text=f"Showing frame {res.frame}" + (" (not the current frame)" if stale else ""),
                 icon="TIME",
             )
-        from . import evaluation
-
-        status = getattr(evaluation, "status", {})
-        if status.get("error"):
-            layout.label(text=status["error"], icon="ERROR")
-        if overlay._state.error:
-            layout.label(text=f"Overlay: {overlay._state.error}", icon="ERROR")
+        status = session.get().status
+        if status.error:
+            layout.label(text=status.error, icon="ERROR")
+        if overlay.last_error():
+            layout.label(text=f"Overlay: {overlay.last_error()}", icon="ERROR")
 
 
 class HALFJOINT_PT_fatigue_settings(_FatigueTab, bpy.types.Panel):
@@ -232,7 +236,7 @@ class HALFJOINT_PT_fatigue_bone(_FatigueTab, bpy.types.Panel):
     def draw(self, context):
         layout = self.layout
         obj = armature_of(context)
-        res = overlay.result_for(obj)
+        res = result_of(obj)
         bone = _active_bone_name(context, obj)
         if bone is None:
             layout.label(text="Select a bone")
@@ -396,7 +400,7 @@ def _wrap(text: str, width: int) -> list:
     return lines
 
 
-classes = (
+CLASSES = (
     HALFJOINT_PT_fatigue,
     HALFJOINT_PT_fatigue_settings,
     HALFJOINT_PT_fatigue_bake,
@@ -404,15 +408,22 @@ classes = (
     HALFJOINT_PT_fatigue_object,
     HALFJOINT_PT_fatigue_overlay,
 )
-CLASSES = classes  # the add-on's __init__ registers panel.CLASSES itself
 
 
-def register():
-    """For use without the add-on's __init__ (which registers CLASSES on its own)."""
-    for cls in classes:
-        bpy.utils.register_class(cls)
+def _on_session_event(kind, name) -> None:
+    """Redraw the sidebars: a result, the status or the rig model changed."""
+    wm = getattr(bpy.context, "window_manager", None)
+    for window in wm.windows if wm is not None else ():
+        for area in window.screen.areas:
+            if area.type == "VIEW_3D":
+                for region in area.regions:
+                    if region.type == "UI":
+                        region.tag_redraw()
 
 
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+def subscribe() -> None:
+    session.get().subscribe(_on_session_event)
+
+
+def unsubscribe() -> None:
+    session.get().unsubscribe(_on_session_event)

@@ -8,14 +8,12 @@ takes the long way round.
 import numpy as np
 from mathutils import Euler, Quaternion
 
-from .core import euler
-
-CHANNEL = {"QUATERNION": ("rotation_quaternion", 4), "AXIS_ANGLE": ("rotation_axis_angle", 4)}
+from .core import euler, rotation_channels
 
 
 def channel_of(bone) -> tuple:
     """(data path attribute, array length) of a model bone's rotation channel."""
-    return CHANNEL.get(bone.rotation_mode, ("rotation_euler", 3))
+    return rotation_channels.channel(bone.rotation_mode)
 
 
 class PoseConverter:
@@ -39,7 +37,7 @@ class PoseConverter:
         xyz = list(self.base[i] or (0.0, 0.0, 0.0))
         for a, v in zip(b.axis_labels, q[lo:hi], strict=True):
             xyz[euler.AXIS_INDEX[a]] = float(v)
-        if b.rotation_mode not in CHANNEL:
+        if b.rotation_mode not in rotation_channels.CHANNELS:
             return xyz
         quat = Euler(xyz, euler.QUATERNION_ORDER).to_quaternion()
         last = self._last_quat[i]
@@ -58,7 +56,9 @@ class PoseConverter:
         for i, b in enumerate(self.rig.bones):
             if not b.axis_labels:
                 continue
-            if b.rotation_mode in CHANNEL:  # quaternion sign continuity: frame by frame
+            if (
+                b.rotation_mode in rotation_channels.CHANNELS
+            ):  # quaternion sign continuity: frame by frame
                 out[i] = np.array([self.bone_values(i, q) for q in angles], dtype=float)
                 continue
             lo, _ = self.slices[i]

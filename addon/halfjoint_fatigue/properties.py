@@ -1,9 +1,9 @@
 """Settings: ``scene.halfjoint``, ``pose_bone.halfjoint`` and ``object.halfjoint``.
 
 Any change invalidates the evaluation cache (fatigue depends on the whole history).
+The model's options take their choices, defaults and docs from the compiled module's own
+listing, ``halfjoint.options()``: the names and defaults live in the C++ core alone.
 """
-
-import math
 
 import bpy
 from bpy.props import (
@@ -16,11 +16,64 @@ from bpy.props import (
     StringProperty,
 )
 
+from . import native, session
+
+
+def _native_options() -> dict:
+    hj = native.load()
+    return hj.options() if hj is not None and hasattr(hj, "options") else {}
+
+
+# name -> {kind, default, range, choices, doc}; empty without the compiled module (then
+# nothing can be evaluated and the panel says how to build it).
+NATIVE_OPTIONS = _native_options()
+MISSING = ("native_missing", "Module not built", "The compiled module 'halfjoint' is missing")
+
+
+def _default(name: str, fallback):
+    spec = NATIVE_OPTIONS.get(name)
+    return spec["default"] if spec is not None else fallback
+
+
+def _doc(name: str) -> str:
+    spec = NATIVE_OPTIONS.get(name)
+    return spec["doc"] if spec is not None else ""
+
+
+def _choice(name: str, label: str):
+    """An EnumProperty of a native choice option: its names, docs and default."""
+    spec = NATIVE_OPTIONS.get(name)
+    if spec is None:
+        return EnumProperty(name=label, items=[MISSING], default=MISSING[0], update=_invalidate)
+    items = [(n, n.replace("_", " ").capitalize(), doc) for n, doc in spec["choices"]]
+    return EnumProperty(
+        name=label,
+        description=spec["doc"],
+        items=items,
+        default=spec["default"],
+        update=_invalidate,
+    )
+
+
+def _number(name: str, label: str, **limits):
+    """A FloatProperty of a native number option; ``limits`` are the UI's (min, subtype...)."""
+    return FloatProperty(
+        name=label,
+        description=limits.pop("description", _doc(name)),
+        default=float(_default(name, 0.0)),
+        update=_invalidate,
+        **limits,
+    )
+
+
+def _flag(name: str, label: str):
+    return BoolProperty(
+        name=label, description=_doc(name), default=bool(_default(name, False)), update=_invalidate
+    )
+
 
 def _invalidate(self, context):
-    from . import evaluation
-
-    evaluation.invalidate_all()
+    session.get().clear()
 
 
 def _live_changed(self, context):
@@ -36,7 +89,7 @@ def _live_changed(self, context):
         context.view_layer.update()
         evaluation.evaluate_current(context.scene)
     except Exception as exc:  # an update callback must not raise; the panel shows it
-        evaluation.status["error"] = f"evaluation failed: {exc}"
+        session.get().status.error = f"evaluation failed: {exc}"
 
 
 def _is_armature(self, obj):
@@ -76,39 +129,21 @@ class HALFJOINT_PG_scene(bpy.types.PropertyGroup):
         soft_max=100.0,
         update=_invalidate,
     )
-    factors: EnumProperty(
-        name="Factors",
-        items=[
-            ("continuous", "Continuous", "Ramps for the fatigue and recovery factors"),
-            ("paper_literal", "Paper literal", "The printed formulas"),
-        ],
-        default="continuous",
-        update=_invalidate,
-    )
-    integrator: EnumProperty(
-        name="Integrator",
-        items=[("exact", "Exact", ""), ("paper_euler", "Paper Euler", "")],
-        default="exact",
-        update=_invalidate,
-    )
-    w_rest: FloatProperty(name="Window at rest (s)", default=120.0, min=0.1, update=_invalidate)
-    w_load: FloatProperty(name="Window under load (s)", default=10.0, min=0.1, update=_invalidate)
-    guards: BoolProperty(name="Fatigue guards", default=True, update=_invalidate)
-    comfort: BoolProperty(name="Comfort", default=True, update=_invalidate)
-    f_guard: FloatProperty(
-        name="Guard threshold", default=0.6, min=0.0, max=1.0, update=_invalidate
-    )
-    beta: FloatProperty(name="Guard gain", default=0.05, min=0.0, update=_invalidate)
-    comfort_k: FloatProperty(
-        name="Comfort fatigue weight", default=4.0, min=0.0, update=_invalidate
-    )
-    v_max: FloatProperty(
-        name="Max joint speed",
-        default=math.pi,
+    factors: _choice("factors", "Factors")
+    integrator: _choice("integrator", "Integrator")
+    w_rest: _number("w_rest", "Window at rest (s)", min=0.1)
+    w_load: _number("w_load", "Window under load (s)", min=0.1)
+    guards: _flag("guards", "Fatigue guards")
+    comfort: _flag("comfort", "Comfort")
+    f_guard: _number("f_guard", "Guard threshold", min=0.0, max=1.0)
+    beta: _number("beta", "Guard gain", min=0.0)
+    comfort_k: _number("comfort_k", "Comfort fatigue weight", min=0.0)
+    v_max: _number(
+        "v_max",
+        "Max joint speed",
         min=0.01,
         subtype="ANGLE",
         description="Per dof, per second of animation time",
-        update=_invalidate,
     )
     com_task: BoolProperty(
         name="Balance (CoM task)",

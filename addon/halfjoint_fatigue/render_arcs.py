@@ -26,6 +26,7 @@ import bpy
 from mathutils import Euler, Matrix, Quaternion, Vector
 
 from . import compat
+from .core import rotation_channels
 
 COLLECTION = "Fatigue Arcs"
 ARC_TAG = "hj_arc"  # custom property on every object/data/material this module creates
@@ -102,9 +103,7 @@ def _rotation_order(pbone) -> str:
 def _channel_curves(obj, bone):
     """(attribute, {index: fcurve}) of a pose bone's rotation channel in the current action."""
     pb = obj.pose.bones[bone]
-    attr = {"QUATERNION": "rotation_quaternion", "AXIS_ANGLE": "rotation_axis_angle"}.get(
-        pb.rotation_mode, "rotation_euler"
-    )
+    attr = rotation_channels.attribute(pb.rotation_mode)
     path = f'pose.bones["{bpy.utils.escape_identifier(bone)}"].{attr}'
     adt = obj.animation_data
     curves = {fc.array_index: fc for fc in compat.all_fcurves(adt.action if adt else None)

@@ -12,7 +12,7 @@ import numpy as np
 from mathutils import Euler, Matrix, Vector
 
 from . import compat
-from .core import anthropometry, euler, strength_map
+from .core import anthropometry, euler, rotation_channels, strength_map
 from .core.rig_model import LoadSpec, ModelBone, RigModel, TaskSpec
 
 UNLIMITED = (-2.0 * math.pi, 2.0 * math.pi)
@@ -438,11 +438,7 @@ USER_POSE_KEY = "hj_user_pose"  # on the armature object: see read_stored_user_p
 
 
 def _channel_attr(bone) -> str:
-    if bone.rotation_mode == "QUATERNION":
-        return "rotation_quaternion"
-    if bone.rotation_mode == "AXIS_ANGLE":
-        return "rotation_axis_angle"
-    return "rotation_euler"
+    return rotation_channels.attribute(bone.rotation_mode)
 
 
 def _animating_fcurves(obj) -> list:

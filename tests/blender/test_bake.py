@@ -6,7 +6,7 @@ import os
 import bpy
 import numpy as np
 import rigs
-from halfjoint_fatigue import bake, compat, evaluation, rig_mapping
+from halfjoint_fatigue import bake, compat, evaluation, rig_mapping, session
 
 HOLD = 48
 
@@ -92,7 +92,7 @@ def test_bake_writes_new_action_and_keys_evaluate_back():
             if bone == "upper_arm.L":
                 assert abs(pb[f"hj_fatigue_{axis}{side}"] - job.outputs[i]["fatigue"][h]) < 1e-6
     # Switching back restores the original action.
-    bake.switch_action(obj, use_baked=False)
+    bake.use_original_action(obj)
     assert obj.animation_data.action is original
 
 
@@ -106,7 +106,7 @@ def test_cancel_leaves_file_bit_identical():
     job.step(10)
     job.cancel()  # Esc
     assert _snapshot() == before
-    assert not evaluation._busy
+    assert not session.get().is_busy
 
 
 def test_failed_finish_rolls_back(monkeypatch):
@@ -147,7 +147,7 @@ def test_save_reload_rebake_same_numbers(tmp_path):
     scene = bpy.context.scene
     obj = scene.objects["Arm"]
     assert scene.halfjoint.time_scale == 10.0
-    bake.switch_action(obj, use_baked=False)
+    bake.use_original_action(obj)
     second = _bake(obj, 1, 80)
     f2 = second.record().arrays["fatigue"]
     assert np.array_equal(f1, f2)
@@ -162,7 +162,7 @@ def test_live_evaluation_cache_and_overlay_result():
     assert res is not None and res.frame == 30
     n = len(res.dof_bone)
     assert res.fatigue.shape == (2 * n,) and res.dof_axes_world.shape == (n, 3)
-    ev = evaluation._evaluators[obj.name]
+    ev = session.get().evaluators[obj.name]
     assert sorted(ev.cache) == list(range(1, 31))
     f30 = res.fatigue.copy()
     scene.frame_set(10)
@@ -173,4 +173,4 @@ def test_live_evaluation_cache_and_overlay_result():
     scene.frame_set(25)
     assert evaluation.last_result(obj).frame == 25
     scene.halfjoint.time_scale = 5.0  # any input change drops the cache
-    assert obj.name not in evaluation._evaluators
+    assert obj.name not in session.get().evaluators

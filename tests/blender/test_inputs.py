@@ -5,14 +5,14 @@ import os
 import bpy
 import numpy as np
 import rigs
-from halfjoint_fatigue import bake, compat, evaluation, rig_mapping, simulation_builder
+from halfjoint_fatigue import bake, compat, evaluation, rig_mapping, session, simulation_builder
 
 
 def _live(obj, frame=30):
     scene = bpy.context.scene
     scene.halfjoint.live = True
     scene.frame_set(frame)
-    return evaluation._evaluators[obj.name]
+    return session.get().evaluators[obj.name]
 
 
 def _edit_signal(scene, ids):
@@ -77,7 +77,6 @@ def test_ik_chain_count_is_read_and_honoured():
     assert task.chain_count == 1
     assert [rig.bones[i].name for i in task.chain] == ["forearm.L"]
     assert rig.chain_dofs(task) == [3, 4, 5]  # forearm.L Z, Y, X (spine is locked)
-    assert rig.limitations() == []
     # The native task moves only the chain: a chain of 1 leaves the upper arm as it was.
     settings = scene.halfjoint
     settings.comfort = False  # comfort may move any dof in the null space; isolate the goal
@@ -92,7 +91,6 @@ def test_ik_chain_count_is_read_and_honoured():
     con.chain_count = 0
     rig = rig_mapping.read_rig(obj, scene)
     assert [rig.bones[i].name for i in rig.tasks[0].chain] == ["forearm.L", "upper_arm.L", "spine"]
-    assert rig.limitations() == []
 
 
 def test_com_task_for_a_standing_rig():
@@ -131,7 +129,7 @@ def test_live_checkpoints_match_a_straight_bake():
     job = bake.BakeJob(scene, obj, 1, 70)
     job.run(report=None)
     straight = np.array([o["fatigue"] for o in job.outputs])
-    bake.switch_action(obj, use_baked=False)
+    bake.use_original_action(obj)
     evaluation.invalidate_all()
     scene.halfjoint.live = True
     scene.frame_set(60)
@@ -207,7 +205,7 @@ def test_live_solved_pose_is_no_edit_and_the_user_pose_is_kept():
     assert abs(stored["written"]["forearm.L|rotation_euler|0"] - forearm.rotation_euler.x) < 1e-6
     evaluation.invalidate_all()  # what loading a file does
     scene.frame_set(30)
-    np.testing.assert_array_equal(evaluation._evaluators[obj.name].cache[1]["angles"], first)
+    np.testing.assert_array_equal(session.get().evaluators[obj.name].cache[1]["angles"], first)
     # A bake after live scrubbing starts from the user's pose too.
     job = bake.BakeJob(scene, obj, 1, 30)
     job.run(report=None)
@@ -238,7 +236,7 @@ def test_switching_back_from_a_bake_restores_the_users_unkeyed_pose():
     job.run(report=None)
     scene.frame_set(30)
     assert abs(forearm.rotation_euler.x - 0.1) > 1e-3  # the baked keys drive it now
-    bake.switch_action(obj, use_baked=False)
+    bake.use_original_action(obj)
     assert abs(forearm.rotation_euler.x - 0.1) < 1e-6
     assert rig_mapping.USER_POSE_KEY not in obj.keys()
     # A cancelled bake puts the solved pose back on show, and that is no hand edit.
@@ -257,9 +255,9 @@ def test_toggling_live_keeps_the_cache_and_shows_the_frame_at_once():
     ev = _live(obj, 40)
     scene = bpy.context.scene
     scene.halfjoint.live = False
-    assert evaluation._evaluators.get(obj.name) is ev and max(ev.cache) == 40
+    assert session.get().evaluators.get(obj.name) is ev and max(ev.cache) == 40
     scene.frame_set(50)  # not evaluated: live is off
     assert evaluation.last_result(obj).frame == 40
     scene.halfjoint.live = True  # evaluates the current frame from the cache on
-    assert evaluation._evaluators.get(obj.name) is ev
+    assert session.get().evaluators.get(obj.name) is ev
     assert evaluation.last_result(obj).frame == 50 and max(ev.cache) == 50

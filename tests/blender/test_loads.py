@@ -6,14 +6,14 @@ import bpy
 import numpy as np
 import pytest
 import rigs
-from halfjoint_fatigue import bake, compat, evaluation, rig_mapping
+from halfjoint_fatigue import bake, compat, evaluation, rig_mapping, session
 
 
 def _torques(obj, a=1, b=30):
     job = bake.BakeJob(bpy.context.scene, obj, a, b)
     job.run(report=None)
     out = np.array([o["torque"] for o in job.outputs])
-    bake.switch_action(obj, use_baked=False)
+    bake.use_original_action(obj)
     return out
 
 
@@ -107,7 +107,7 @@ def test_editing_an_unkeyed_load_by_hand_drops_the_cache():
     scene = bpy.context.scene
     scene.halfjoint.live = True
     scene.frame_set(40)
-    ev = evaluation._evaluators[obj.name]
+    ev = session.get().evaluators[obj.name]
     assert max(ev.cache) == 40
     evaluation.on_inputs_changed(scene, [weight])
     assert max(ev.cache) == 40  # nothing changed
@@ -128,7 +128,7 @@ def test_a_keyed_mass_changing_with_the_frame_drops_nothing():
     scene = bpy.context.scene
     scene.halfjoint.live = True
     scene.frame_set(40)
-    ev = evaluation._evaluators[obj.name]
+    ev = session.get().evaluators[obj.name]
     scene.frame_set(20)  # the keyed value differs from the one at 40
     evaluation.on_inputs_changed(scene, [weight])
     assert max(ev.cache) == 40

@@ -198,7 +198,7 @@ def step_panels():
             self.layout = layout
 
     def draw(menu, context):
-        for cls in panel.classes:
+        for cls in panel.CLASSES:
             try:
                 if hasattr(cls, "poll") and not cls.poll(context):
                     continue

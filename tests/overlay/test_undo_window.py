@@ -186,19 +186,19 @@ def step_check_baked():
 
 
 def step_undo():
-    from halfjoint_fatigue import evaluation
+    from halfjoint_fatigue import session
 
     bpy.context.scene.frame_set(40)  # live: the cache holds frames computed with the bake
-    wh.check(bool(evaluation._evaluators), "live evaluation has a cache before the undo")
+    wh.check(bool(session.get().evaluators), "live evaluation has a cache before the undo")
     with _ctx():
         rc = bpy.ops.ed.undo()
     wh.check(rc == {"FINISHED"}, f"Edit > Undo ran ({rc})")
 
 
 def step_check_undone():
-    from halfjoint_fatigue import evaluation
+    from halfjoint_fatigue import session
 
-    wh.check(not evaluation._evaluators, "undo dropped the evaluation cache")
+    wh.check(not session.get().evaluators, "undo dropped the evaluation cache")
     bpy.context.scene.frame_set(state["before"]["frame"])
     diff = differences(state["before"], fingerprint())
     wh.check(not diff, f"undo gives back the file bit-identical (differs: {diff})")
@@ -222,7 +222,7 @@ def step_check_redone():
 
 
 def step_live_after_undo():
-    from halfjoint_fatigue import evaluation
+    from halfjoint_fatigue import evaluation, session
 
     scene = bpy.context.scene
     wh.check(
@@ -234,7 +234,7 @@ def step_live_after_undo():
     wh.check(
         res is not None and res.frame == 100 and float(np.max(res.fatigue)) > 0.0,
         f"live evaluation after undo (frame {getattr(res, 'frame', None)}, "
-        f"error {evaluation.status['error']!r})",
+        f"error {session.get().status.error!r})",
     )
 
 

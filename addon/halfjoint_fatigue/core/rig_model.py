@@ -81,11 +81,6 @@ class RigModel:
         """(bone, axis, side) per half-joint: h = 2d is d+, 2d+1 is d-."""
         return [(b, a, s) for b, a in self.dof_labels for s in ("+", "-")]
 
-    def limitations(self) -> list:
-        """Known differences from what the rig asks for, for the panel and the summary.
-        (IK chain_count is honoured: each goal moves only the dofs of its chain.)"""
-        return []
-
     def chain_dofs(self, task) -> list:
         """Model dofs of the bones in ``task.chain`` (all dofs when the chain is empty)."""
         if not task.chain:
