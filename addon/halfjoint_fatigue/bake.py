@@ -19,6 +19,9 @@ SOURCE_KEY = "hj_source_action"  # on the baked action: the original action's na
 MUTED_KEY = "hj_muted_ik"  # on the baked action: "bone|constraint;..." muted by the bake
 last_records: dict = {}  # armature name -> BakeRecord of its last finished bake (export)
 LINEAR = 1  # index of 'LINEAR' in Keyframe.interpolation's items
+# On the baked action: the un-keyed channel values the bake started from. The baked keys
+# leave their last values in those channels; switching back to the original puts these back.
+UNKEYED_POSE_KEY = "hj_user_pose"
 
 # Output array -> custom property prefix, and the setting that asks for it.
 PROPERTY_KEYS = (
@@ -67,9 +70,6 @@ class BakeJob:
         self.t_start = time.perf_counter()
         self._frame_before = self.scene.frame_current
         self._pose_before = _snapshot_pose(self.obj)
-        # Live evaluation may have left a solved pose in un-keyed channels: the bake starts
-        # from the user's (cancel and finish put the snapshot back).
-        evaluation.restore_user_pose(self.obj)
         self.evaluator = evaluation.RigEvaluator(
             self.obj, self.scene, self.settings, self.frame_start, keep_states=False
         )
@@ -105,7 +105,6 @@ class BakeJob:
         self._ik_muted = []
         self.scene.frame_set(self._frame_before)
         _restore_pose(self.obj, self._pose_before)
-        evaluation.note_pose(self.obj)  # the add-on's own write: no hand edit
         self._busy.close()
 
     def cancel(self) -> None:
@@ -180,7 +179,7 @@ class BakeJob:
         else:
             action = compat.new_action(name, self.obj)
         action[SOURCE_KEY] = original.name if original is not None else ""
-        action[rig_mapping.USER_POSE_KEY] = self._user_pose
+        action[UNKEYED_POSE_KEY] = self._user_pose
         if original is not None:
             original.use_fake_user = True  # kept in the file while the baked one is assigned
         self.action = action
@@ -322,8 +321,6 @@ def use_original_action(obj) -> None:
         if pb is not None and con in pb.constraints:
             pb.constraints[con].mute = False
     compat.assign_action(obj, bpy.data.actions.get(current[SOURCE_KEY]))
-    user = current.get(rig_mapping.USER_POSE_KEY)
+    user = current.get(UNKEYED_POSE_KEY)
     if user is not None:
         pose_writer.write_channels(obj, user.to_dict())
-        if rig_mapping.USER_POSE_KEY in obj.keys():
-            del obj[rig_mapping.USER_POSE_KEY]  # its "written" half is stale now

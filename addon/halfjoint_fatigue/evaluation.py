@@ -1,8 +1,9 @@
 """Per-frame evaluation: cached simulation states, forward computation, the overlay cache.
 
-Data flows one way per frame: Blender pose (rig_mapping) -> model arrays -> native step ->
-results -> pose (pose_writer), the bake, and a FrameResult published on the session
-(session.py) for the overlay and the panel. Fatigue depends on history, so every frame's
+Data flows one way per frame: Blender pose and keys (rig_mapping, input only) -> model
+arrays -> native step -> results -> the bake (keys) and a FrameResult published on the
+session (session.py) for the overlay (which draws the solved pose) and the panel. Live
+evaluation never writes into the channels it reads. Fatigue depends on history, so every frame's
 simulation state is cached; a frame is computed forward from the last cached frame before
 it, and an input change drops cached frames from the frame it affects. The evaluators,
 results, status and busy state live on the session, not here.
@@ -16,7 +17,7 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from . import compat, pose_writer, rig_mapping, session, simulation_builder
+from . import compat, rig_mapping, session, simulation_builder
 from .core import armature_choice
 
 # Per-half-joint output arrays the overlay, the bake and the reports use.
@@ -54,6 +55,9 @@ class FrameResult:
     dof_axis_labels: list  # (n_dofs,) local axis letter "X"/"Y"/"Z"
     dof_axes_world: np.ndarray  # (n_dofs, 3) unit axes at the current pose
     dof_origins_world: np.ndarray  # (n_dofs, 3) joint centres (bone heads)
+    solved_pose: bool = False  # the pose came from the IK (goals), not from the keys
+    bone_heads_world: np.ndarray | None = None  # (n_bones, 3) the solved skeleton
+    bone_tails_world: np.ndarray | None = None
 
     def __getattr__(self, name):
         # fatigue, torque, strength, normalized_torque, mht, overloaded, exhausted, ...
@@ -117,7 +121,6 @@ class RigEvaluator:
         self.states: dict = {}  # frame -> saved simulation state (every CHECKPOINT frames)
         self.sim_frame = self.start - 1  # the frame the simulation's state is at (None: unknown)
         self.native_time = 0.0
-        self.converter = pose_writer.PoseConverter(self.rig, pose_writer.base_values(obj, self.rig))
         self._load_key = None
         self.inputs = InputWatch(obj, scene, self.rig) if keep_states else None
 
@@ -141,8 +144,6 @@ class RigEvaluator:
             self.sim.set_loads(loads=loads, gravity=g, supports=self.rig.supports)
             self._load_key = key
         if not self.drives_pose or prev is None:
-            if frame == self.start and self.inputs is not None:
-                self.inputs.restore_user_pose(obj)
             prev_q = prev["angles"] if prev is not None else None
             self.sim.set_angles(rig_mapping.read_pose(obj, self.rig, prev_q))
         for tid, target in zip(
@@ -229,6 +230,8 @@ class RigEvaluator:
         norms = np.linalg.norm(axes_w, axis=1, keepdims=True)
         axes_w = axes_w / np.where(norms > 0, norms, 1.0)
         dof_bone = np.array(self.rig.dof_bone, dtype=int)
+        heads_w = (np.asarray(out["bone_heads"]) * inv_s) @ mw[:3, :3].T + mw[:3, 3]
+        tails_w = (np.asarray(out["bone_tails"]) * inv_s) @ mw[:3, :3].T + mw[:3, 3]
         res = FrameResult(
             armature=obj.name,
             frame=frame,
@@ -240,6 +243,9 @@ class RigEvaluator:
             dof_axis_labels=[a for _, a in self.rig.dof_labels],
             dof_axes_world=axes_w,
             dof_origins_world=origins_w,
+            solved_pose=self.drives_pose,
+            bone_heads_world=heads_w,
+            bone_tails_world=tails_w,
         )
         session.get().publish(res)
         return res
@@ -311,16 +317,6 @@ class InputWatch:
     def __init__(self, obj, scene, rig):
         self.armature = obj.name
         self.rig = rig
-        # Un-keyed rotation channels: what the user set (the start pose of the evaluation)
-        # and what the channels hold now as far as the add-on knows (its own live writes).
-        current = rig_mapping.read_unkeyed_channels(obj, rig)
-        stored = rig_mapping.read_stored_user_pose(obj)
-        if stored is not None and not _pose_differs(current, stored[1]):
-            # Still the add-on's last write (e.g. a reopened file): the user's is the stored.
-            self.user_pose = {k: stored[0].get(k, v) for k, v in current.items()}
-        else:
-            self.user_pose = current
-        self.pose = dict(current)
         self.objects = {obj.name}
         self.objects.update(t.target_object for t in rig.tasks if t.target_object)
         self.loads = {ld.name for ld in rig.loads}
@@ -328,6 +324,7 @@ class InputWatch:
         self.matrices = {}
         self.load_values = {}
         self.actions = {}
+        self.unkeyed = {}  # the armature's un-keyed rotation channels: input, never written
         self.snapshot(scene)
 
     def _objects(self, scene):
@@ -335,6 +332,8 @@ class InputWatch:
 
     def snapshot(self, scene) -> None:
         self.matrices = {ob.name: _matrix_key(ob) for ob in self._objects(scene)}
+        arm = scene.objects.get(self.armature)
+        self.unkeyed = rig_mapping.read_unkeyed_channels(arm, self.rig) if arm else {}
         self.load_values = {
             ob.name: rig_mapping.load_values_by_hand(ob)
             for ob in self._objects(scene)
@@ -348,35 +347,10 @@ class InputWatch:
                 _key_fingerprint(act) if act else {},
             )
 
-    def restore_user_pose(self, obj) -> None:
-        """Puts the user's values back into the un-keyed channels the add-on wrote over."""
-        changed = {k: v for k, v in self.user_pose.items() if self.pose.get(k) != v}
-        if changed:
-            pose_writer.write_channels(obj, changed)
-            self.pose = rig_mapping.read_unkeyed_channels(obj, self.rig)
-
-    def note_written(self, obj) -> None:
-        """After the add-on wrote a solved pose: remember it (and keep it with the file)."""
-        self.pose = rig_mapping.read_unkeyed_channels(obj, self.rig)
-        if _pose_differs(self.pose, self.user_pose):
-            pose_writer.store_user_pose(obj, self.user_pose, self.pose, rig_mapping.USER_POSE_KEY)
-        elif rig_mapping.USER_POSE_KEY in obj.keys():
-            del obj[rig_mapping.USER_POSE_KEY]
-
     def pose_edited(self, obj) -> bool:
-        """True when un-keyed channels differ from what the add-on left: a hand edit."""
-        current = rig_mapping.read_unkeyed_channels(obj, self.rig)
-        edited = False
-        user = {}
-        for k, v in current.items():
-            if k in self.pose and abs(v - self.pose[k]) > POSE_TOLERANCE:
-                edited = True
-                user[k] = v
-            else:  # unchanged, or newly un-keyed (its keys' change is seen by the actions)
-                user[k] = self.user_pose.get(k, v)
-        self.user_pose = user
-        self.pose = current
-        return edited
+        """True when an un-keyed channel differs from the snapshot: a hand edit (live
+        evaluation writes no channel, so every difference is the user's)."""
+        return _pose_differs(rig_mapping.read_unkeyed_channels(obj, self.rig), self.unkeyed)
 
     def changed_from(self, scene, updated_ids, current: int):
         first = None
@@ -413,7 +387,7 @@ class InputWatch:
         return first
 
 
-POSE_TOLERANCE = 1e-6  # radians (channels are float32); the add-on reads back what it wrote
+POSE_TOLERANCE = 1e-6  # radians (channels are float32)
 
 
 def _pose_differs(a: dict, b: dict) -> bool:
@@ -461,20 +435,6 @@ def on_depsgraph_update(scene, depsgraph=None):
         print(f"halfjoint: cache invalidation failed: {exc}")
 
 
-def restore_user_pose(obj) -> None:
-    """Un-keyed channels back to the user's pose, if live evaluation wrote over them."""
-    ev = session.get().evaluator(obj.name)
-    if ev is not None and ev.inputs is not None:
-        ev.inputs.restore_user_pose(obj)
-
-
-def note_pose(obj) -> None:
-    """After the add-on itself set the pose (a bake's restore): that is no hand edit."""
-    ev = session.get().evaluator(obj.name)
-    if ev is not None and ev.inputs is not None:
-        ev.inputs.pose = rig_mapping.read_unkeyed_channels(obj, ev.rig)
-
-
 def settings_of(scene):
     return scene.halfjoint
 
@@ -505,11 +465,8 @@ def evaluate_current(scene) -> FrameResult | None:
     out = ev.compute(frame, obj, scene)
     if out is None:
         return None
-    if ev.drives_pose:
-        with session.busy():
-            pose_writer.write_pose(obj, ev.rig, out["angles"], ev.converter)
-            if ev.inputs is not None:
-                ev.inputs.note_written(obj)
+    # One way: the solved pose is published (the overlay draws it), never written into the
+    # channels the evaluation reads (docs/ADDON.md, "One-way live evaluation").
     status.error = ""
     status.message = f"frame {frame}: max fatigue {float(np.max(out['fatigue'], initial=0)):.3f}"
     return ev.publish(frame, obj, out)

@@ -14,6 +14,10 @@ last evaluated frame are carried by its bone's motion since then (exact for the 
 own rigid motion; the fatigue numbers are those of the evaluated frame, drawn dimmed when
 that frame is not the current one).
 
+With goals, live evaluation solves the pose but writes it into no channel (the channels
+are the user's input): the overlay draws the solved skeleton, one line per modelled bone
+from head to tail, in a cold colour apart from the warm arcs, at the evaluated frame.
+
 In ``--background`` the arrays are still built (tests and benchmarks read them) but no
 GPU object is created and nothing is drawn.
 """
@@ -29,6 +33,7 @@ from . import compat, gpu_compat, overlay_props, session
 NESTED_RADIUS_STEP = 0.15  # 2nd and 3rd dof of a bone: 85 %, 70 % radius, so circles nest
 STALE_ALPHA = 0.4  # opacity factor when the result is from another frame than the current
 TWIST_COS = 0.9  # axis this close to the bone: the arcs start from the bone's Z instead
+SOLVED_POSE_COLOR = (0.35, 0.75, 1.0)  # the solved skeleton's lines: cold, apart from arcs
 
 
 class _State:
@@ -160,6 +165,16 @@ def _rig_arrays(obj, res, cache: _RigCache, settings, scene):
     return origins, axes, refs, radii, fatigue, flags, mask, stale
 
 
+def _solved_pose_lines(res, alpha):
+    """(positions, colors) of the solved skeleton: one line per model bone, head to tail."""
+    heads = np.asarray(res.bone_heads_world, dtype=np.float32)
+    tails = np.asarray(res.bone_tails_world, dtype=np.float32)
+    positions = np.empty((2 * len(heads), 3), dtype=np.float32)
+    positions[0::2], positions[1::2] = heads, tails
+    colors = np.tile(np.array((*SOLVED_POSE_COLOR, alpha), dtype=np.float32), (len(positions), 1))
+    return positions, colors
+
+
 def build_arrays(scene):
     """(positions, colors) of the whole overlay of ``scene``, or (None, None)."""
     settings = overlay_props.settings(scene)
@@ -169,8 +184,16 @@ def build_arrays(scene):
     import halfjoint
 
     parts = []
+    lines = []
     keys = {}
     for obj, res in frame_results(scene):
+        if (
+            res.solved_pose
+            and settings.show_solved_pose
+            and res.bone_heads_world is not None
+            and res.frame == scene.frame_current
+        ):
+            lines.append(_solved_pose_lines(res, settings.opacity))
         cache = _state.rigs.get(obj.name)
         if cache is None or cache.result_id != id(res):
             cache = _RigCache(obj, res)
@@ -179,7 +202,7 @@ def build_arrays(scene):
         if cache.valid:
             parts.append(_rig_arrays(obj, res, cache, settings, scene))
     _state.keys = keys
-    if not parts:
+    if not parts and not lines:
         return None, None
     # One native call for all armatures; stale rigs are rare, so they get their own call.
     out_p, out_c = [], []
@@ -200,6 +223,8 @@ def build_arrays(scene):
         )
         out_p.append(batch["positions"])
         out_c.append(batch["colors"])
+    out_p += [p for p, _ in lines]  # after the arcs: the arcs' vertices keep their places
+    out_c += [c for _, c in lines]
     if len(out_p) == 1:
         return out_p[0], out_c[0]
     return np.concatenate(out_p), np.concatenate(out_c)
@@ -328,6 +353,7 @@ def draw_settings(layout, settings) -> None:
     sub.prop(settings, "line_width")
     sub.prop(settings, "opacity")
     sub.prop(settings, "show_guide")
+    sub.prop(settings, "show_solved_pose")
     sub.prop(settings, "bones")
     if settings.bones == "ABOVE":
         sub.prop(settings, "fatigue_level")

@@ -58,6 +58,13 @@ class OverlaySettings(bpy.types.PropertyGroup):
         default=True,
         update=_rebuild,
     )
+    show_solved_pose: BoolProperty(
+        name="Solved Pose",
+        description="With goals: draw the pose the IK solved (live evaluation writes it into "
+        "no channel; the armature keeps your pose and keys)",
+        default=True,
+        update=_rebuild,
+    )
     opacity: FloatProperty(
         name="Opacity", default=1.0, min=0.05, max=1.0, subtype="FACTOR", update=_rebuild
     )

@@ -1,6 +1,7 @@
 """Model angles back to pose-bone channels, each bone in its own rotation mode.
 
-Returns channel values (for keyframes) and writes them to pose bones (for live display).
+Returns channel values (for the bake's keyframes). Live evaluation writes none: the solved
+pose is drawn by the overlay, the channels stay the user's input.
 Quaternion signs are kept continuous frame to frame so that interpolation between keys never
 takes the long way round.
 """
@@ -71,16 +72,6 @@ class PoseConverter:
         return out
 
 
-def write_pose(obj, rig, q, converter=None) -> None:
-    conv = converter or PoseConverter(rig)
-    for i, b in enumerate(rig.bones):
-        if not b.axis_labels:
-            continue
-        pb = obj.pose.bones[b.name]
-        attr, _ = channel_of(b)
-        setattr(pb, attr, conv.bone_values(i, q))
-
-
 def base_values(obj, rig) -> list:
     """Per bone XYZ Euler of the current pose (locked axes keep these)."""
     out = []
@@ -103,16 +94,3 @@ def write_channels(obj, values: dict) -> None:
         pb = obj.pose.bones.get(bone)
         if pb is not None:
             getattr(pb, attr)[int(k)] = v
-
-
-def store_user_pose(obj, user: dict, written: dict, key: str) -> None:
-    """Keeps the user's un-keyed channel values and the add-on's last write on the armature.
-
-    Only written when they change: an ID-property write is an edit Blender saves with the
-    file (and the reason this exists: reopening a file after live evaluation must not take
-    the last solved pose for the user's).
-    """
-    old = obj.get(key)
-    if hasattr(old, "to_dict") and old.to_dict() == {"user": user, "written": written}:
-        return
-    obj[key] = {"user": user, "written": written}

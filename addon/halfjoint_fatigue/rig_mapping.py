@@ -434,9 +434,6 @@ def ik_constraints(obj, rig: RigModel) -> list:
     return [(rig.bones[t.bone].name, t.constraint) for t in rig.tasks if t.source == "ik"]
 
 
-USER_POSE_KEY = "hj_user_pose"  # on the armature object: see read_stored_user_pose
-
-
 def _channel_attr(bone) -> str:
     return rotation_channels.attribute(bone.rotation_mode)
 
@@ -477,22 +474,3 @@ def read_unkeyed_channels(obj, rig: RigModel) -> dict:
             if (path, k) not in keyed:
                 out[f"{b.name}|{attr}|{k}"] = float(v)
     return out
-
-
-def read_stored_user_pose(obj):
-    """(user pose, pose last written by the add-on) stored on the armature, or None.
-
-    Live evaluation of a rig with goals writes solved rotations into un-keyed channels; the
-    file then holds those, not the user's. The add-on stores both sets next to them so that
-    after saving and reopening the evaluation still starts from the user's pose.
-    """
-    data = obj.get(USER_POSE_KEY)
-    if data is None:
-        return None
-    try:
-        return (
-            {k: float(v) for k, v in data["user"].items()},
-            {k: float(v) for k, v in data["written"].items()},
-        )
-    except (KeyError, TypeError, AttributeError, ValueError):
-        return None

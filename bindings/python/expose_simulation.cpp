@@ -85,6 +85,8 @@ py::dict frame_dict(const SimulationFrame& f) {
   d["task_errors"] = f.task_errors;
   d["dof_origins"] = stack(f.dof_origins);  // (n_dofs, 3) armature space, final pose
   d["dof_axes"] = stack(f.dof_axes);
+  d["bone_heads"] = stack(f.bone_heads);  // (n_bones, 3) armature space, final pose
+  d["bone_tails"] = stack(f.bone_tails);
   d["iterations"] = f.iterations;
   d["converged"] = f.converged;
   d["time"] = f.time;

@@ -490,6 +490,8 @@ void Simulation::evaluate_outputs() {
   frame_.angles = q_;
   frame_.dof_origins = ws_.origin;
   frame_.dof_axes = ws_.axis;
+  frame_.bone_heads = ws_.head;
+  frame_.bone_tails = ws_.tail;
   for (int id = 0; id < task_count(); ++id) {
     const Task& t = tasks_[id];
     const bool unset = t.kind == TaskKind::CenterOfMass && t.target_support_centre &&

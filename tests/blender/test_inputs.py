@@ -185,24 +185,49 @@ def _arm_with_goal(user_elbow=0.1):
     return obj
 
 
-def test_live_solved_pose_is_no_edit_and_the_user_pose_is_kept():
+def _channels(obj):
+    """Every rotation channel of every pose bone, exactly (the user's data)."""
+    return [
+        (pb.name, tuple(pb.rotation_euler), tuple(pb.rotation_quaternion),
+         tuple(pb.rotation_axis_angle))
+        for pb in obj.pose.bones
+    ]  # fmt: skip
+
+
+def test_live_evaluation_is_one_way_and_shows_the_solved_pose():
     obj = _arm_with_goal(0.1)
     scene = bpy.context.scene
     forearm = obj.pose.bones["forearm.L"]
+    channels = _channels(obj)
+    keys = bpy.data.actions[:]
     ev = _live(obj, 30)
     assert ev.drives_pose
-    assert abs(forearm.rotation_euler.x - 0.1) > 1e-3  # the solved pose is shown
+    # The user's un-keyed pose and keys are input only: not one channel changed.
+    assert _channels(obj) == channels and bpy.data.actions[:] == keys
+    assert forearm.rotation_euler.x == np.float32(0.1)
+    assert not [k for k in obj.keys() if k.startswith("hj_")]  # no bookkeeping on the object
+    # The solved pose is shown: the result's elbow moved away from the user's 0.1 towards
+    # the goal, and the overlay draws the solved forearm from its solved head to its tail.
+    res = evaluation.last_result(obj)
+    elbow = [d for d, (b, a) in enumerate(ev.rig.dof_labels) if b == "forearm.L" and a == "X"][0]
+    assert abs(res.outputs["angles"][elbow] - 0.1) > 1e-3
+    from halfjoint_fatigue import overlay
+
+    positions, colors = overlay.build_arrays(scene)
+    b = [x.name for x in ev.rig.bones].index("forearm.L")
+    head, tail = res.bone_heads_world[b], res.bone_tails_world[b]
+    pairs = positions.reshape(-1, 2, 3)
+    assert np.any(np.all(np.abs(pairs - np.array([head, tail])) < 1e-5, axis=(1, 2)))
+    # The drawn solved skeleton reaches the goal (the IK task's target, 1 mm tolerance).
+    goal = np.array(bpy.data.objects["Goal"].matrix_world.translation)
+    assert np.linalg.norm(tail - goal) < 1e-3
     _edit_signal(scene, [obj])
-    assert max(ev.cache) == 30  # the add-on's own write is not a hand edit
+    assert max(ev.cache) == 30  # the evaluation wrote nothing, so there is no edit to see
     first = ev.cache[1]["angles"].copy()
-    # Computing again from the start reads the user's pose, not the solved one on show.
+    # Computing again from the start, or after a reload, reads the same user's pose.
     evaluation.invalidate_from(obj, 1)
     scene.frame_set(30)
     np.testing.assert_array_equal(ev.cache[1]["angles"], first)
-    # The file keeps the user's pose next to the solved one: a reopened file starts from it.
-    stored = obj[rig_mapping.USER_POSE_KEY].to_dict()
-    assert abs(stored["user"]["forearm.L|rotation_euler|0"] - 0.1) < 1e-6
-    assert abs(stored["written"]["forearm.L|rotation_euler|0"] - forearm.rotation_euler.x) < 1e-6
     evaluation.invalidate_all()  # what loading a file does
     scene.frame_set(30)
     np.testing.assert_array_equal(session.get().evaluators[obj.name].cache[1]["angles"], first)
@@ -212,7 +237,7 @@ def test_live_solved_pose_is_no_edit_and_the_user_pose_is_kept():
     np.testing.assert_array_equal(job.outputs[0]["angles"], first)
 
 
-def test_hand_edit_over_a_solved_pose_becomes_the_user_pose():
+def test_hand_edit_of_an_unkeyed_channel_is_the_new_input():
     obj = _arm_with_goal(0.1)
     scene = bpy.context.scene
     ev = _live(obj, 30)
@@ -220,32 +245,31 @@ def test_hand_edit_over_a_solved_pose_becomes_the_user_pose():
     obj.pose.bones["forearm.L"].rotation_euler.x = 0.5
     _edit_signal(scene, [obj])
     assert not ev.cache
-    assert abs(ev.inputs.user_pose["forearm.L|rotation_euler|0"] - 0.5) < 1e-6
     scene.frame_set(30)
     assert not np.array_equal(ev.cache[1]["angles"], first)
+    assert obj.pose.bones["forearm.L"].rotation_euler.x == np.float32(0.5)  # still the user's
 
 
 def test_switching_back_from_a_bake_restores_the_users_unkeyed_pose():
     obj = _arm_with_goal(0.1)
     scene = bpy.context.scene
     forearm = obj.pose.bones["forearm.L"]
-    ev = _live(obj, 30)  # live scrubbing leaves a solved pose in the un-keyed channels
-    solved = forearm.rotation_euler.x
-    assert abs(solved - 0.1) > 1e-3
+    ev = _live(obj, 30)
+    assert forearm.rotation_euler.x == np.float32(0.1)  # live evaluation wrote nothing
     job = bake.BakeJob(scene, obj, 1, 30)
     job.run(report=None)
     scene.frame_set(30)
     assert abs(forearm.rotation_euler.x - 0.1) > 1e-3  # the baked keys drive it now
     bake.use_original_action(obj)
     assert abs(forearm.rotation_euler.x - 0.1) < 1e-6
-    assert rig_mapping.USER_POSE_KEY not in obj.keys()
-    # A cancelled bake puts the solved pose back on show, and that is no hand edit.
+    # A cancelled bake leaves the user's pose, and putting it back is no hand edit.
     evaluation.invalidate_all()
     ev = _live(obj, 30)
     job = bake.BakeJob(scene, obj, 1, 30)
     job.start()
     job.step(5)
     job.cancel()
+    assert forearm.rotation_euler.x == np.float32(0.1)
     _edit_signal(scene, [obj])
     assert max(ev.cache) == 30
 

@@ -117,7 +117,7 @@ def test_half_joint_fatigue_keys_are_the_per_half_joint_options():
         sim.set_half_joint_fatigue(2, f_guard=0.5)
 
 
-def test_step_returns_the_dof_frames_of_the_solved_pose():
+def test_step_returns_the_dof_frames_and_bones_of_the_solved_pose():
     sim = hj.Simulation(arm(), None)
     sim.set_angles(np.radians([40.0, 70.0, 20.0]))
     sim.set_loads(loads=[("hand", (0, 0, -0.59), (0, 0, -30.0))])
@@ -128,6 +128,11 @@ def test_step_returns_the_dof_frames_of_the_solved_pose():
     sk.set_angles(out["angles"])
     np.testing.assert_allclose(out["dof_origins"], sk.dof_origins(), rtol=0, atol=1e-14)
     np.testing.assert_allclose(out["dof_axes"], sk.dof_axes(), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(out["bone_heads"], sk.heads(), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(out["bone_tails"], sk.tails(), rtol=0, atol=1e-14)
+    # Bones keep their lengths at the solved pose (rigid segments).
+    lengths = np.linalg.norm(out["bone_tails"] - out["bone_heads"], axis=1)
+    np.testing.assert_allclose(lengths, (0.2817, 0.2689, 0.0862), atol=1e-12)
     # First principles: the shoulder dof sits at the root's head and keeps its axis (the
     # root has no parent); the forearm's two dofs share the elbow; axes are unit vectors.
     np.testing.assert_allclose(out["dof_origins"][0], (0, 0, 0), atol=1e-15)

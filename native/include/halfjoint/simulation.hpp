@@ -108,6 +108,8 @@ struct SimulationFrame {
   // armature space: what a viewer needs to draw the half-joints without a second pass of
   // forward kinematics.
   std::vector<Vec3> dof_origins, dof_axes;
+  // Per bone at the final pose: head and tail, armature space (the solved skeleton).
+  std::vector<Vec3> bone_heads, bone_tails;
   int iterations = 0;  // IK steps done
   bool converged = false;
   double time = 0.0;               // simulated seconds after the step
