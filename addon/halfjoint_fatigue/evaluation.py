@@ -97,6 +97,15 @@ def invalidate_from(obj, frame: int) -> None:
         ev.drop_from(frame)
 
 
+def evaluate_scene_at(scene, frame: int) -> None:
+    """The scene's animation and dependencies evaluated at ``frame``, without the frame
+    handlers: a missing frame is computed without re-entering the frame change handler
+    (``scene.frame_set`` would call every add-on's handlers for every frame in between)."""
+    scene.frame_current = frame
+    scene.frame_subframe = 0.0
+    bpy.context.view_layer.update()
+
+
 class RigEvaluator:
     """A rig's simulation with its per-frame state cache, starting at ``start`` (f = 0)."""
 
@@ -210,11 +219,11 @@ class RigEvaluator:
             try:
                 for f in range(first, frame + 1):
                     if scene.frame_current != f:
-                        scene.frame_set(f)
+                        evaluate_scene_at(scene, f)
                     out = self.step(f, obj, scene)
             finally:
                 if scene.frame_current != frame:
-                    scene.frame_set(frame)
+                    evaluate_scene_at(scene, frame)
         return out
 
     # -- overlay cache -------------------------------------------------------------------
