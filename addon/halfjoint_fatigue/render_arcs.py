@@ -25,7 +25,7 @@ import re
 import bpy
 from mathutils import Euler, Matrix, Quaternion, Vector
 
-from . import compat
+from . import compat, native
 from .core import rotation_channels
 
 COLLECTION = "Fatigue Arcs"
@@ -36,17 +36,14 @@ _PATH = re.compile(
     r'^pose\.bones\["((?:[^"\\]|\\.)*)"\]\["' + FATIGUE_PREFIX + r'([XYZ])([+-])"\]$'
 )
 AXES = {"X": Vector((1, 0, 0)), "Y": Vector((0, 1, 0)), "Z": Vector((0, 0, 1))}
-GREEN, YELLOW, RED = (0.05, 0.75, 0.10), (1.0, 0.80, 0.0), (0.90, 0.04, 0.02)
 GUIDE_RGB = (0.22, 0.22, 0.22)
 N_POINTS = 33  # poly points on a semicircle: smooth at review resolutions
 LINEAR = 1  # index of 'LINEAR' in Keyframe.interpolation's items
 
 
 def fatigue_color(f: float) -> tuple:
-    """Green (rested) -> yellow (0.5) -> red (exhausted), linear in each half."""
-    f = min(max(float(f), 0.0), 1.0)
-    a, b, t = (GREEN, YELLOW, f / 0.5) if f <= 0.5 else (YELLOW, RED, (f - 0.5) / 0.5)
-    return tuple(x + (y - x) * t for x, y in zip(a, b, strict=True))
+    """The one fatigue colour ramp, the viewport arcs' (halfjoint.fatigue_color)."""
+    return native.require().fatigue_color(f)
 
 
 # --------------------------------------------------------------------------- reading
@@ -275,7 +272,7 @@ def make_arcs(scene, arm, radius_scale=1.0, thickness=0.012, guide=True, min_pea
                 ob["hj_half_joint"] = f"{bone}|{axis}|{side}"
                 col.objects.link(ob)
                 _parent(ob, arm, bone)
-                mat = _material(name, GREEN)
+                mat = _material(name, fatigue_color(0.0))
                 cu.materials.append(mat)
                 frames = [kp.co[0] for kp in fc_src.keyframe_points]
                 vals = [min(max(kp.co[1], 0.0), 1.0) for kp in fc_src.keyframe_points]

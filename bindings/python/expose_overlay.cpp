@@ -95,9 +95,19 @@ py::dict fatigue_arc_batch(const py::handle& origins, const py::handle& axes,
   return out;
 }
 
+// The fatigue colour ramp (the one the arcs use) as an (r, g, b) tuple, for renderers
+// and legends that colour by fatigue outside the batch.
+py::tuple fatigue_color_py(double fatigue) {
+  const glm::vec3 c = fatigue_color(fatigue);
+  return py::make_tuple(c.r, c.g, c.b);
+}
+
 }  // namespace
 
 void expose_overlay(py::module_& m) {
+  m.def("fatigue_color", &fatigue_color_py, py::arg("fatigue"),
+        "The fatigue colour ramp of the arcs: green (0) -> yellow (0.5) -> red (1), clamped; "
+        "(r, g, b) in [0, 1].");
   m.def("fatigue_arc_batch", &fatigue_arc_batch, py::arg("origins"), py::arg("axes"),
         py::arg("ref_dirs"), py::arg("radii"), py::arg("fatigue"), py::arg("flags") = py::none(),
         py::arg("mask") = py::none(), py::arg("guide") = true, py::arg("segments_per_pi") = 24,

@@ -62,3 +62,17 @@ def test_empty_input_gives_empty_batch():
     e = np.zeros((0, 3))
     out = halfjoint.fatigue_arc_batch(e, e, e, np.zeros(0), np.zeros(0))
     assert out["positions"].shape == (0, 3) and out["colors"].shape == (0, 4)
+
+
+def test_one_colour_ramp_for_the_arcs_and_everyone_else():
+    # halfjoint.fatigue_color is the ramp the batch colours its arcs with (the renderable
+    # arcs use it too): an arc of fatigue f has exactly that colour; the ramp runs from
+    # green at rest through yellow to red at exhaustion, clamped outside [0, 1].
+    for f in (0.1, 0.37, 0.5, 0.8, 1.0):
+        c = batch([f, 0.0, 0.0, 0.0], guide=False)["colors"]
+        np.testing.assert_allclose(c[:, :3], np.tile(halfjoint.fatigue_color(f), (len(c), 1)))
+    r0, g0, b0 = halfjoint.fatigue_color(0.0)
+    r1, g1, b1 = halfjoint.fatigue_color(1.0)
+    assert g0 > r0 and r1 > g1 and b0 == b1 == 0.0
+    assert halfjoint.fatigue_color(-1.0) == halfjoint.fatigue_color(0.0)
+    assert halfjoint.fatigue_color(2.0) == halfjoint.fatigue_color(1.0)
