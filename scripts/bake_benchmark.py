@@ -19,9 +19,9 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "addon"))
-sys.path.insert(
-    0, os.path.join(os.environ.get("HALFJOINT_BUILD", os.path.join(ROOT, "build")), "python")
-)
+from halfjoint_fatigue.core import paths  # noqa: E402 (bpy-free: the build folder rule)
+
+sys.path.insert(0, paths.module_dir())
 
 import addon_utils  # noqa: E402
 import bpy  # noqa: E402

@@ -6,7 +6,7 @@
 # Stages, one progress line each: setup (installs what is missing), build, bake box_lift,
 # bake arm_lift (CSV + JSON + plot each), turntable of box_lift (MP4 + PNG frames), docs
 # images. Everything lands in out/ (HALFJOINT_OUT overrides); the paths are listed at the end.
-# Env: HALFJOINT_BUILD_DIR (default build), HALFJOINT_TURNTABLE_RES (default 640x360),
+# Env: HALFJOINT_BUILD (default build), HALFJOINT_TURNTABLE_RES (default 640x360),
 # HALFJOINT_SKIP_SETUP=1 (no apt), HALFJOINT_NO_DOCS=1 (do not refresh docs/images).
 set -euo pipefail
 
@@ -15,7 +15,7 @@ source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 cd "$HALFJOINT_ROOT"
 
 OUT=${HALFJOINT_OUT:-$HALFJOINT_ROOT/out}
-BUILD_DIR=${HALFJOINT_BUILD_DIR:-build}
+BUILD_DIR=${HALFJOINT_BUILD:-build}
 [[ "$BUILD_DIR" = /* ]] || BUILD_DIR="$HALFJOINT_ROOT/$BUILD_DIR"
 RES=${HALFJOINT_TURNTABLE_RES:-640x360}
 LOGS="$OUT/logs"

@@ -43,7 +43,7 @@
 #
 # Env knobs (for developers; CI sets none):
 #   HALFJOINT_STAGES="build native"   run only these stages (others are reported SKIP)
-#   HALFJOINT_BUILD_DIR=build          HALFJOINT_SANITIZE_DIR=build-sanitize
+#   HALFJOINT_BUILD=build              HALFJOINT_SANITIZE_DIR=build-sanitize
 #   HALFJOINT_SKIP_BLENDER43=1         no Debian 13 / Blender 4.3 stages (blender43, overlay43)
 #   HALFJOINT_SKIP_BLENDER52=1         no Debian sid / Blender 5.2 stages (blender52, overlay52)
 #   HALFJOINT_CHROOT_43, HALFJOINT_CHROOT_52, ...   see scripts/blender_chroot.sh
@@ -53,7 +53,7 @@ set -uo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 cd "$HALFJOINT_ROOT" || exit 1
 
-BUILD_DIR=${HALFJOINT_BUILD_DIR:-build}
+BUILD_DIR=${HALFJOINT_BUILD:-build}
 SAN_DIR=${HALFJOINT_SANITIZE_DIR:-build-sanitize}
 [[ "$BUILD_DIR" = /* ]] || BUILD_DIR="$HALFJOINT_ROOT/$BUILD_DIR"
 [[ "$SAN_DIR" = /* ]] || SAN_DIR="$HALFJOINT_ROOT/$SAN_DIR"

@@ -22,7 +22,9 @@ def _raise(exc):
 
 def _enable():
     # The tests run against the real compiled module: without it they fail (not skip).
-    build = os.environ.get("HALFJOINT_BUILD", os.path.join(ROOT, "build"))
+    from halfjoint_fatigue.core import paths
+
+    build = paths.build_dir()
     try:
         import halfjoint
     except ImportError as exc:
