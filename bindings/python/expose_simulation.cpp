@@ -82,6 +82,7 @@ py::dict frame_dict(const SimulationFrame& f) {
   d["fatigue"] = f.fatigue;
   d["overloaded"] = bools(f.overloaded);
   d["exhausted"] = bools(f.exhausted);
+  d["passive"] = bools(f.passive);
   d["task_errors"] = f.task_errors;
   d["dof_origins"] = stack(f.dof_origins);  // (n_dofs, 3) armature space, final pose
   d["dof_axes"] = stack(f.dof_axes);
