@@ -274,7 +274,7 @@ def step_finish():
         f"the draw callback drew ({overlay._state.draw_calls} draws, "
         f"{'polyline' if is_polyline else 'plain'} line shader)",
     )
-    check(not overlay._state.error, f"no overlay error ({overlay._state.error!r})")
+    check(not overlay.last_error(), f"no overlay error ({overlay.last_error()!r})")
     if os.environ.get("HALFJOINT_UPDATE_DOCS_IMAGE") == "1" and not wh.failures:
         dst = os.path.join(wh.ROOT, "docs", "images", "overlay.png")
         os.makedirs(os.path.dirname(dst), exist_ok=True)
