@@ -1,4 +1,4 @@
-"""Sample scenes, renderable arcs and the render CLI (issue 6).
+"""Sample scenes, renderable arcs and the render CLI.
 
 - the scene scripts rebuild the committed scenes (same bones, dofs, loads, supports, goals,
   goal keys, frame range, time scale: structure, not bytes);
