@@ -21,6 +21,8 @@ except ImportError:  # core/ used without Blender (host-side tests, reports)
 
 if bpy is not None:
     from . import (
+        analysis_operator,  # motion analysis
+        contacts_overlay,
         evaluation,
         native,
         operators,
@@ -39,6 +41,7 @@ def _classes():
         *operators.CLASSES,
         *render_arcs.CLASSES,
         *panel.CLASSES,
+        *analysis_operator.CLASSES,
     )
 
 
@@ -49,6 +52,7 @@ def register():
     overlay_props.register_props()
     evaluation.register_handlers()
     overlay.register()  # draw handler, handlers, session subscription
+    contacts_overlay.register()
     panel.subscribe()
     if native.load() is None:
         print(f"halfjoint_fatigue: {native.error}")
@@ -56,6 +60,7 @@ def register():
 
 def unregister():
     panel.unsubscribe()
+    contacts_overlay.unregister()
     overlay.unregister()
     evaluation.unregister_handlers()
     overlay_props.unregister_props()

@@ -131,6 +131,8 @@ class HALFJOINT_PG_scene(bpy.types.PropertyGroup):
     )
     factors: _choice("factors", "Factors")
     integrator: _choice("integrator", "Integrator")
+    # The native table kSupportSplits (static_torques.hpp), through halfjoint.options().
+    support_split: _choice("support_split", "Two-foot split")
     w_rest: _number("w_rest", "Window at rest (s)", min=0.1)
     w_load: _number("w_load", "Window under load (s)", min=0.1)
     guards: _flag("guards", "Fatigue guards")
@@ -211,6 +213,15 @@ class HALFJOINT_PG_object(bpy.types.PropertyGroup):
     )
     goal_priority: IntProperty(name="Goal priority", default=1, min=0, update=_invalidate)
     goal_weight: FloatProperty(name="Goal weight", default=1.0, min=0.0, update=_invalidate)
+    goal_chain_count: IntProperty(
+        name="Goal chain",
+        description="Bones the goal moves, the goal bone and its parents (0: up to the root), "
+        "as an IK constraint's chain length",
+        default=0,
+        min=0,
+        max=255,
+        update=_invalidate,
+    )
 
 
 CLASSES = (HALFJOINT_PG_scene, HALFJOINT_PG_bone, HALFJOINT_PG_object)

@@ -92,6 +92,9 @@ py::dict frame_dict(const SimulationFrame& f) {
   d["converged"] = f.converged;
   d["time"] = f.time;
   d["active_guards"] = py::array_t<int>(f.active_guards.size(), f.active_guards.data());
+  d["support_t"] = f.support_t;
+  d["support_t_unclamped"] = f.support_t_unclamped;
+  d["tipping"] = f.tipping;
   return d;
 }
 
@@ -242,9 +245,18 @@ py::dict step(Simulation& s, double dt_anim, double dt_sim, const py::object& go
 }
 
 py::dict evaluate(Simulation& s) { return frame_dict(s.evaluate()); }
-py::bytes save_state(const Simulation& s) { return py::bytes(s.serialize_state()); }
+// Written once, straight into the bytes object (a state holds megabytes of history; each
+// fresh buffer costs its page faults).
+py::bytes save_state(const Simulation& s) {
+  py::bytes out(nullptr, s.serialized_state_size());
+  s.serialize_state(PyBytes_AsString(out.ptr()));
+  return out;
+}
 void restore_state(Simulation& s, const py::bytes& state) {
-  s.deserialize_state(std::string(state));
+  char* data = nullptr;
+  Py_ssize_t size = 0;
+  if (PyBytes_AsStringAndSize(state.ptr(), &data, &size) != 0) throw py::error_already_set();
+  s.deserialize_state(data, static_cast<std::size_t>(size));  // read in place
 }
 
 }  // namespace
@@ -301,8 +313,14 @@ void expose_simulation(py::module_& m) {
            "dt_sim seconds. goals: {tid: target}; loads: [(bone, rest_point, force)] or None "
            "(keep). Returns a dict of numpy arrays.")
       .def("evaluate", &evaluate, "The outputs at the current pose, without IK or fatigue change.")
-      .def("save_state", &save_state)
-      .def("restore_state", &restore_state, py::arg("state"));
+      .def("save_state", &save_state,
+           "The whole evolving state as bytes (docs/RELIABILITY.md, state format): angles, "
+           "time, fatigue with its histories, a fingerprint of the skeleton, strength model, "
+           "fatigue model and options, and a checksum.")
+      .def("restore_state", &restore_state, py::arg("state"),
+           "Restores a save_state() of this simulation. ValueError, with nothing changed, for "
+           "a state of another skeleton, strength model, fatigue model or options, a damaged "
+           "or truncated one, or a value out of range.");
   expose_options(m);
 }
 

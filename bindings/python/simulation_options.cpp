@@ -97,6 +97,11 @@ Choices model_choices() { return enum_listing(kFatigueModelNames); }
 Choices curve_choices() { return enum_listing(kEnduranceCurveNames); }
 Choices region_choices() { return enum_listing(kBodyRegionNames); }
 Choices guard_choices() { return enum_listing(kGuardActivationNames); }
+Choices support_split_choices() {
+  Choices out;
+  for (const SupportSplitEntry& row : kSupportSplits) out.emplace_back(row.name, row.doc);
+  return out;
+}
 
 // The setters and getters are captureless lambdas: each is one assignment.
 const OptionSpec kOptions[] = {
@@ -207,6 +212,14 @@ const OptionSpec kOptions[] = {
        d.options.guard_activation = parse_guard_activation(text("guard_activation", v));
      },
      [](const Draft& d) -> py::object { return py::str(to_string(d.options.guard_activation)); }},
+    {"support_split", Kind::Choice, false, {}, support_split_choices,
+     "where the split point t of two supports comes from (MODEL.md 2)",
+     [](Draft& d, const py::handle& v) {
+       d.options.support_split = parse_support_split(text("support_split", v));
+     },
+     [](const Draft& d) -> py::object {
+       return py::str(support_split_name(d.options.support_split));
+     }},
     {"max_iterations", Kind::Integer, false, kIterationRange, no_choices,
      "linearized IK steps per frame (MODEL.md 5)",
      [](Draft& d, const py::handle& v) { d.options.max_iterations = integer("max_iterations", v); },

@@ -31,11 +31,5 @@ void require_range(double value, const Range& range, const std::string& what) {
   }
 }
 
-void require_size(std::size_t size, std::size_t expected, const std::string& what) {
-  if (size != expected) {
-    throw Error(what + ": expected " + std::to_string(expected) + " values, got " +
-                std::to_string(size));
-  }
-}
 
 }  // namespace halfjoint

@@ -1,15 +1,34 @@
 #include "halfjoint/skeleton.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <limits>
 
 #include "halfjoint/errors.hpp"
+#include "halfjoint/limits.hpp"
 
 namespace halfjoint {
 namespace {
 
 void require_finite_vec(const Vec3& v, const std::string& what) {
   if (!v.allFinite()) throw Error(what + " must be finite");
+}
+
+// A physical rotational inertia: finite, symmetric, principal moments >= 0 that obey the
+// triangle inequality I1 + I2 >= I3 (a real mass distribution), up to round-off.
+void check_inertia(const Mat3& inertia, const std::string& who) {
+  if (!inertia.allFinite()) throw Error(who + ": inertia must be finite");
+  const double scale = inertia.cwiseAbs().maxCoeff();
+  const double tol = 1e-9 * scale;
+  if ((inertia - inertia.transpose()).cwiseAbs().maxCoeff() > tol) {
+    throw Error(who + ": inertia must be symmetric");
+  }
+  const Eigen::Vector3d moments = Eigen::SelfAdjointEigenSolver<Mat3>(inertia).eigenvalues();
+  if (moments[0] < -tol || moments[0] + moments[1] < moments[2] - tol) {
+    throw Error(who + ": inertia is not physical (principal moments " + std::to_string(moments[0]) +
+                ", " + std::to_string(moments[1]) + ", " + std::to_string(moments[2]) +
+                " kg m^2 must be >= 0 with I1 + I2 >= I3)");
+  }
 }
 
 }  // namespace
@@ -19,12 +38,16 @@ int Skeleton::add_bone(const BoneSpec& spec) {
   if (spec.name.empty()) throw Error("bone name must not be empty");
   if (by_name_.count(spec.name)) throw Error(who + ": duplicate bone name");
   const int index = bone_count();
+  require_size(static_cast<std::size_t>(index) + 1, kMaxBones, who + ": bone count");
   if (spec.parent < -1 || spec.parent >= index) {
     throw Error(who + ": parent index " + std::to_string(spec.parent) +
                 " must be -1 or an earlier bone (0.." + std::to_string(index - 1) + ")");
   }
   require_finite_vec(spec.head, who + ": head");
   require_finite_vec(spec.tail, who + ": tail");
+  // Bounded so that lever arms times weights cannot overflow (limits.hpp).
+  require_components(spec.head, kMaxCoordinate, who + ": head");
+  require_components(spec.tail, kMaxCoordinate, who + ": tail");
   if ((spec.tail - spec.head).norm() < 1e-9) throw Error(who + ": zero-length bone");
   if (spec.axes.size() > 3) {
     throw Error(who + ": at most 3 rotation axes, got " + std::to_string(spec.axes.size()));
@@ -36,16 +59,21 @@ int Skeleton::add_bone(const BoneSpec& spec) {
   if (!std::isfinite(spec.mass) || spec.mass < 0.0) {
     throw Error(who + ": mass must be finite and >= 0, got " + std::to_string(spec.mass));
   }
+  require_range(spec.mass, 0.0, kMaxBoneMass, who + ": mass (kg)");
   require_finite(spec.com, who + ": com");
+  require_range(spec.com, -kMaxComFraction, kMaxComFraction, who + ": com");
 
-  Bone bone{spec.name, spec.parent, spec.head, spec.tail, spec.mass, spec.com,
-            dof_count(), static_cast<int>(spec.axes.size())};
+  Bone bone{spec.name,   spec.parent, spec.head,   spec.tail,
+            spec.mass,   spec.com,    dof_count(), static_cast<int>(spec.axes.size()),
+            std::nullopt};
   std::vector<Dof> new_dofs;
   for (size_t j = 0; j < spec.axes.size(); ++j) {
     const Vec3& a = spec.axes[j];
     const std::string axis_who = who + ": axis " + std::to_string(j);
     require_finite_vec(a, axis_who);
-    if (a.norm() < 1e-12) throw Error(axis_who + " must not be zero");
+    // stableNorm: a huge finite axis (1e300, 0, 0) must not overflow |a| into inf and
+    // normalize to a zero axis.
+    if (a.stableNorm() < 1e-12) throw Error(axis_who + " must not be zero");
     double lo = -std::numeric_limits<double>::infinity();
     double hi = std::numeric_limits<double>::infinity();
     if (!spec.limits.empty()) {
@@ -56,7 +84,7 @@ int Skeleton::add_bone(const BoneSpec& spec) {
                     ") must satisfy min <= max");
       }
     }
-    new_dofs.push_back(Dof{index, static_cast<int>(j), a.normalized(), lo, hi});
+    new_dofs.push_back(Dof{index, static_cast<int>(j), a.stableNormalized(), lo, hi});
   }
   bones_.push_back(bone);
   dofs_.insert(dofs_.end(), new_dofs.begin(), new_dofs.end());
@@ -72,10 +100,25 @@ void Skeleton::set_mass(int bone, double mass, double com) {
   if (!std::isfinite(mass) || mass < 0.0) {
     throw Error(who + ": mass must be finite and >= 0, got " + std::to_string(mass));
   }
+  require_range(mass, 0.0, kMaxBoneMass, who + ": mass (kg)");
   require_finite(com, who + ": com");
+  require_range(com, -kMaxComFraction, kMaxComFraction, who + ": com");
   total_mass_ += mass - bones_[bone].mass;
   bones_[bone].mass = mass;
   bones_[bone].com = com;
+}
+
+void Skeleton::set_inertia(int bone, const std::optional<Mat3>& inertia) {
+  check_bone_index(bone, "bone");
+  if (inertia) check_inertia(*inertia, "bone '" + bones_[bone].name + "'");
+  bones_[bone].inertia = inertia;
+}
+
+Mat3 rest_inertia(const Bone& bone) {
+  if (bone.inertia) return *bone.inertia;
+  const Vec3 along = bone.tail - bone.head;
+  const Vec3 u = along.normalized();
+  return bone.mass * along.squaredNorm() / 12.0 * (Mat3::Identity() - u * u.transpose());
 }
 
 int Skeleton::find_bone(const std::string& name) const {

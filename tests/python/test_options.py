@@ -51,6 +51,7 @@ def test_defaults_are_the_spec_table():
     assert o["factors"]["default"] == "continuous"
     assert o["integrator"]["default"] == "exact"
     assert o["guard_activation"]["default"] == "inequality"
+    assert o["support_split"]["default"] == "resultant"  # §2: t from every vertical force
     assert o["curve"]["default"] == "manenica" and o["model"]["default"] == "paper"
     assert o["guards"]["default"] is True and o["comfort"]["default"] is True
     assert o["bin_width"]["default"] == 0.05  # §4.5: bins of at most 0.05 s
@@ -67,7 +68,15 @@ def test_every_option_is_described_and_choices_are_the_accepted_names():
         if spec["kind"] in ("number", "integer"):
             assert spec["range"] is not None, name
     # The choices are what parsing accepts: each one builds a simulation ...
-    for name in ("factors", "integrator", "model", "curve", "region", "guard_activation"):
+    for name in (
+        "factors",
+        "integrator",
+        "model",
+        "curve",
+        "region",
+        "guard_activation",
+        "support_split",
+    ):
         for choice, _ in o[name]["choices"]:
             hj.Simulation(arm(), None, **{name: choice})
     # ... and the error for another name lists exactly them.

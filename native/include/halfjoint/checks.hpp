@@ -1,7 +1,7 @@
 #pragma once
-// The checks inputs of the core go through, one helper per kind, so that every message
-// has the same shape and names the value at fault: require_range for a number's range,
-// require_size for an array's length (require_finite lives in errors.hpp).
+// Ranges of options as values: an option states its Range once, validate() checks it with
+// require_range(value, range, what) and halfjoint.options() lists it. (The numeric caps and
+// require_size / require_range(value, lo, hi) of the inputs are in limits.hpp.)
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -42,8 +42,5 @@ constexpr Range closed(double lower, double upper) { return {lower, upper, true,
 
 // Throws Error "<what> must be <range>, got <value>".
 void require_range(double value, const Range& range, const std::string& what);
-
-// Throws Error "<what>: expected <expected> values, got <size>".
-void require_size(std::size_t size, std::size_t expected, const std::string& what);
 
 }  // namespace halfjoint

@@ -21,6 +21,7 @@
 // points are at the current pose). Forces keep their armature-space direction.
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -30,6 +31,7 @@
 #include "halfjoint/named_enum.hpp"
 #include "halfjoint/prioritized_ik.hpp"
 #include "halfjoint/skeleton.hpp"
+#include "halfjoint/state_format.hpp"
 #include "halfjoint/static_torques.hpp"
 #include "halfjoint/strength.hpp"
 #include "halfjoint/tasks.hpp"
@@ -90,6 +92,9 @@ struct SimulationOptions {
   // whole, which keeps the priorities (every level's J dq scales alike). Near singular
   // poses the damped inverse can amplify errors by up to 1 / (2 lambda).
   double max_step = 0.05;
+  // Where the two-foot split point t comes from (MODEL.md 2; static_torques.hpp). It
+  // overrides the split of the LoadCase given to set_loads.
+  SupportSplit support_split = SupportSplit::Resultant;
 
   // Throws Error naming the field.
   void validate() const;
@@ -117,20 +122,38 @@ struct SimulationFrame {
   bool converged = false;
   double time = 0.0;               // simulated seconds after the step
   std::vector<int> active_guards;  // half-joints with an active guard row (last IK step)
+  // Two supports (MODEL.md 2): the split point t used (clamped to [0, 1]), where the
+  // floor point really projects (t_unclamped), and tipping = t_unclamped outside [0, 1]
+  // (the pose would tip over; the torques are those of the clamped t). NaN, NaN, false
+  // with fewer than two supports.
+  double support_t = std::numeric_limits<double>::quiet_NaN();
+  double support_t_unclamped = std::numeric_limits<double>::quiet_NaN();
+  bool tipping = false;
 };
 
-// The evolving state; a plain value.
+// The evolving state; a plain value. `fingerprint` says what it was saved with
+// (state_format.hpp): restore_state refuses a state of another simulation.
 struct SimulationState {
   Eigen::VectorXd angles;
   double time = 0.0;
   std::int64_t frame = 0;
   FatigueBank::State fatigue;
+  StateFingerprint fingerprint;
 };
 
 class Simulation {
  public:
   // strength: nullopt = generic assumed strengths (StrengthModel(model) with every
-  // half-joint generic). The skeleton and strength model are copied.
+  // half-joint generic). The skeleton and strength model are copied. Error when the
+  // skeleton has more than kMaxSimulationDofs dofs (limits.hpp).
+  //
+  // A skeleton with no dofs (no bones, or every axis locked) is valid: it has no
+  // half-joints, so nothing can fatigue and there is nothing for the IK to move. step()
+  // is then a valid empty frame (every array of size 0, converged, no iterations) that
+  // advances time and the frame count, and evaluate() returns the same empty frame. Why
+  // not an Error: "nothing is computed" is the correct physical answer for a rigid body,
+  // and callers (the add-on's Live mode, a bake) keep working frame after frame and can
+  // say why nothing is shown, instead of failing or special-casing the rig.
   Simulation(const Skeleton& model, std::optional<StrengthModel> strength = std::nullopt,
              const SimulationOptions& options = {});
 
@@ -173,11 +196,25 @@ class Simulation {
   // the change may no longer fit (restore_state throws).
   void set_half_joint_fatigue(int h, const FatigueParams& params);
   double time() const { return time_; }
+  // What saved states of this simulation carry (changes with set_half_joint_fatigue).
+  const StateFingerprint& fingerprint() const { return fingerprint_; }
   SimulationState save_state() const;
-  void restore_state(const SimulationState& state);  // Error if the shapes differ
-  // A self-describing binary image of save_state() (for Python and caches).
+  // Error, with nothing changed, when the state comes from a simulation with another
+  // skeleton, strength model, fatigue model or options (its fingerprint), when its shapes
+  // differ, or when a value is out of range: angles and histories not finite, time outside
+  // [0, kMaxSimulatedSeconds], frame < 0, fatigue or three-compartment pools outside
+  // [0, 1] (as set_fatigue), history cursors inconsistent with their grid.
+  void restore_state(const SimulationState& state);
+  // The byte image of save_state() with its checksum (state_format.hpp; for Python and
+  // caches). deserialize_state also refuses a corrupted or truncated image.
   std::string serialize_state() const;
   void deserialize_state(const std::string& bytes);
+  // The same without intermediate copies (the Python bindings write the image straight
+  // into a bytes object and read it in place): serialized_state_size() bytes into `out`;
+  // the image is decoded into storage the simulation keeps for the next restore.
+  std::size_t serialized_state_size() const;
+  void serialize_state(char* out) const;
+  void deserialize_state(const char* data, std::size_t size);
 
   // One frame (see the file comment). dt_anim, dt_sim > 0 and finite, else Error.
   const SimulationFrame& step(double dt_anim, double dt_sim);
@@ -211,6 +248,8 @@ class Simulation {
   double time_ = 0.0;
   std::int64_t frame_index_ = 0;
   FatigueBank bank_;
+  StateFingerprint fingerprint_;
+  SimulationState restore_scratch_;  // deserialize_state decodes here (no allocation)
   SimulationFrame frame_;
 
   // Working storage, reused every frame.
