@@ -21,12 +21,13 @@ except ImportError:  # core/ used without Blender (host-side tests, reports)
 
 if bpy is not None:
     from . import (
-        analysis_operator,  # motion analysis (issue 12)
+        analysis_operator,  # motion analysis
         contacts_overlay,
         evaluation,
         native,
         operators,
         overlay,
+        overlay_props,
         panel,
         properties,
         render_arcs,
@@ -36,8 +37,9 @@ if bpy is not None:
 def _classes():
     return (
         *properties.CLASSES,
+        *overlay_props.CLASSES,
         *operators.CLASSES,
-        *render_arcs.classes,
+        *render_arcs.CLASSES,
         *panel.CLASSES,
         *analysis_operator.CLASSES,
     )
@@ -47,17 +49,21 @@ def register():
     for cls in _classes():
         bpy.utils.register_class(cls)
     properties.register_props()
+    overlay_props.register_props()
     evaluation.register_handlers()
-    overlay.register()  # its settings (overlay_props), draw handler and handlers
+    overlay.register()  # draw handler, handlers, session subscription
     contacts_overlay.register()
+    panel.subscribe()
     if native.load() is None:
         print(f"halfjoint_fatigue: {native.error}")
 
 
 def unregister():
+    panel.unsubscribe()
     contacts_overlay.unregister()
     overlay.unregister()
     evaluation.unregister_handlers()
+    overlay_props.unregister_props()
     properties.unregister_props()
     for cls in reversed(_classes()):
         bpy.utils.unregister_class(cls)

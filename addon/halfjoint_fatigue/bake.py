@@ -6,18 +6,22 @@ changes until ``finish`` writes everything at once, so a cancelled or failed bak
 the file as it was (``finish`` rolls back what it created if writing fails).
 """
 
+import contextlib
 import time
 
 import numpy as np
 from rna_prop_ui import rna_idprop_ui_create
 
-from . import compat, evaluation, pose_writer, rig_mapping
+from . import compat, evaluation, pose_writer, rig_mapping, session
 from .core.reports import BakeRecord
 
 SOURCE_KEY = "hj_source_action"  # on the baked action: the original action's name
 MUTED_KEY = "hj_muted_ik"  # on the baked action: "bone|constraint;..." muted by the bake
 last_records: dict = {}  # armature name -> BakeRecord of its last finished bake (export)
 LINEAR = 1  # index of 'LINEAR' in Keyframe.interpolation's items
+# On the baked action: the un-keyed channel values the bake started from. The baked keys
+# leave their last values in those channels; switching back to the original puts these back.
+UNKEYED_POSE_KEY = "hj_user_pose"
 
 # Output array -> custom property prefix, and the setting that asks for it.
 PROPERTY_KEYS = (
@@ -50,6 +54,9 @@ class BakeJob:
         self.action = None
         self.t_start = 0.0
         self.timings = {}
+        # The session is busy from start() to cancel()/finish(): the bake's frame changes and
+        # writes are no user edits (it spans the modal operator's timer ticks).
+        self._busy = contextlib.ExitStack()
 
     @property
     def progress(self) -> float:
@@ -63,9 +70,6 @@ class BakeJob:
         self.t_start = time.perf_counter()
         self._frame_before = self.scene.frame_current
         self._pose_before = _snapshot_pose(self.obj)
-        # Live evaluation may have left a solved pose in un-keyed channels: the bake starts
-        # from the user's (cancel and finish put the snapshot back).
-        evaluation.restore_user_pose(self.obj)
         self.evaluator = evaluation.RigEvaluator(
             self.obj, self.scene, self.settings, self.frame_start, keep_states=False
         )
@@ -73,7 +77,7 @@ class BakeJob:
         # The un-keyed channels the bake starts from, kept on the baked action: switching
         # back to the original puts them back (the baked keys leave their last values there).
         self._user_pose = rig_mapping.read_unkeyed_channels(self.obj, self.rig)
-        evaluation._busy = True
+        self._busy.enter_context(session.busy())
         # Blender's own IK would be solved on every frame_set for nothing: the goals are
         # tasks now. Muted while computing, restored by cancel/finish.
         self._ik_muted = []
@@ -101,8 +105,7 @@ class BakeJob:
         self._ik_muted = []
         self.scene.frame_set(self._frame_before)
         _restore_pose(self.obj, self._pose_before)
-        evaluation.note_pose(self.obj)  # the add-on's own write: no hand edit
-        evaluation._busy = False
+        self._busy.close()
 
     def cancel(self) -> None:
         """Leaves the file as before ``start``: nothing was written yet."""
@@ -140,7 +143,7 @@ class BakeJob:
             compat.assign_action(self.obj, original) if adt is not None else None
             raise
         finally:
-            evaluation._busy = False
+            self._busy.close()
         self.timings["write_s"] = time.perf_counter() - t0
         self.timings["total_s"] = time.perf_counter() - self.t_start
         self.timings["native_s"] = self.evaluator.native_time
@@ -176,7 +179,7 @@ class BakeJob:
         else:
             action = compat.new_action(name, self.obj)
         action[SOURCE_KEY] = original.name if original is not None else ""
-        action[rig_mapping.USER_POSE_KEY] = self._user_pose
+        action[UNKEYED_POSE_KEY] = self._user_pose
         if original is not None:
             original.use_fake_user = True  # kept in the file while the baked one is assigned
         self.action = action
@@ -253,7 +256,6 @@ class BakeJob:
                 )
             },
             "strength_notes": list(self.rig.strength_notes),
-            "limitations": self.rig.limitations(),
         }
         from .simulation_builder import sim_options
 
@@ -303,16 +305,14 @@ def _restore_pose(obj, snap) -> None:
         pb.rotation_axis_angle, pb.scale = aa, scale
 
 
-def switch_action(obj, use_baked: bool) -> None:
-    """Switches between a baked action and its source (the original, never modified)."""
+def use_original_action(obj) -> None:
+    """Switches a baked armature back to its source action (the original, never modified)."""
     import bpy
 
     adt = obj.animation_data
     if adt is None or adt.action is None:
         return
     current = adt.action
-    if use_baked:
-        return
     if SOURCE_KEY not in current.keys():
         return
     for item in filter(None, str(current.get(MUTED_KEY, "")).split(";")):
@@ -321,8 +321,6 @@ def switch_action(obj, use_baked: bool) -> None:
         if pb is not None and con in pb.constraints:
             pb.constraints[con].mute = False
     compat.assign_action(obj, bpy.data.actions.get(current[SOURCE_KEY]))
-    user = current.get(rig_mapping.USER_POSE_KEY)
+    user = current.get(UNKEYED_POSE_KEY)
     if user is not None:
         pose_writer.write_channels(obj, user.to_dict())
-        if rig_mapping.USER_POSE_KEY in obj.keys():
-            del obj[rig_mapping.USER_POSE_KEY]  # its "written" half is stale now

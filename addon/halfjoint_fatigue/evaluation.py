@@ -1,10 +1,12 @@
 """Per-frame evaluation: cached simulation states, forward computation, the overlay cache.
 
-Data flows one way per frame: Blender pose (rig_mapping) -> model arrays -> native step ->
-results -> pose (pose_writer), the bake, and ``last_result`` for the overlay. Fatigue
-depends on history, so every frame's simulation state is cached; a frame is computed
-forward from the last cached frame before it, and an input change drops cached frames from
-the frame it affects.
+Data flows one way per frame: Blender pose and keys (rig_mapping, input only) -> model
+arrays -> native step -> results -> the bake (keys) and a FrameResult published on the
+session (session.py) for the overlay (which draws the solved pose) and the panel. Live
+evaluation never writes into the channels it reads. Fatigue depends on history, so every frame's
+simulation state is cached; a frame is computed forward from the last cached frame before
+it, and an input change drops cached frames from the frame it affects. The evaluators,
+results, status and busy state live on the session, not here.
 """
 
 import math
@@ -15,7 +17,8 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from . import compat, pose_writer, rig_mapping, scene_inputs, simulation_builder
+from . import compat, rig_mapping, scene_inputs, session, simulation_builder
+from .core import armature_choice
 
 # Per-half-joint output arrays the overlay, the bake and the reports use.
 HALF_JOINT_KEYS = (
@@ -52,6 +55,9 @@ class FrameResult:
     dof_axis_labels: list  # (n_dofs,) local axis letter "X"/"Y"/"Z"
     dof_axes_world: np.ndarray  # (n_dofs, 3) unit axes at the current pose
     dof_origins_world: np.ndarray  # (n_dofs, 3) joint centres (bone heads)
+    solved_pose: bool = False  # the pose came from the IK (goals), not from the keys
+    bone_heads_world: np.ndarray | None = None  # (n_bones, 3) the solved skeleton
+    bone_tails_world: np.ndarray | None = None
 
     def __getattr__(self, name):
         # fatigue, torque, strength, normalized_torque, mht, overloaded, exhausted, ...
@@ -62,37 +68,42 @@ class FrameResult:
 
 
 CHECKPOINT = 24  # live evaluation saves the simulation state every this many frames
-_results: dict = {}  # armature name -> FrameResult
-_evaluators: dict = {}  # armature name -> RigEvaluator
-_busy = False  # true while the add-on itself changes frames (bake, forward computation)
 
 
 def last_result(obj_or_name) -> FrameResult | None:
-    """The last evaluated frame of an armature, or None. Read-only for the overlay."""
+    """The last evaluated frame of an armature, or None (the session's result)."""
     name = obj_or_name if isinstance(obj_or_name, str) else obj_or_name.name
-    return _results.get(name)
+    return session.get().result(name)
 
 
 def rig_model(obj_or_name):
     """The RigModel the current evaluator of an armature uses, or None (not evaluated yet).
 
     Read-only for panels and overlays: bones, dofs, masses, actions, unmapped bones,
-    ``strength_notes`` and ``limitations()``.
+    ``strength_notes``.
     """
     name = obj_or_name if isinstance(obj_or_name, str) else getattr(obj_or_name, "name", None)
-    ev = _evaluators.get(name) if name is not None else None
+    ev = session.get().evaluator(name) if name is not None else None
     return ev.rig if ev is not None else None
 
 
 def invalidate_all() -> None:
-    _evaluators.clear()
-    _results.clear()
+    session.get().clear()
 
 
 def invalidate_from(obj, frame: int) -> None:
-    ev = _evaluators.get(obj.name)
+    ev = session.get().evaluator(obj.name)
     if ev is not None:
         ev.drop_from(frame)
+
+
+def evaluate_scene_at(scene, frame: int) -> None:
+    """The scene's animation and dependencies evaluated at ``frame``, without the frame
+    handlers: a missing frame is computed without re-entering the frame change handler
+    (``scene.frame_set`` would call every add-on's handlers for every frame in between)."""
+    scene.frame_current = frame
+    scene.frame_subframe = 0.0
+    bpy.context.view_layer.update()
 
 
 class RigEvaluator:
@@ -106,7 +117,7 @@ class RigEvaluator:
         self.rig = rig_mapping.read_rig(
             obj, scene, settings.body_mass, settings.sex, com_priority=com_priority
         )
-        self.skeleton, self.sim, self.task_ids = simulation_builder.build(
+        _skeleton, self.sim, self.task_ids = simulation_builder.build(
             self.rig, settings, gravity=rig_mapping.gravity(obj)
         )
         self.start = int(start)
@@ -120,7 +131,6 @@ class RigEvaluator:
         self.states: dict = {}  # frame -> saved simulation state (every CHECKPOINT frames)
         self.sim_frame = self.start - 1  # the frame the simulation's state is at (None: unknown)
         self.native_time = 0.0
-        self.converter = pose_writer.PoseConverter(self.rig, pose_writer.base_values(obj, self.rig))
         self._load_key = None
         self.inputs = InputWatch(obj, scene, self.rig) if keep_states else None
 
@@ -144,8 +154,6 @@ class RigEvaluator:
             self.sim.set_loads(loads=loads, gravity=g, supports=self.rig.supports)
             self._load_key = key
         if not self.drives_pose or prev is None:
-            if frame == self.start and self.inputs is not None:
-                self.inputs.restore_user_pose(obj)
             prev_q = prev["angles"] if prev is not None else None
             self.sim.set_angles(rig_mapping.read_pose(obj, self.rig, prev_q))
         for tid, target in zip(
@@ -202,38 +210,38 @@ class RigEvaluator:
 
     def compute(self, frame: int, obj, scene) -> dict | None:
         """Outputs of ``frame``, computing forward from the last cached frame before it."""
-        global _busy
         if frame < self.start:
             return None
         if frame in self.cache:
             return self.cache[frame]
         first = self.resume_point(frame)
         out = None
-        was_busy = _busy
-        _busy = True
-        try:
-            for f in range(first, frame + 1):
-                if scene.frame_current != f:
-                    scene.frame_set(f)
-                out = self.step(f, obj, scene)
-        finally:
-            if scene.frame_current != frame:
-                scene.frame_set(frame)
-            _busy = was_busy
+        with session.busy():
+            try:
+                for f in range(first, frame + 1):
+                    if scene.frame_current != f:
+                        evaluate_scene_at(scene, f)
+                    out = self.step(f, obj, scene)
+            finally:
+                if scene.frame_current != frame:
+                    evaluate_scene_at(scene, frame)
         return out
 
     # -- overlay cache -------------------------------------------------------------------
     def publish(self, frame: int, obj, out: dict) -> FrameResult:
-        self.skeleton.set_angles(out["angles"])
+        """The frame's FrameResult, in world space, published on the session."""
+        # The step's own dof origins and axes at the solved pose: no second FK pass.
         mw = np.array(obj.matrix_world)
         inv_s = 1.0 / self.rig.scale
-        origins = self.skeleton.dof_origins() * inv_s
-        axes = self.skeleton.dof_axes()
+        origins = np.asarray(out["dof_origins"]) * inv_s
+        axes = np.asarray(out["dof_axes"])
         origins_w = origins @ mw[:3, :3].T + mw[:3, 3]
         axes_w = axes @ mw[:3, :3].T
         norms = np.linalg.norm(axes_w, axis=1, keepdims=True)
         axes_w = axes_w / np.where(norms > 0, norms, 1.0)
         dof_bone = np.array(self.rig.dof_bone, dtype=int)
+        heads_w = (np.asarray(out["bone_heads"]) * inv_s) @ mw[:3, :3].T + mw[:3, 3]
+        tails_w = (np.asarray(out["bone_tails"]) * inv_s) @ mw[:3, :3].T + mw[:3, 3]
         res = FrameResult(
             armature=obj.name,
             frame=frame,
@@ -245,8 +253,11 @@ class RigEvaluator:
             dof_axis_labels=[a for _, a in self.rig.dof_labels],
             dof_axes_world=axes_w,
             dof_origins_world=origins_w,
+            solved_pose=self.drives_pose,
+            bone_heads_world=heads_w,
+            bone_tails_world=tails_w,
         )
-        _results[obj.name] = res
+        session.get().publish(res)
         return res
 
 
@@ -316,16 +327,6 @@ class InputWatch:
     def __init__(self, obj, scene, rig):
         self.armature = obj.name
         self.rig = rig
-        # Un-keyed rotation channels: what the user set (the start pose of the evaluation)
-        # and what the channels hold now as far as the add-on knows (its own live writes).
-        current = rig_mapping.read_unkeyed_channels(obj, rig)
-        stored = rig_mapping.read_stored_user_pose(obj)
-        if stored is not None and not _pose_differs(current, stored[1]):
-            # Still the add-on's last write (e.g. a reopened file): the user's is the stored.
-            self.user_pose = {k: stored[0].get(k, v) for k, v in current.items()}
-        else:
-            self.user_pose = current
-        self.pose = dict(current)
         self.objects = {obj.name}
         self.objects.update(t.target_object for t in rig.tasks if t.target_object)
         self.loads = {ld.name for ld in rig.loads}
@@ -333,6 +334,7 @@ class InputWatch:
         self.matrices = {}
         self.load_values = {}
         self.actions = {}
+        self.unkeyed = {}  # the armature's un-keyed rotation channels: input, never written
         self.snapshot(scene)
 
     def _objects(self, scene):
@@ -340,6 +342,8 @@ class InputWatch:
 
     def snapshot(self, scene) -> None:
         self.matrices = {ob.name: _matrix_key(ob) for ob in self._objects(scene)}
+        arm = scene.objects.get(self.armature)
+        self.unkeyed = rig_mapping.read_unkeyed_channels(arm, self.rig) if arm else {}
         self.load_values = {
             ob.name: rig_mapping.load_values_by_hand(ob)
             for ob in self._objects(scene)
@@ -353,35 +357,10 @@ class InputWatch:
                 _key_fingerprint(act) if act else {},
             )
 
-    def restore_user_pose(self, obj) -> None:
-        """Puts the user's values back into the un-keyed channels the add-on wrote over."""
-        changed = {k: v for k, v in self.user_pose.items() if self.pose.get(k) != v}
-        if changed:
-            pose_writer.write_channels(obj, changed)
-            self.pose = rig_mapping.read_unkeyed_channels(obj, self.rig)
-
-    def note_written(self, obj) -> None:
-        """After the add-on wrote a solved pose: remember it (and keep it with the file)."""
-        self.pose = rig_mapping.read_unkeyed_channels(obj, self.rig)
-        if _pose_differs(self.pose, self.user_pose):
-            pose_writer.store_user_pose(obj, self.user_pose, self.pose, rig_mapping.USER_POSE_KEY)
-        elif rig_mapping.USER_POSE_KEY in obj.keys():
-            del obj[rig_mapping.USER_POSE_KEY]
-
     def pose_edited(self, obj) -> bool:
-        """True when un-keyed channels differ from what the add-on left: a hand edit."""
-        current = rig_mapping.read_unkeyed_channels(obj, self.rig)
-        edited = False
-        user = {}
-        for k, v in current.items():
-            if k in self.pose and abs(v - self.pose[k]) > POSE_TOLERANCE:
-                edited = True
-                user[k] = v
-            else:  # unchanged, or newly un-keyed (its keys' change is seen by the actions)
-                user[k] = self.user_pose.get(k, v)
-        self.user_pose = user
-        self.pose = current
-        return edited
+        """True when an un-keyed channel differs from the snapshot: a hand edit (live
+        evaluation writes no channel, so every difference is the user's)."""
+        return _pose_differs(rig_mapping.read_unkeyed_channels(obj, self.rig), self.unkeyed)
 
     def changed_from(self, scene, updated_ids, current: int):
         first = None
@@ -418,7 +397,7 @@ class InputWatch:
         return first
 
 
-POSE_TOLERANCE = 1e-6  # radians (channels are float32); the add-on reads back what it wrote
+POSE_TOLERANCE = 1e-6  # radians (channels are float32)
 
 
 def _pose_differs(a: dict, b: dict) -> bool:
@@ -433,8 +412,9 @@ def _matrix_key(ob) -> tuple:
 
 def on_inputs_changed(scene, updated_ids) -> list:
     """Drops cached frames an edit affects; returns [(armature, first frame)] invalidated."""
+    sess = session.get()
     done = []
-    for name, ev in list(_evaluators.items()):
+    for name, ev in list(sess.evaluators.items()):
         if scene.objects.get(name) is None:
             continue
         if ev.inputs is None:
@@ -444,17 +424,17 @@ def on_inputs_changed(scene, updated_ids) -> list:
             continue
         frame = ev.start if first == -math.inf else max(ev.start, int(math.floor(first)))
         ev.drop_from(frame)
-        res = _results.get(name)
+        res = sess.result(name)
         if res is not None and res.frame >= frame:
-            del _results[name]
+            sess.drop_result(name)
         done.append((name, frame))
-        status["message"] = f"input changed: cache dropped from frame {frame}"
+        sess.status.message = f"input changed: cache dropped from frame {frame}"
     return done
 
 
 @persistent
 def on_depsgraph_update(scene, depsgraph=None):
-    if _busy or not _evaluators:
+    if session.get().is_busy or not session.get().evaluators:
         return
     try:
         ids = [u.id for u in depsgraph.updates] if depsgraph is not None else []
@@ -465,80 +445,52 @@ def on_depsgraph_update(scene, depsgraph=None):
         print(f"halfjoint: cache invalidation failed: {exc}")
 
 
-def restore_user_pose(obj) -> None:
-    """Un-keyed channels back to the user's pose, if live evaluation wrote over them."""
-    ev = _evaluators.get(obj.name)
-    if ev is not None and ev.inputs is not None:
-        ev.inputs.restore_user_pose(obj)
-
-
-def note_pose(obj) -> None:
-    """After the add-on itself set the pose (a bake's restore): that is no hand edit."""
-    ev = _evaluators.get(obj.name)
-    if ev is not None and ev.inputs is not None:
-        ev.inputs.pose = rig_mapping.read_unkeyed_channels(obj, ev.rig)
-
-
 def settings_of(scene):
     return scene.halfjoint
 
 
 def armature_of(scene):
-    obj = scene.halfjoint.armature
-    if obj is not None:
-        return obj
+    """The armature the add-on works on in ``scene`` (core/armature_choice.py), or None."""
     active = bpy.context.view_layer.objects.active if bpy.context.view_layer else None
-    if active is not None and active.type == "ARMATURE":
-        return active
-    arms = [o for o in scene.objects if o.type == "ARMATURE"]
-    return arms[0] if len(arms) == 1 else None
+    return armature_choice.choose_armature(scene.objects, scene.halfjoint.armature, active)
 
 
 def evaluator(obj, scene) -> RigEvaluator:
-    ev = _evaluators.get(obj.name)
+    ev = session.get().evaluator(obj.name)
     if ev is None:
         ev = RigEvaluator(obj, scene, settings_of(scene), scene.frame_start)
-        _evaluators[obj.name] = ev
+        session.get().add_evaluator(obj.name, ev)
     return ev
-
-
-status = {"message": "", "error": ""}
 
 
 def evaluate_current(scene) -> FrameResult | None:
     """Evaluates the scene's armature at the current frame and shows the result."""
+    status = session.get().status
     obj = armature_of(scene)
     if obj is None:
-        status["error"] = "no armature: set one in the Fatigue sidebar tab"
+        status.error = "no armature: set one in the Fatigue sidebar tab"
         return None
     ev = evaluator(obj, scene)
     frame = scene.frame_current
     out = ev.compute(frame, obj, scene)
     if out is None:
         return None
-    global _busy
-    if ev.drives_pose:
-        _busy = True
-        try:
-            pose_writer.write_pose(obj, ev.rig, out["angles"], ev.converter)
-            if ev.inputs is not None:
-                ev.inputs.note_written(obj)
-        finally:
-            _busy = False
-    status["error"] = ""
-    status["message"] = f"frame {frame}: max fatigue {float(np.max(out['fatigue'], initial=0)):.3f}"
+    # One way: the solved pose is published (the overlay draws it), never written into the
+    # channels the evaluation reads (docs/ADDON.md, "One-way live evaluation").
+    status.error = ""
+    status.message = f"frame {frame}: max fatigue {float(np.max(out['fatigue'], initial=0)):.3f}"
     return ev.publish(frame, obj, out)
 
 
 @persistent
 def on_frame_change(scene, depsgraph=None):
-    if _busy or not scene.halfjoint.live:
+    if session.get().is_busy or not scene.halfjoint.live:
         return
     try:
         evaluate_current(scene)
     except Exception as exc:  # a handler must not raise: Blender prints and carries on
-        status["error"] = f"evaluation failed: {exc}"
-        print(f"halfjoint: {status['error']}")
+        session.get().status.error = f"evaluation failed: {exc}"
+        print(f"halfjoint: {session.get().status.error}")
 
 
 @persistent

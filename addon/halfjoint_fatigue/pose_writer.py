@@ -1,6 +1,7 @@
 """Model angles back to pose-bone channels, each bone in its own rotation mode.
 
-Returns channel values (for keyframes) and writes them to pose bones (for live display).
+Returns channel values (for the bake's keyframes). Live evaluation writes none: the solved
+pose is drawn by the overlay, the channels stay the user's input.
 Quaternion signs are kept continuous frame to frame so that interpolation between keys never
 takes the long way round.
 """
@@ -8,14 +9,12 @@ takes the long way round.
 import numpy as np
 from mathutils import Euler, Quaternion
 
-from .core import euler
-
-CHANNEL = {"QUATERNION": ("rotation_quaternion", 4), "AXIS_ANGLE": ("rotation_axis_angle", 4)}
+from .core import euler, rotation_channels
 
 
 def channel_of(bone) -> tuple:
     """(data path attribute, array length) of a model bone's rotation channel."""
-    return CHANNEL.get(bone.rotation_mode, ("rotation_euler", 3))
+    return rotation_channels.channel(bone.rotation_mode)
 
 
 class PoseConverter:
@@ -39,7 +38,7 @@ class PoseConverter:
         xyz = list(self.base[i] or (0.0, 0.0, 0.0))
         for a, v in zip(b.axis_labels, q[lo:hi], strict=True):
             xyz[euler.AXIS_INDEX[a]] = float(v)
-        if b.rotation_mode not in CHANNEL:
+        if b.rotation_mode not in rotation_channels.CHANNELS:
             return xyz
         quat = Euler(xyz, euler.QUATERNION_ORDER).to_quaternion()
         last = self._last_quat[i]
@@ -58,7 +57,9 @@ class PoseConverter:
         for i, b in enumerate(self.rig.bones):
             if not b.axis_labels:
                 continue
-            if b.rotation_mode in CHANNEL:  # quaternion sign continuity: frame by frame
+            if (
+                b.rotation_mode in rotation_channels.CHANNELS
+            ):  # quaternion sign continuity: frame by frame
                 out[i] = np.array([self.bone_values(i, q) for q in angles], dtype=float)
                 continue
             lo, _ = self.slices[i]
@@ -69,16 +70,6 @@ class PoseConverter:
                 xyz[:, euler.AXIS_INDEX[a]] = angles[:, lo + k]
             out[i] = xyz
         return out
-
-
-def write_pose(obj, rig, q, converter=None) -> None:
-    conv = converter or PoseConverter(rig)
-    for i, b in enumerate(rig.bones):
-        if not b.axis_labels:
-            continue
-        pb = obj.pose.bones[b.name]
-        attr, _ = channel_of(b)
-        setattr(pb, attr, conv.bone_values(i, q))
 
 
 def base_values(obj, rig) -> list:
@@ -103,16 +94,3 @@ def write_channels(obj, values: dict) -> None:
         pb = obj.pose.bones.get(bone)
         if pb is not None:
             getattr(pb, attr)[int(k)] = v
-
-
-def store_user_pose(obj, user: dict, written: dict, key: str) -> None:
-    """Keeps the user's un-keyed channel values and the add-on's last write on the armature.
-
-    Only written when they change: an ID-property write is an edit Blender saves with the
-    file (and the reason this exists: reopening a file after live evaluation must not take
-    the last solved pose for the user's).
-    """
-    old = obj.get(key)
-    if hasattr(old, "to_dict") and old.to_dict() == {"user": user, "written": written}:
-        return
-    obj[key] = {"user": user, "written": written}

@@ -12,7 +12,7 @@ import numpy as np
 from mathutils import Euler, Matrix, Vector
 
 from . import compat, scene_inputs
-from .core import anthropometry, body_map, euler, joint_actions
+from .core import anthropometry, body_map, euler, joint_actions, rotation_channels
 from .core.rig_model import LoadSpec, ModelBone, RigModel, TaskSpec
 
 UNLIMITED = (-2.0 * math.pi, 2.0 * math.pi)
@@ -436,15 +436,8 @@ def ik_constraints(obj, rig: RigModel) -> list:
     return [(rig.bones[t.bone].name, t.constraint) for t in rig.tasks if t.source == "ik"]
 
 
-USER_POSE_KEY = "hj_user_pose"  # on the armature object: see read_stored_user_pose
-
-
 def _channel_attr(bone) -> str:
-    if bone.rotation_mode == "QUATERNION":
-        return "rotation_quaternion"
-    if bone.rotation_mode == "AXIS_ANGLE":
-        return "rotation_axis_angle"
-    return "rotation_euler"
+    return rotation_channels.attribute(bone.rotation_mode)
 
 
 def _animating_fcurves(obj) -> list:
@@ -483,22 +476,3 @@ def read_unkeyed_channels(obj, rig: RigModel) -> dict:
             if (path, k) not in keyed:
                 out[f"{b.name}|{attr}|{k}"] = float(v)
     return out
-
-
-def read_stored_user_pose(obj):
-    """(user pose, pose last written by the add-on) stored on the armature, or None.
-
-    Live evaluation of a rig with goals writes solved rotations into un-keyed channels; the
-    file then holds those, not the user's. The add-on stores both sets next to them so that
-    after saving and reopening the evaluation still starts from the user's pose.
-    """
-    data = obj.get(USER_POSE_KEY)
-    if data is None:
-        return None
-    try:
-        return (
-            {k: float(v) for k, v in data["user"].items()},
-            {k: float(v) for k, v in data["written"].items()},
-        )
-    except (KeyError, TypeError, AttributeError, ValueError):
-        return None

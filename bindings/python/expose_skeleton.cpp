@@ -12,14 +12,6 @@
 namespace halfjoint::python {
 namespace {
 
-using RowMatrix3X = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
-
-RowMatrix3X stack(const std::vector<Vec3>& vectors) {
-  RowMatrix3X out(vectors.size(), 3);
-  for (size_t i = 0; i < vectors.size(); ++i) out.row(i) = vectors[i].transpose();
-  return out;
-}
-
 LoadCase to_load_case(const Skeleton& model, const py::iterable& loads, const py::handle& gravity,
                       const py::iterable& supports, const std::string& split = "resultant") {
   LoadCase lc;

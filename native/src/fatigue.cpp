@@ -128,33 +128,17 @@ inline void write_result(const FatigueOutputs& out, std::size_t i, const Fatigue
 // ---------------------------------------------------------------------------------------
 
 FactorMode parse_factor_mode(const std::string& name) {
-  if (name == "continuous") return FactorMode::Continuous;
-  if (name == "paper_literal") return FactorMode::PaperLiteral;
-  throw Error("factors: unknown mode '" + name + "' (expected 'continuous' or 'paper_literal')");
+  return parse_enum(kFactorModeNames, name, "factors", "mode");
 }
-
 Integrator parse_integrator(const std::string& name) {
-  if (name == "exact") return Integrator::Exact;
-  if (name == "paper_euler") return Integrator::PaperEuler;
-  throw Error("integrator: unknown integrator '" + name + "' (expected 'exact' or 'paper_euler')");
+  return parse_enum(kIntegratorNames, name, "integrator", "integrator");
 }
-
 FatigueModelKind parse_fatigue_model(const std::string& name) {
-  if (name == "paper") return FatigueModelKind::Paper;
-  if (name == "three_compartment") return FatigueModelKind::ThreeCompartment;
-  throw Error("model: unknown fatigue model '" + name +
-              "' (expected 'paper' or 'three_compartment')");
+  return parse_enum(kFatigueModelNames, name, "model", "fatigue model");
 }
-
-std::string to_string(FactorMode mode) {
-  return mode == FactorMode::Continuous ? "continuous" : "paper_literal";
-}
-std::string to_string(Integrator integrator) {
-  return integrator == Integrator::Exact ? "exact" : "paper_euler";
-}
-std::string to_string(FatigueModelKind model) {
-  return model == FatigueModelKind::Paper ? "paper" : "three_compartment";
-}
+std::string to_string(FactorMode mode) { return enum_name(kFactorModeNames, mode); }
+std::string to_string(Integrator integrator) { return enum_name(kIntegratorNames, integrator); }
+std::string to_string(FatigueModelKind model) { return enum_name(kFatigueModelNames, model); }
 
 // ---------------------------------------------------------------------------------------
 // Formulas

@@ -245,7 +245,7 @@ sys.path[:0] = [{rigs_dir!r}]
 import addon_utils
 addon_utils.enable("halfjoint_fatigue", default_set=True, handle_error=lambda e: (_ for _ in ()).throw(e))
 import rigs
-from halfjoint_fatigue import evaluation
+from halfjoint_fatigue import evaluation, session
 bpy.ops.wm.read_homefile(use_empty=True)
 kind = {kind!r}
 obj = rigs.loaded_arm()
@@ -260,10 +260,10 @@ elif kind == "disabled":
         pb.halfjoint.enabled = False
 scene = bpy.context.scene
 scene.halfjoint.live = True  # the update callback evaluates the current frame
-print("AFTER LIVE:", evaluation.status["error"])
+print("AFTER LIVE:", session.get().status.error)
 scene.frame_set(5)  # the real frame_change_post handler
 scene.frame_set(6)
-print("STATUS:", evaluation.status["error"])
+print("STATUS:", session.get().status.error)
 print("RESULT:", evaluation.last_result(obj))
 """
 

@@ -35,7 +35,7 @@ def _bake(scene, obj):
     job = bake.BakeJob(scene, obj, 1, 3)
     job.run(report=None)
     rec = job.record()
-    bake.switch_action(obj, use_baked=False)
+    bake.use_original_action(obj)
     return job, rec
 
 
