@@ -20,6 +20,11 @@ constexpr double kMaxAllowedSubstep = 0.02;
 constexpr double kMinAllowedSubstep = 1e-4;
 // Most substeps one call may take (a step of 1e5 s at the default 0.01 s).
 constexpr double kMaxSubsteps = 1e7;
+// Rates: published fits have F, R ~ 1e-3..1e-1 per s, r ~ 10..30, LD = LR = 10 (endurance.md);
+// the caps keep every product of the Euler substep finite.
+constexpr double kMaxRate = 1.0;        // F, R, 1/s
+constexpr double kMaxRestFactor = 1e3;  // r
+constexpr double kMaxGain = 1e3;        // LD, LR, 1/s
 
 void require_positive(double value, const std::string& what) {
   if (!std::isfinite(value) || value <= 0.0) {
@@ -76,6 +81,25 @@ void ThreeCompartmentParams::validate() const {
   if (max_substep > kMaxAllowedSubstep || max_substep < kMinAllowedSubstep) {
     throw Error("three_compartment max_substep must be in [0.0001, 0.02] s, got " +
                 std::to_string(max_substep));
+  }
+  auto at_most = [](double v, double cap, const char* name) {
+    if (v > cap) {
+      throw Error(std::string("three_compartment ") + name + " must be <= " + std::to_string(cap) +
+                  ", got " + std::to_string(v));
+    }
+  };
+  at_most(F, kMaxRate, "F");
+  at_most(R, kMaxRate, "R");
+  at_most(r, kMaxRestFactor, "r");
+  at_most(LD, kMaxGain, "LD");
+  at_most(LR, kMaxGain, "LR");
+  // Explicit Euler substeps (advance_three_compartment) are stable only while one substep
+  // moves a compartment by less than it holds: h x (the largest rate) <= 1.
+  const double fastest = std::max({LD, LR, F, r * R});
+  if (max_substep * fastest > 1.0) {
+    throw Error("three_compartment max_substep " + std::to_string(max_substep) +
+                " s is too long for rates up to " + std::to_string(fastest) +
+                " 1/s (Euler substeps need max_substep x rate <= 1)");
   }
 }
 

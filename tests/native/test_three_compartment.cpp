@@ -160,5 +160,28 @@ TEST(ThreeCompartment, RejectsBadParameters) {
   }
 }
 
+// Fuzz finding (fuzz_option_parsers): R = LD = 1e308 passed validation and the Euler
+// substeps turned the fatigue level into NaN. Rates are capped and the substep must be
+// short enough for the fastest rate.
+TEST(ThreeCompartmentErrors, FuzzFindingHugeRatesAreRefusedNamingTheField) {
+  ThreeCompartmentParams p;
+  p.R = 1e308;
+  EXPECT_THROW(p.validate(), Error);
+  p = ThreeCompartmentParams{};
+  p.LD = 1e308;
+  try {
+    p.validate();
+    FAIL() << "LD = 1e308 accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("LD"), std::string::npos) << e.what();
+  }
+  p = ThreeCompartmentParams{};
+  p.LD = 500.0;  // within the cap, but 0.02 s substeps would overshoot
+  p.max_substep = 0.02;
+  EXPECT_THROW(p.validate(), Error);
+  p.max_substep = 0.001;
+  EXPECT_NO_THROW(p.validate());
+}
+
 }  // namespace
 }  // namespace halfjoint
