@@ -33,6 +33,22 @@ def interrupted():
     os._exit(INTERRUPTED)
 
 
+_STOP_REQUESTS = []
+
+
+def _on_sigint(signum, _frame):
+    # Python runs this at the next bytecode of the main thread, which can be inside one of
+    # Blender's own callbacks (a frame-change handler during frame_set): an exception raised
+    # there is printed and dropped by Blender. So the request is noted here and acted on
+    # between frames (stop_if_asked).
+    _STOP_REQUESTS.append(signum)
+
+
+def stop_if_asked():
+    if _STOP_REQUESTS:
+        raise KeyboardInterrupt
+
+
 def pick_armature(scene, name):
     """``--armature``, else the scene's Fatigue armature, else the only one: never a guess."""
     arms = [o for o in scene.objects if o.type == "ARMATURE"]
@@ -56,9 +72,9 @@ def pick_armature(scene, name):
 
 def main():
     # Blender's own SIGINT handler in --background only sets a break flag (and kills Blender
-    # at a second Ctrl-C, "Blender killed", exit 2): Python's raises KeyboardInterrupt in
-    # the bake loop, which cancels the bake and ends with one line (exit 130).
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    # at a second Ctrl-C, "Blender killed", exit 2): ours notes the request, and the bake
+    # loop stops at the next progress line, cancels the bake and ends with one line (130).
+    signal.signal(signal.SIGINT, _on_sigint)
     job = json.loads(sys.argv[sys.argv.index("--") + 1])
     for p in (
         os.path.join(ROOT, "addon"),
@@ -106,9 +122,11 @@ def main():
     print(f"halfjoint bake: {obj.name}, frames {a}:{b}, time scale {s.time_scale}")
     try:
         bj = bake.BakeJob(scene, obj, a, b)
-        bj.run(report=lambda line: print(line, flush=True))
+        stop_if_asked()
+        bj.run(report=lambda line: (stop_if_asked(), print(line, flush=True)))
     except ValueError as exc:
         fail(str(exc))
+    stop_if_asked()
     rec = bj.record()
     rec.settings["guards"] = bool(s.guards)
     rec.settings["scene"] = job["scene"]
