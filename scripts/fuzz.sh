@@ -8,7 +8,7 @@
 # BUILD_DIR/corpus/<harness>/ (kept between runs, so later runs start further on), and a
 # crashing input into BUILD_DIR/artifacts/<harness>-crash-*. Each harness's last libFuzzer
 # status line (executions, cov, ft, corpus) is printed in the summary.
-# Env: HALFJOINT_FUZZ_SECONDS (60 per harness), HALFJOINT_FUZZ_DIR (build-fuzz),
+# Env: HALFJOINT_FUZZ_SECONDS (60 per harness), HALFJOINT_FUZZ_SEED (1), HALFJOINT_FUZZ_DIR (build-fuzz),
 #      HALFJOINT_JOBS (build jobs, default nproc), HALFJOINT_FUZZ_CXX (clang++).
 set -uo pipefail
 
@@ -19,6 +19,10 @@ cd "$HALFJOINT_ROOT" || exit 1
 BUILD_DIR=${HALFJOINT_FUZZ_DIR:-build-fuzz}
 [[ "$BUILD_DIR" = /* ]] || BUILD_DIR="$HALFJOINT_ROOT/$BUILD_DIR"
 SECONDS_EACH=${HALFJOINT_FUZZ_SECONDS:-60}
+# A fixed seed makes the test command's run reproducible: the same binary and seed corpus
+# go through the same mutations (a faster machine only gets further along them). Set
+# another seed, or more seconds, to explore.
+SEED=${HALFJOINT_FUZZ_SEED:-1}
 CXX_FUZZ=${HALFJOINT_FUZZ_CXX:-clang++}
 JOBS=${HALFJOINT_JOBS:-$(nproc 2>/dev/null || echo 2)}
 
@@ -61,7 +65,7 @@ for h in "${harnesses[@]}"; do
   # -timeout: one input taking longer is a finding (a hang); -rss_limit_mb: so is memory
   # beyond 2 GB (the caps of limits.hpp keep every accepted input far below).
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    "$exe" -max_total_time="$SECONDS_EACH" -timeout=20 -rss_limit_mb=2048 -print_final_stats=1 \
+    "$exe" -seed="$SEED" -max_total_time="$SECONDS_EACH" -timeout=20 -rss_limit_mb=2048 -print_final_stats=1 \
     -artifact_prefix="$BUILD_DIR/artifacts/$h-" "$work" ${seeds:+"$seeds"} >"$log" 2>&1
   rc=$?
   status=$(grep -E '^#[0-9]+' "$log" | tail -n 1)

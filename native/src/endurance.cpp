@@ -67,6 +67,8 @@ double frey_law_max_holding_time(double T, BodyRegion region) {
   return c.b0 * std::pow(T, c.b1);
 }
 
+constexpr double kFreyLawCeiling = 1e6;
+
 EnduranceValidity endurance_validity(EnduranceCurveKind kind) {
   constexpr double inf = std::numeric_limits<double>::infinity();
   switch (kind) {
@@ -77,7 +79,10 @@ EnduranceValidity endurance_validity(EnduranceCurveKind kind) {
     case EnduranceCurveKind::RohmertConsumedEndurance:
       return {kConsumedEnduranceFloor, kRohmertCeiling};
     case EnduranceCurveKind::FreyLaw:
-      return {kRohmertThreshold, inf};  // positive and decreasing for every T > 0
+      // Positive and decreasing for every T > 0, but b0 T^b1 underflows to 0 s for huge
+      // overloads (fuzz finding: a holding time of 0 at T ~ 1e300): held at 1e6 x the
+      // strength, where it is still a positive number of seconds.
+      return {kRohmertThreshold, kFreyLawCeiling};
   }
   throw Error("endurance_validity: unknown curve kind");
 }

@@ -129,5 +129,15 @@ TEST(Endurance, RejectsBadInput) {
   }
 }
 
+// Fuzz finding (fuzz_option_parsers): the Frey-Law power model underflowed to a holding
+// time of 0 s at a huge normalized torque.
+TEST(Endurance, FuzzFindingFreyLawHoldingTimeStaysPositiveAtHugeOverloads) {
+  const EnduranceCurve c = parse_endurance_curve("frey_law", "general");
+  for (double T : {1.0, 1e3, 1e6, 1e12, 1e300}) {
+    EXPECT_GT(max_holding_time(c, T), 0.0) << T;
+  }
+  EXPECT_EQ(max_holding_time(c, 1e300), max_holding_time(c, 1e6));
+}
+
 }  // namespace
 }  // namespace halfjoint
