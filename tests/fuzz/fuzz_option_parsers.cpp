@@ -84,7 +84,9 @@ void names(FuzzedDataProvider& in) {
   try {
     const EnduranceCurve c = parse_endurance_curve(a, b);
     const double mht = max_holding_time(c, number(in, 0.0, 3.0));
-    if (!(mht > 0.0)) finding("max holding time not positive");
+    // Eq. (1) at T > ~166 is below the smallest double and rounds to 0 s (its exact value,
+    // rounded; the fatigue update then takes f to 1): finite and >= 0 is the promise.
+    if (!(mht >= 0.0) || !std::isfinite(mht)) finding("max holding time negative or not finite");
   } catch (const Error&) {
   }
   try {
