@@ -39,7 +39,7 @@ def run(args) -> int:
     frames = parse_frames(args.frames)
     checks.finite("--time-scale", args.time_scale, 0.0, checks.MAX_TIME_SCALE, lo_open=True)
     out = checks.out_dir(args.out, force=args.force)
-    save = checks.save_path(args.save)
+    save = checks.save_path(args.save, out=out)
     if save is not None and os.path.abspath(save) == scene:
         raise UsageError(f"--save {args.save}: that is the input scene (it is never modified)")
     job = {

@@ -63,8 +63,10 @@ def out_dir(text, names=reports.REPORT_NAMES, force=False, option="--out"):
     return path
 
 
-def save_path(text, option="--save"):
-    """A .blend path whose folder exists and can be written (checked before baking)."""
+def save_path(text, option="--save", out=None):
+    """A .blend path whose folder exists and can be written (checked before baking), or a
+    file straight in ``out`` (the reports' folder, checked by out_dir, made when the reports
+    are moved into place; the scene is saved after them)."""
     if text is None:
         return None
     if not text.strip():
@@ -73,6 +75,8 @@ def save_path(text, option="--save"):
     folder = os.path.dirname(path)
     if os.path.isdir(path):
         raise UsageError(f"{option} {text}: is a folder")
+    if out is not None and folder == os.path.abspath(out):
+        return path
     if not os.path.isdir(folder):
         raise UsageError(f"{option} {text}: no folder {folder}")
     try:

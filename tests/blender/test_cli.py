@@ -35,6 +35,18 @@ def _scene(tmp_path, with_armature=True):
     return path
 
 
+def test_bake_saves_into_the_new_reports_folder(tmp_path):
+    # As the README's main command does: --save names a file in --out, which does not exist
+    # yet (the reports are moved into place first, the scene saved after them).
+    path = _scene(tmp_path)
+    out = os.path.join(tmp_path, "new", "box")
+    os.makedirs(os.path.dirname(out))
+    saved = os.path.join(out, "baked.blend")
+    r = _cli("bake", path, "--out", out, "--frames", "1:5", "--save", saved)
+    assert r.returncode == 0, r.stderr + r.stdout
+    assert os.path.isfile(saved) and os.path.isfile(os.path.join(out, "summary.json"))
+
+
 def test_bake_writes_csv_json_png_and_saves(tmp_path):
     path = _scene(tmp_path)
     out = os.path.join(tmp_path, "out")
