@@ -106,7 +106,7 @@ def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigMo
     bones = _ordered_bones(arm)
     index = {b.name: i for i, b in enumerate(bones)}
     mass_in = [
-        anthropometry.BoneIn(
+        body_map.RestBone(
             b.name,
             index[b.parent.name] if b.parent else -1,
             tuple(s * v for v in b.head_local),
@@ -115,10 +115,7 @@ def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigMo
         )
         for b in bones
     ]
-    body = body_map.build_body_map(
-        [body_map.RestBone(m.name, m.parent, m.head, m.tail, m.deform) for m in mass_in],
-        gravity=gravity(obj),
-    )
+    body = body_map.build_body_map(mass_in, gravity=gravity(obj))
     masses = anthropometry.map_masses(mass_in, body, body_mass, sex)
     model_bones = []
     for i, (b, bi, bm) in enumerate(zip(bones, mass_in, masses.bones, strict=True)):

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .body_map import BodyMap
+from .body_map import BodyMap, RestBone
 
 # segment: (mass % M, mass % F, CoM % M, CoM % F, measured from the top/distal end?)
 # "from_top": de Leva measures head and trunk parts from the upper end, while rig bones of
@@ -34,13 +34,8 @@ DE_LEVA = {
 }
 
 
-@dataclass
-class BoneIn:
-    name: str
-    parent: int  # index of an earlier bone, -1 for a root
-    head: tuple  # rest, armature space, metres
-    tail: tuple
-    deform: bool = True
+# The rest bones the mass mapping reads are the body map's.
+BoneIn = RestBone
 
 
 @dataclass
