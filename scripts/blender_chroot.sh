@@ -36,12 +36,10 @@
 # scripts/test.sh reports the 5.2 stages SKIP then (sid is a moving target); for 4.3 it is a
 # failure. Any other failure exits 1.
 #
-# overlay: the same contract as the host's overlay stage in scripts/test.sh -- per file
-#   xvfb-run -a -s "-screen 0 1280x720x24" blender --factory-startup --enable-event-simulate \
-#     --python-exit-code 1 --python tests/blender/run_pytest_in_blender.py --python FILE
-#   (HALFJOINT_PATHS_ONLY=1)
-# with HALFJOINT_BUILD (the target's build dir), HALFJOINT_ROOT and HALFJOINT_ARTIFACTS set;
-# exit code 0 = pass, HALFJOINT_OVERLAY_TIMEOUT (300 s) per file. Blender runs in the chroot,
+# overlay: the contract of scripts/testing/overlay.py (one place for host and chroots): per
+# file, Blender in a real window under Xvfb, exit code 0 = pass, HALFJOINT_OVERLAY_TIMEOUT
+# (300 s) per file, with HALFJOINT_BUILD (the target's build dir), HALFJOINT_ROOT and
+# HALFJOINT_ARTIFACTS set to the chroot's paths. Blender runs in the chroot,
 # the X server is the host's Xvfb (xvfb-run of the host, package xvfb): the chroot shares the
 # host's abstract X socket namespace but not its /tmp/.X*-lock files, so an Xvfb started inside
 # would pick display numbers the host already uses. The cookie is copied into the chroot's
@@ -361,21 +359,20 @@ cmd_test() {
   return $rc
 }
 
-# overlay_one FILE: one overlay script, run by the host's xvfb-run (DISPLAY and XAUTHORITY
-# set) from cmd_overlay, which holds the lock and the mounts.
+# overlay_one BLENDER-COMMAND...: one overlay script's Blender command line (from
+# scripts/testing/overlay.py, run by the host's xvfb-run: DISPLAY and XAUTHORITY set) in the
+# chroot; cmd_overlay holds the lock and the mounts.
 overlay_one() {
-  local file=$1 auth="" rc
+  local auth="" rc
   if [[ -n "${XAUTHORITY:-}" && -r "$XAUTHORITY" ]]; then
     auth=$(mktemp "$CHROOT/tmp/halfjoint-xauth.XXXXXX")
     cp "$XAUTHORITY" "$auth"
   fi
   set +e
   in_chroot HALFJOINT_BUILD="$INNER_SRC/$CHROOT_BUILD" HALFJOINT_ROOT="$INNER_SRC" \
-    HALFJOINT_ARTIFACTS="$INNER_ARTIFACTS" HALFJOINT_PATHS_ONLY=1 DISPLAY="$DISPLAY" \
-    ${auth:+XAUTHORITY="/tmp/${auth##*/}"} \
-    -- sh -c 'cd "$1" && exec blender --factory-startup --enable-event-simulate \
-      --python-exit-code 1 --python tests/blender/run_pytest_in_blender.py --python "$2"' \
-    sh "$INNER_SRC" "$file"
+    HALFJOINT_ARTIFACTS="$INNER_ARTIFACTS" HALFJOINT_PATHS_ONLY="${HALFJOINT_PATHS_ONLY:-}" \
+    DISPLAY="$DISPLAY" ${auth:+XAUTHORITY="/tmp/${auth##*/}"} \
+    -- sh -c 'cd "$1" && shift && exec "$@"' sh "$INNER_SRC" "$@"
   rc=$?
   set -e
   [[ -n "$auth" ]] && rm -f "$auth"
@@ -383,52 +380,26 @@ overlay_one() {
 }
 
 cmd_overlay() {
-  local files=() f rel rc log artifacts passed=0 failed=0 failed_names=()
+  local files=() f rel rc artifacts
   command -v xvfb-run >/dev/null 2>&1 ||
     die "overlay needs the host's xvfb-run (apt-get install xvfb; scripts/setup.sh does)"
-  if [[ $# -gt 0 ]]; then
-    for f in "$@"; do
-      rel=${f#"$HALFJOINT_ROOT"/}
-      [[ $rel != /* && -f "$HALFJOINT_ROOT/$rel" ]] || die "no such file in the checkout: $f"
-      files+=("$rel")
-    done
-  elif [[ -d "$HALFJOINT_ROOT/tests/overlay" ]]; then
-    mapfile -t files < <(cd "$HALFJOINT_ROOT" &&
-      find tests/overlay -maxdepth 1 -type f -name 'test_*.py' | sort)
-  fi
-  if [[ ${#files[@]} -eq 0 ]]; then
-    hj_err "blender$TAG: no tests/overlay/test_*.py"
-    return 5
-  fi
+  for f in "$@"; do
+    rel=${f#"$HALFJOINT_ROOT"/}
+    [[ $rel != /* && -f "$HALFJOINT_ROOT/$rel" ]] || die "no such file in the checkout: $f"
+    files+=("$rel")
+  done
   artifacts=${HALFJOINT_ARTIFACTS:-$HALFJOINT_ROOT/tests/artifacts/overlay$TAG}
   mkdir -p "$artifacts"
   artifacts=$(cd "$artifacts" && pwd)
   mount_at "$CHROOT$INNER_ARTIFACTS" --bind "$artifacts"
-  for f in "${files[@]}"; do
-    log="$artifacts/$(basename "$f" .py).log"
-    say "overlay: $f (Blender $VERSION window, log: $log)"
-    set +e
-    timeout -k 10 "${HALFJOINT_OVERLAY_TIMEOUT:-300}" \
-      xvfb-run -a -s "-screen 0 1280x720x24" bash "${BASH_SOURCE[0]}" "$VERSION" _overlay-one "$f" \
-      </dev/null >"$log" 2>&1
-    rc=$?
-    set -e
-    if [[ $rc -eq 0 ]]; then
-      passed=$((passed + 1))
-      say "overlay: PASS $f"
-    else
-      failed=$((failed + 1))
-      failed_names+=("$f")
-      say "overlay: FAIL $f (exit code $rc$([[ $rc -eq 124 ]] && echo ', timed out')); last lines of $log:"
-      tail -n 40 "$log" | sed 's/^/    /'
-    fi
-  done
+  set +e
+  (cd "$HALFJOINT_ROOT" && /usr/bin/python3 scripts/testing/overlay.py --label "blender$TAG" \
+    --artifacts "$artifacts" --launcher "$(printf '%q ' bash "$HALFJOINT_ROOT/scripts/blender_chroot.sh" \
+      "$VERSION" _overlay-one)" "${files[@]}")
+  rc=$?
+  set -e
   rm -f "$CHROOT"/tmp/halfjoint-xauth.* # left by a timed-out file
-  say "overlay: $passed passed, $failed failed (screenshots in $artifacts)"
-  if [[ $failed -gt 0 ]]; then
-    say "overlay failed: ${failed_names[*]}"
-    return 1
-  fi
+  return $rc
 }
 
 wanted() {
