@@ -93,6 +93,12 @@ if [[ ${#py[@]} -gt 0 ]]; then
       hj_die "format: npm install @astral-sh/ruff-wasm-nodejs@$RUFF_WASM_VERSION failed"
   fi
   export HALFJOINT_RUFF_PREFIX="$RUFF_PREFIX"
+  # The [tool.ruff] settings, read by a real TOML parser (Python 3.11's tomllib), as JSON.
+  HALFJOINT_RUFF_SETTINGS=$(/usr/bin/python3 -c 'import json, sys, tomllib
+with open(sys.argv[1], "rb") as f:
+    print(json.dumps(tomllib.load(f).get("tool", {}).get("ruff", {})))' pyproject.toml) ||
+    hj_die "format: cannot read [tool.ruff] from pyproject.toml"
+  export HALFJOINT_RUFF_SETTINGS
   fmt_args=()
   [[ $check -eq 1 ]] && fmt_args=(--check)
   node scripts/ruff.mjs format "${fmt_args[@]}" "${py[@]}" || rc=1

@@ -3,92 +3,34 @@
 // @astral-sh/ruff-wasm-nodejs), since Debian 12 has no ruff package. scripts/format.sh
 // installs the package and calls this; by hand:
 //
-//   HALFJOINT_RUFF_PREFIX=DIR node scripts/ruff.mjs format [--check] FILE...
-//   HALFJOINT_RUFF_PREFIX=DIR node scripts/ruff.mjs check FILE...      (lint, no fixes)
+//   HALFJOINT_RUFF_PREFIX=DIR HALFJOINT_RUFF_SETTINGS=JSON node scripts/ruff.mjs format [--check] FILE...
+//   HALFJOINT_RUFF_PREFIX=DIR HALFJOINT_RUFF_SETTINGS=JSON node scripts/ruff.mjs check FILE...  (lint, no fixes)
 //   HALFJOINT_RUFF_PREFIX=DIR node scripts/ruff.mjs version
 //
-// DIR is an npm --prefix holding node_modules/@astral-sh/ruff-wasm-nodejs. Settings come
-// from the [tool.ruff] tables of the checkout's pyproject.toml (a small TOML subset:
-// tables, key = string/number/bool/array). Exit code: 0 ok, 1 files need formatting or
-// lint findings, 2 usage or parse errors.
+// DIR is an npm --prefix holding node_modules/@astral-sh/ruff-wasm-nodejs; JSON is the
+// [tool.ruff] table of the checkout's pyproject.toml (scripts/format.sh reads it with
+// Python's tomllib). Exit code: 0 ok, 1 files need formatting or lint findings, 2 usage or
+// settings errors.
 
 import fs from "node:fs";
 import path from "node:path";
 import { createRequire } from "node:module";
-import { fileURLToPath } from "node:url";
-
-const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), "..");
 
 function die(msg) {
   process.stderr.write(`ruff.mjs: ${msg}\n`);
   process.exit(2);
 }
 
-function stripComment(line) {
-  let inStr = null;
-  for (let i = 0; i < line.length; i++) {
-    const c = line[i];
-    if (inStr) {
-      if (c === "\\" && inStr === '"') i++;
-      else if (c === inStr) inStr = null;
-    } else if (c === '"' || c === "'") inStr = c;
-    else if (c === "#") return line.slice(0, i);
-  }
-  return line;
-}
-
-function tomlValue(text, where) {
-  const json = text
-    .trim()
-    .replace(/'([^'\\]*)'/g, (_, s) => JSON.stringify(s))
-    .replace(/,\s*\]/g, "]");
+// The [tool.ruff] settings as JSON in HALFJOINT_RUFF_SETTINGS: scripts/format.sh reads them
+// from pyproject.toml with Python's tomllib (a maintained TOML parser) and hands them over.
+function ruffSettings() {
+  const json = process.env.HALFJOINT_RUFF_SETTINGS;
+  if (json === undefined) die("HALFJOINT_RUFF_SETTINGS is not set (run scripts/format.sh)");
   try {
     return JSON.parse(json);
-  } catch {
-    die(`${where}: cannot read value ${text.trim()}`);
+  } catch (e) {
+    die(`HALFJOINT_RUFF_SETTINGS is not JSON: ${e.message}`);
   }
-}
-
-// The [tool.ruff] tables of pyproject.toml as one nested object.
-function ruffSettings(file) {
-  const settings = {};
-  if (!fs.existsSync(file)) return settings;
-  let table = null;
-  let pending = null;
-  const lines = fs.readFileSync(file, "utf8").split("\n");
-  lines.forEach((raw, n) => {
-    const line = stripComment(raw);
-    if (pending) {
-      pending.text += "\n" + line;
-      const open = (pending.text.match(/\[/g) || []).length;
-      const close = (pending.text.match(/\]/g) || []).length;
-      if (open <= close) {
-        table[pending.key] = tomlValue(pending.text, pending.where);
-        pending = null;
-      }
-      return;
-    }
-    const head = line.match(/^\s*\[([^\]]+)\]\s*$/);
-    if (head) {
-      const parts = head[1].trim().split(".").map((p) => p.trim().replace(/^"|"$/g, ""));
-      if (parts[0] === "tool" && parts[1] === "ruff") {
-        table = settings;
-        for (const p of parts.slice(2)) table = table[p] ??= {};
-      } else table = null;
-      return;
-    }
-    if (!table || !line.trim()) return;
-    const kv = line.match(/^\s*("?[A-Za-z0-9_.-]+"?)\s*=\s*(.*)$/);
-    if (!kv) die(`${file}:${n + 1}: cannot read line: ${raw}`);
-    const key = kv[1].replace(/^"|"$/g, "");
-    const where = `${file}:${n + 1}`;
-    const open = (kv[2].match(/\[/g) || []).length;
-    const close = (kv[2].match(/\]/g) || []).length;
-    if (open > close) pending = { key, text: kv[2], where };
-    else table[key] = tomlValue(kv[2], where);
-  });
-  if (pending) die(`${pending.where}: unterminated array`);
-  return settings;
 }
 
 function loadRuff() {
@@ -110,7 +52,7 @@ if (cmd === "version") {
   process.exit(0);
 }
 
-const settings = ruffSettings(path.join(ROOT, "pyproject.toml"));
+const settings = ruffSettings();
 // File selection is done by the caller; the wasm workspace has no file tree.
 for (const k of ["exclude", "extend-exclude", "include", "extend-include", "force-exclude"]) {
   delete settings[k];
