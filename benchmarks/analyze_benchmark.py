@@ -7,7 +7,7 @@ Whole processes, as a user runs them: wall time and the CPU time of the process 
 children (Blender included: start, import, analysis, reports). The analysis's own split
 (import, pose reading, contacts, the core loop in frames/s) comes from summary.json.
 
-The bake's way (issue 12's "today"): the clip imported (scripts' fast BVH path, untimed),
+The bake's way (before the analysis command): the clip imported (scripts' fast BVH path, untimed),
 both feet marked as supports for the whole clip, saved as a .blend, then
 ``halfjoint bake SCENE --frames A:B`` — every frame through ``frame_set``.
 """

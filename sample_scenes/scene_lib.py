@@ -15,7 +15,7 @@ import bmesh
 import bpy
 from mathutils import Matrix, Vector
 
-# Property names the add-on reads (issue 4): the load mass of an object parented to a bone,
+# Property names the add-on reads: the load mass of an object parented to a bone,
 # and the support flag of a pose bone (the feet of a standing figure).
 LOAD_PROP = "halfjoint_load_kg"
 SUPPORT_PROP = "halfjoint_support"

@@ -4,8 +4,8 @@ import argparse
 import importlib
 import sys
 
-# Subcommands, each in its own module of this package. "render" is issue 6's slot: it is
-# listed here and appears as soon as halfjoint_cli/render.py exists.
+# Subcommands, each in its own module of this package. "render" is listed here and
+# appears as soon as halfjoint_cli/render.py exists.
 SUBCOMMANDS = ("bake", "render", "analyze")
 
 

@@ -426,15 +426,4 @@ class HALFJOINT_OT_remove_render_arcs(bpy.types.Operator):
         return {"FINISHED"}
 
 
-classes = (HALFJOINT_OT_make_render_arcs, HALFJOINT_OT_remove_render_arcs)
-CLASSES = classes
-
-
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+CLASSES = (HALFJOINT_OT_make_render_arcs, HALFJOINT_OT_remove_render_arcs)

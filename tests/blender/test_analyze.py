@@ -175,7 +175,7 @@ def test_every_segment_has_mass(run01):
 
 
 def test_standing_frames_load_the_plantarflexors(run01):
-    # Issue 10: standing loads the plantarflexors (~10 % of their strength), not the
+    # Standing loads the plantarflexors (~10 % of their strength), not the
     # dorsiflexors. The most loaded ankle half-joint at the standing frames must be one.
     _, summary, contacts, fatigue, _ = run01
     standing = {r["frame"] for r in contacts[:120] if r["support"] == "double"}

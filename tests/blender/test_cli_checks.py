@@ -1,6 +1,6 @@
 """scripts/halfjoint: bad options and scenes refused up front, reports complete or absent.
 
-Every case of issue 11's command-line list, through the real command (subprocess).
+Every bad command line of docs/RELIABILITY.md ("Add-on and CLI"), through the real command (subprocess).
 """
 
 import hashlib

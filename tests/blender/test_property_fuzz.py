@@ -1,5 +1,5 @@
 """Random values in every halfjoint property of a sample scene: a clear error or a valid
-result, never a crash, the input file unchanged (issue 11, item 5's Blender side).
+result, never a crash, the input file unchanged (docs/RELIABILITY.md, Blender side).
 
 Seeded (reproducible): each case sets one property of a copy of sample_scenes/arm_lift.blend
 to a value of a random type (strings, booleans, ints, floats with nan/inf/huge, lists,

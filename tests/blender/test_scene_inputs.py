@@ -1,4 +1,4 @@
-"""scene_inputs: every add-on property read through one strict reader (issue 11).
+"""scene_inputs: every add-on property read through one strict reader.
 
 A bad value is a ValueError naming the object, the property and the value, raised when the
 rig is read (before any frame); a good value still gives the numbers it gave before.

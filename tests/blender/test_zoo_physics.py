@@ -1,4 +1,4 @@
-"""Physics, not labels, on a zoo of humanoid rigs (issue 10, item 4 and its "Why" list).
+"""Physics, not labels, on a zoo of humanoid rigs.
 
 Every rig of tests/blender/zoo.py is the same body (1.75 m, 75 kg man) in another naming,
 structure, facing, up axis, unit, bone roll or rotation mode; each is put in the same

@@ -1,4 +1,4 @@
-// Size and range caps (limits.hpp, issue 11): inputs that used to end in std::bad_alloc
+// Size and range caps (limits.hpp): inputs that used to end in std::bad_alloc
 // or in NaN torques are refused up front with an Error naming the parameter, its value and
 // the limit; values just inside the caps give finite results.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Saved states with a fingerprint and a checksum (state_format.hpp, issue 11): the hash is
+// Saved states with a fingerprint and a checksum (state_format.hpp): the hash is
 // XXH64 (checked on the published vectors), a state restores bit for bit into the
 // simulation that saved it, and is refused, with nothing changed, when it comes from
 // another skeleton, strength model, fatigue model or options, when a byte is damaged, or

@@ -217,7 +217,7 @@ TEST(SupportSplit, SegmentMassRuleGivesEqualFreeMomentsOfHalfTheLoadMoment) {
   // The first core's rule on the same scene: t from the segments' centre of mass (the
   // midline, t = 0.5), and the load's moment about p_t, 20 kg * g * 0.3 m = 58.86 N m,
   // shared as equal couples: every frontal dof of both legs gets 29.43 N m on top of the
-  // even split (the numbers issue 10 measured).
+  // even split (measured on this stance).
   const Stance s = splayed_stance();
   const Skeleton& sk = s.sk;
   LoadCase lc;

@@ -1,4 +1,4 @@
-// Skeletons without half-joints (issue 11: a 0-dof skeleton crashed Simulation::step with
+// Skeletons without half-joints (a 0-dof skeleton once crashed Simulation::step with
 // SIGSEGV in ik_iteration). A rigid body has nothing to fatigue and nothing to move: every
 // path (step, evaluate, save/restore, tasks, strength, overlay arcs) gives an empty, valid
 // answer or a clear Error, and time still advances.

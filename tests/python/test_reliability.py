@@ -1,4 +1,4 @@
-"""Issue 11 on the binding side: no input crashes the process, every native Error is a
+"""Reliability on the binding side: no input crashes the process, every native Error is a
 ValueError naming the parameter, and saved states are refused when they belong to another
 simulation or are damaged (docs/RELIABILITY.md)."""
 

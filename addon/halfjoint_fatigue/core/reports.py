@@ -1,7 +1,7 @@
 """Bake reports: fatigue.csv, summary.json and fatigue.png (bpy-free), written atomically.
 
 Input is a ``BakeRecord``: per frame and half-joint arrays as the native step returns them,
-plus labels. The CSV has one row per frame and half-joint, the columns fixed by issue 4.
+plus labels. The CSV has one row per frame and half-joint, the columns fixed (docs/ADDON.md).
 
 Reports are complete or absent: ``write_reports`` (any command's files: bake, analyze,
 render) writes into a temporary folder next to the output folder and moves the files into
