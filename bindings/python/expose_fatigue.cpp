@@ -300,7 +300,8 @@ void expose_fatigue(py::module_& m) {
                                  "A saved FatigueBank state (copyable; restore() it later).")
       .def("__copy__", [](const FatigueBank::State& s) { return s; })
       .def(
-          "__deepcopy__", [](const FatigueBank::State& s, py::dict) { return s; }, py::arg("memo"))
+          "__deepcopy__", [](const FatigueBank::State& s, const py::dict&) { return s; },
+          py::arg("memo"))
       .def_property_readonly("fatigue", [](const FatigueBank::State& s) {
         return py::array_t<double>(static_cast<py::ssize_t>(s.fatigue.size()), s.fatigue.data());
       });

@@ -69,6 +69,158 @@ int add_bone(SkeletonHandle& sk, const std::string& name, int parent, const py::
   return index;
 }
 
+// ---- per-bone and per-dof arrays
+std::vector<std::string> bone_names(const SkeletonHandle& sk) {
+  std::vector<std::string> names;
+  for (const Bone& b : sk.model.bones()) names.push_back(b.name);
+  return names;
+}
+
+Eigen::VectorXi bone_parents(const SkeletonHandle& sk) {
+  Eigen::VectorXi p(sk.model.bone_count());
+  for (int b = 0; b < sk.model.bone_count(); ++b) p[b] = sk.model.bone(b).parent;
+  return p;
+}
+
+Eigen::VectorXd bone_masses(const SkeletonHandle& sk) {
+  Eigen::VectorXd m(sk.model.bone_count());
+  for (int b = 0; b < sk.model.bone_count(); ++b) m[b] = sk.model.bone(b).mass;
+  return m;
+}
+
+Eigen::VectorXi dof_bones(const SkeletonHandle& sk) {
+  Eigen::VectorXi b(sk.model.dof_count());
+  for (int d = 0; d < sk.model.dof_count(); ++d) b[d] = sk.model.dof(d).bone;
+  return b;
+}
+
+Eigen::VectorXi dof_axis_index(const SkeletonHandle& sk) {
+  Eigen::VectorXi j(sk.model.dof_count());
+  for (int d = 0; d < sk.model.dof_count(); ++d) j[d] = sk.model.dof(d).index;
+  return j;
+}
+
+Eigen::MatrixX2d dof_limits(const SkeletonHandle& sk) {
+  Eigen::MatrixX2d l(sk.model.dof_count(), 2);
+  for (int d = 0; d < sk.model.dof_count(); ++d) {
+    l(d, 0) = sk.model.dof(d).q_min;
+    l(d, 1) = sk.model.dof(d).q_max;
+  }
+  return l;
+}
+
+// ---- forward kinematics results and Jacobians at the current angles
+py::array_t<double> bone_rotations(SkeletonHandle& sk) {
+  const Workspace& ws = sk.evaluated_workspace();
+  py::array_t<double> out(
+      {static_cast<py::ssize_t>(ws.rotation.size()), py::ssize_t{3}, py::ssize_t{3}});
+  auto r = out.mutable_unchecked<3>();
+  for (size_t b = 0; b < ws.rotation.size(); ++b) {
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) r(b, i, j) = ws.rotation[b](i, j);
+    }
+  }
+  return out;
+}
+
+Eigen::MatrixXd bone_point_jacobian(SkeletonHandle& sk, const py::handle& bone,
+                                    const py::handle& point) {
+  const int b = to_bone_index(sk.model, bone, "point_jacobian");
+  Eigen::MatrixXd J(3, sk.model.dof_count());
+  point_jacobian(sk.model, sk.evaluated_workspace(), b, to_vec3(point, "point"), J);
+  return J;
+}
+
+Eigen::MatrixXd bone_orientation_jacobian(SkeletonHandle& sk, const py::handle& bone) {
+  const int b = to_bone_index(sk.model, bone, "orientation_jacobian");
+  Eigen::MatrixXd J(3, sk.model.dof_count());
+  orientation_jacobian(sk.model, sk.evaluated_workspace(), b, J);
+  return J;
+}
+
+Eigen::MatrixXd skeleton_com_jacobian(SkeletonHandle& sk) {
+  Eigen::MatrixXd J(3, sk.model.dof_count());
+  center_of_mass_jacobian(sk.model, sk.evaluated_workspace(), J);
+  return J;
+}
+
+// ---- static torques (MODEL.md 2)
+Eigen::VectorXd skeleton_load_torques(SkeletonHandle& sk, const py::iterable& loads,
+                                      const py::handle& gravity, const py::iterable& supports,
+                                      const std::string& split) {
+  const LoadCase lc = to_load_case(sk.model, loads, gravity, supports, split);
+  Eigen::VectorXd tau(sk.model.dof_count());
+  load_torques(sk.model, sk.evaluated_workspace(), lc, tau);
+  return tau;
+}
+
+Eigen::VectorXd skeleton_muscle_torques(SkeletonHandle& sk, const py::iterable& loads,
+                                        const py::handle& gravity, const py::iterable& supports,
+                                        const std::string& split) {
+  const LoadCase lc = to_load_case(sk.model, loads, gravity, supports, split);
+  Eigen::VectorXd tau(sk.model.dof_count());
+  muscle_torques(sk.model, sk.evaluated_workspace(), lc, tau);
+  return tau;
+}
+
+auto skeleton_support_shares(SkeletonHandle& sk, const py::iterable& supports,
+                             const py::iterable& loads, const py::handle& gravity,
+                             const std::string& split) {
+  const LoadCase lc = to_load_case(sk.model, loads, gravity, supports, split);
+  return support_shares(sk.model, sk.evaluated_workspace(), lc);
+}
+
+py::dict skeleton_support_split(SkeletonHandle& sk, const py::iterable& supports,
+                                const py::iterable& loads, const py::handle& gravity,
+                                const std::string& split) {
+  const LoadCase lc = to_load_case(sk.model, loads, gravity, supports, split);
+  const SupportShares s = split_supports(sk.model, sk.evaluated_workspace(), lc);
+  py::dict d;
+  d["shares"] = std::vector<double>(s.share.begin(), s.share.begin() + s.count);
+  d["t"] = s.t;
+  d["t_unclamped"] = s.t_unclamped;
+  d["tipping"] = s.tipping;
+  d["degenerate"] = s.degenerate;
+  d["floor_point"] = Eigen::Vector2d(s.floor_point);
+  return d;
+}
+
+py::dict support_split_docs() {
+  py::dict d;
+  for (const SupportSplitEntry& e : kSupportSplits) d[e.name] = e.doc;
+  return d;
+}
+
+// ---- inertia (inverse dynamics only)
+void set_bone_inertia(SkeletonHandle& sk, const py::handle& bone, const py::object& inertia) {
+  const int b = to_bone_index(sk.model, bone, "set_inertia");
+  if (inertia.is_none()) {
+    sk.model.set_inertia(b, std::nullopt);
+    return;
+  }
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(inertia);
+  if (!a || a.ndim() != 2 || a.shape(0) != 3 || a.shape(1) != 3) {
+    throw Error("set_inertia: bone '" + sk.model.bone(b).name +
+                "': expected a 3 x 3 matrix or None");
+  }
+  Mat3 I;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) I(i, j) = a.at(i, j);
+  }
+  sk.model.set_inertia(b, I);
+}
+
+Mat3 bone_rest_inertia(const SkeletonHandle& sk, const py::handle& bone) {
+  return Mat3(rest_inertia(sk.model.bone(to_bone_index(sk.model, bone, "rest_inertia"))));
+}
+
+Eigen::VectorXd half_joint_torques(const py::handle& tau_muscle) {
+  const Eigen::VectorXd tau = to_vector(tau_muscle, -1, "tau_muscle");
+  Eigen::VectorXd out(2 * tau.size());
+  split_half_joints(tau, out);
+  return out;
+}
+
 }  // namespace
 
 void expose_skeleton(py::module_& m) {
@@ -103,49 +255,12 @@ void expose_skeleton(py::module_& m) {
                              [](const SkeletonHandle& sk) { return sk.model.half_joint_count(); })
       .def_property_readonly("total_mass",
                              [](const SkeletonHandle& sk) { return sk.model.total_mass(); })
-      .def_property_readonly("bone_names",
-                             [](const SkeletonHandle& sk) {
-                               std::vector<std::string> names;
-                               for (const Bone& b : sk.model.bones()) names.push_back(b.name);
-                               return names;
-                             })
-      .def_property_readonly("parents",
-                             [](const SkeletonHandle& sk) {
-                               Eigen::VectorXi p(sk.model.bone_count());
-                               for (int b = 0; b < sk.model.bone_count(); ++b)
-                                 p[b] = sk.model.bone(b).parent;
-                               return p;
-                             })
-      .def_property_readonly("masses",
-                             [](const SkeletonHandle& sk) {
-                               Eigen::VectorXd m(sk.model.bone_count());
-                               for (int b = 0; b < sk.model.bone_count(); ++b)
-                                 m[b] = sk.model.bone(b).mass;
-                               return m;
-                             })
-      .def_property_readonly("dof_bones",
-                             [](const SkeletonHandle& sk) {
-                               Eigen::VectorXi b(sk.model.dof_count());
-                               for (int d = 0; d < sk.model.dof_count(); ++d)
-                                 b[d] = sk.model.dof(d).bone;
-                               return b;
-                             })
-      .def_property_readonly("dof_axis_index",
-                             [](const SkeletonHandle& sk) {
-                               Eigen::VectorXi j(sk.model.dof_count());
-                               for (int d = 0; d < sk.model.dof_count(); ++d)
-                                 j[d] = sk.model.dof(d).index;
-                               return j;
-                             })
-      .def_property_readonly("limits",
-                             [](const SkeletonHandle& sk) {
-                               Eigen::MatrixX2d l(sk.model.dof_count(), 2);
-                               for (int d = 0; d < sk.model.dof_count(); ++d) {
-                                 l(d, 0) = sk.model.dof(d).q_min;
-                                 l(d, 1) = sk.model.dof(d).q_max;
-                               }
-                               return l;
-                             })
+      .def_property_readonly("bone_names", &bone_names)
+      .def_property_readonly("parents", &bone_parents)
+      .def_property_readonly("masses", &bone_masses)
+      .def_property_readonly("dof_bones", &dof_bones)
+      .def_property_readonly("dof_axis_index", &dof_axis_index)
+      .def_property_readonly("limits", &dof_limits)
       .def(
           "bone_index",
           [](const SkeletonHandle& sk, const std::string& name) {
@@ -159,146 +274,41 @@ void expose_skeleton(py::module_& m) {
            [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().com); })
       .def("dof_axes", [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().axis); })
       .def("dof_origins", [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().origin); })
-      .def("bone_rotations",
-           [](SkeletonHandle& sk) {
-             const Workspace& ws = sk.evaluated_workspace();
-             py::array_t<double> out(
-                 {static_cast<py::ssize_t>(ws.rotation.size()), py::ssize_t{3}, py::ssize_t{3}});
-             auto r = out.mutable_unchecked<3>();
-             for (size_t b = 0; b < ws.rotation.size(); ++b)
-               for (int i = 0; i < 3; ++i)
-                 for (int j = 0; j < 3; ++j) r(b, i, j) = ws.rotation[b](i, j);
-             return out;
-           })
+      .def("bone_rotations", &bone_rotations)
       .def("center_of_mass",
            [](SkeletonHandle& sk) { return Vec3(sk.evaluated_workspace().center_of_mass); })
-      .def(
-          "point_jacobian",
-          [](SkeletonHandle& sk, const py::handle& bone, const py::handle& point) {
-            const int b = to_bone_index(sk.model, bone, "point_jacobian");
-            Eigen::MatrixXd J(3, sk.model.dof_count());
-            point_jacobian(sk.model, sk.evaluated_workspace(), b, to_vec3(point, "point"), J);
-            return J;
-          },
-          py::arg("bone"), py::arg("point"),
-          "Linear Jacobian (3, n_dofs) of a point fixed to the bone, at its current position.")
-      .def(
-          "orientation_jacobian",
-          [](SkeletonHandle& sk, const py::handle& bone) {
-            const int b = to_bone_index(sk.model, bone, "orientation_jacobian");
-            Eigen::MatrixXd J(3, sk.model.dof_count());
-            orientation_jacobian(sk.model, sk.evaluated_workspace(), b, J);
-            return J;
-          },
-          py::arg("bone"))
-      .def("center_of_mass_jacobian",
-           [](SkeletonHandle& sk) {
-             Eigen::MatrixXd J(3, sk.model.dof_count());
-             center_of_mass_jacobian(sk.model, sk.evaluated_workspace(), J);
-             return J;
-           })
-      .def(
-          "load_torques",
-          [](SkeletonHandle& sk, const py::iterable& loads, const py::handle& gravity,
-             const py::iterable& supports, const std::string& split) {
-            const LoadCase lc = to_load_case(sk.model, loads, gravity, supports, split);
-            Eigen::VectorXd tau(sk.model.dof_count());
-            load_torques(sk.model, sk.evaluated_workspace(), lc, tau);
-            return tau;
-          },
-          py::arg("loads") = py::list(), py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81),
-          py::arg("supports") = py::list(), py::arg("split") = "resultant",
-          "Load torque per dof (MODEL.md 2), N m.")
-      .def(
-          "muscle_torques",
-          [](SkeletonHandle& sk, const py::iterable& loads, const py::handle& gravity,
-             const py::iterable& supports, const std::string& split) {
-            const LoadCase lc = to_load_case(sk.model, loads, gravity, supports, split);
-            Eigen::VectorXd tau(sk.model.dof_count());
-            muscle_torques(sk.model, sk.evaluated_workspace(), lc, tau);
-            return tau;
-          },
-          py::arg("loads") = py::list(), py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81),
-          py::arg("supports") = py::list(), py::arg("split") = "resultant",
-          "Muscle torque per dof, tau_m = -tau_load (MODEL.md 2), N m. loads: [(bone, point, "
-          "force)], supports: [(bone, point)], current pose, armature space. split (two "
-          "supports): 'resultant' (t from the vertical resultant of weights and loads) or "
-          "'segment_mass' (t from the segments' centre of mass).")
-      .def(
-          "support_shares",
-          [](SkeletonHandle& sk, const py::iterable& supports, const py::iterable& loads,
-             const py::handle& gravity, const std::string& split) {
-            const LoadCase lc = to_load_case(sk.model, loads, gravity, supports, split);
-            return support_shares(sk.model, sk.evaluated_workspace(), lc);
-          },
-          py::arg("supports"), py::arg("loads") = py::list(),
-          py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81), py::arg("split") = "resultant",
-          "Share of the ground reaction per support (MODEL.md 2).")
-      .def(
-          "set_inertia",
-          [](SkeletonHandle& sk, const py::handle& bone, const py::object& inertia) {
-            const int b = to_bone_index(sk.model, bone, "set_inertia");
-            if (inertia.is_none()) {
-              sk.model.set_inertia(b, std::nullopt);
-              return;
-            }
-            auto a =
-                py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(inertia);
-            if (!a || a.ndim() != 2 || a.shape(0) != 3 || a.shape(1) != 3) {
-              throw Error("set_inertia: bone '" + sk.model.bone(b).name +
-                          "': expected a 3 x 3 matrix or None");
-            }
-            Mat3 I;
-            for (int i = 0; i < 3; ++i)
-              for (int j = 0; j < 3; ++j) I(i, j) = a.at(i, j);
-            sk.model.set_inertia(b, I);
-          },
-          py::arg("bone"), py::arg("inertia"),
-          "Rotational inertia of a bone about its centre of mass, kg m^2, rest armature axes "
-          "(inverse dynamics only); None: the slender-rod default m L^2 / 12 across the bone.")
-      .def(
-          "rest_inertia",
-          [](const SkeletonHandle& sk, const py::handle& bone) {
-            return Mat3(rest_inertia(sk.model.bone(to_bone_index(sk.model, bone, "rest_inertia"))));
-          },
-          py::arg("bone"))
-      .def(
-          "support_split",
-          [](SkeletonHandle& sk, const py::iterable& supports, const py::iterable& loads,
-             const py::handle& gravity, const std::string& split) {
-            const LoadCase lc = to_load_case(sk.model, loads, gravity, supports, split);
-            const SupportShares s = split_supports(sk.model, sk.evaluated_workspace(), lc);
-            py::dict d;
-            d["shares"] = std::vector<double>(s.share.begin(), s.share.begin() + s.count);
-            d["t"] = s.t;
-            d["t_unclamped"] = s.t_unclamped;
-            d["tipping"] = s.tipping;
-            d["degenerate"] = s.degenerate;
-            d["floor_point"] = Eigen::Vector2d(s.floor_point);
-            return d;
-          },
-          py::arg("supports"), py::arg("loads") = py::list(),
-          py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81), py::arg("split") = "resultant",
-          "The two-support split (MODEL.md 2): dict of shares, t (clamped), t_unclamped, "
-          "tipping (t_unclamped outside [0, 1]: the pose would tip over), degenerate and the "
-          "floor point (x, y) t comes from. t, t_unclamped are NaN with fewer than two.");
+      .def("point_jacobian", &bone_point_jacobian, py::arg("bone"), py::arg("point"),
+           "Linear Jacobian (3, n_dofs) of a point fixed to the bone, at its current position.")
+      .def("orientation_jacobian", &bone_orientation_jacobian, py::arg("bone"))
+      .def("center_of_mass_jacobian", &skeleton_com_jacobian)
+      .def("load_torques", &skeleton_load_torques, py::arg("loads") = py::list(),
+           py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81), py::arg("supports") = py::list(),
+           py::arg("split") = "resultant", "Load torque per dof (MODEL.md 2), N m.")
+      .def("muscle_torques", &skeleton_muscle_torques, py::arg("loads") = py::list(),
+           py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81), py::arg("supports") = py::list(),
+           py::arg("split") = "resultant",
+           "Muscle torque per dof, tau_m = -tau_load (MODEL.md 2), N m. loads: [(bone, point, "
+           "force)], supports: [(bone, point)], current pose, armature space. split (two "
+           "supports): 'resultant' (t from the vertical resultant of weights and loads) or "
+           "'segment_mass' (t from the segments' centre of mass).")
+      .def("support_shares", &skeleton_support_shares, py::arg("supports"),
+           py::arg("loads") = py::list(), py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81),
+           py::arg("split") = "resultant", "Share of the ground reaction per support (MODEL.md 2).")
+      .def("set_inertia", &set_bone_inertia, py::arg("bone"), py::arg("inertia"),
+           "Rotational inertia of a bone about its centre of mass, kg m^2, rest armature axes "
+           "(inverse dynamics only); None: the slender-rod default m L^2 / 12 across the bone.")
+      .def("rest_inertia", &bone_rest_inertia, py::arg("bone"))
+      .def("support_split", &skeleton_support_split, py::arg("supports"),
+           py::arg("loads") = py::list(), py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81),
+           py::arg("split") = "resultant",
+           "The two-support split (MODEL.md 2): dict of shares, t (clamped), t_unclamped, "
+           "tipping (t_unclamped outside [0, 1]: the pose would tip over), degenerate and the "
+           "floor point (x, y) t comes from. t, t_unclamped are NaN with fewer than two.");
 
-  m.attr("SUPPORT_SPLITS") = [] {
-    py::dict d;
-    for (const SupportSplitEntry& e : kSupportSplits) d[e.name] = e.doc;
-    return d;
-  }();
+  m.attr("SUPPORT_SPLITS") = support_split_docs();
 
-  m.def(
-      "half_joint_torques",
-      [](const py::handle& tau_muscle) {
-        const Eigen::VectorXd tau = to_vector(tau_muscle, -1, "tau_muscle");
-        Eigen::VectorXd out(2 * tau.size());
-        split_half_joints(tau, out);
-        return out;
-      },
-      py::arg("tau_muscle"),
-      "Half-joint torques (2 n,): d+ at 2d carries max(tau, 0), d- at 2d+1 max(-tau, 0).");
+  m.def("half_joint_torques", &half_joint_torques, py::arg("tau_muscle"),
+        "Half-joint torques (2 n,): d+ at 2d carries max(tau, 0), d- at 2d+1 max(-tau, 0).");
 }
 
 }  // namespace halfjoint::python

@@ -158,6 +158,74 @@ std::vector<std::string> per_half_joint(const StrengthModel& sm,
   return v;
 }
 
+void set_population(StrengthModel& sm, const std::string& sex, double percentile, double scale,
+                    std::optional<double> body_mass, std::optional<double> height) {
+  Population p;
+  p.sex = parse_sex(sex, "sex");
+  p.percentile = percentile;
+  p.scale = scale;
+  p.body_mass = body_mass;
+  p.height = height;
+  sm.set_population(p);
+}
+
+// (proximal, distal) bones of an assignment: names or indices, proximal may be "gravity".
+void read_assignment_bones(const StrengthModel& sm, const py::object& bones,
+                           StrengthAssignment& a) {
+  if (!py::isinstance<py::sequence>(bones) || py::isinstance<py::str>(bones) ||
+      py::len(bones) != 2) {
+    throw Error("bones: expected (proximal, distal) or None");
+  }
+  auto t = py::reinterpret_borrow<py::sequence>(bones);
+  if (py::isinstance<py::str>(t[0]) && t[0].cast<std::string>() == "gravity") {
+    a.proximal = kGravity;
+  } else {
+    a.proximal = to_bone(sm, t[0], "bones[0] (proximal)");
+  }
+  a.distal = to_bone(sm, t[1], "bones[1] (distal)");
+}
+
+void assign(StrengthModel& sm, const py::handle& half_joint, const std::string& action,
+            const py::object& bones, const py::object& dof, double sign, double offset_deg,
+            double scale) {
+  StrengthAssignment a;
+  a.action = action;
+  if (!bones.is_none()) read_assignment_bones(sm, bones, a);
+  if (!dof.is_none()) a.dof = to_dof(sm, dof, "dof");
+  a.sign = sign;
+  a.offset_deg = offset_deg;
+  a.scale = scale;
+  sm.assign(to_half_joint(sm, half_joint), a);
+}
+
+py::dict evaluate(StrengthModel& sm, SkeletonHandle& sk, const py::object& fatigue) {
+  Workspace& ws = synced_workspace(sm, sk);
+  const int n = sm.half_joint_count();
+  Eigen::VectorXd f;
+  if (!fatigue.is_none()) f = to_vector(fatigue, n, "fatigue");
+  Eigen::VectorXd st0(n), st(n), mean(n);
+  sm.evaluate(sk.model, ws, fatigue.is_none() ? nullptr : f.data(), st0.data(), st.data(),
+              mean.data());
+  py::dict d;
+  d["st0"] = st0;
+  d["strength"] = st;
+  d["mean_strength"] = mean;
+  d["assumed"] = assumed_array(sm);
+  return d;
+}
+
+Eigen::VectorXd percent_capable(StrengthModel& sm, SkeletonHandle& sk, const py::object& torque,
+                                const py::object& fatigue) {
+  Workspace& ws = synced_workspace(sm, sk);
+  const int n = sm.half_joint_count();
+  const Eigen::VectorXd tau = to_vector(torque, n, "torque");
+  Eigen::VectorXd f;
+  if (!fatigue.is_none()) f = to_vector(fatigue, n, "fatigue");
+  Eigen::VectorXd out(n);
+  halfjoint::percent_capable(sk.model, ws, sm, tau, f, out);
+  return out;
+}
+
 }  // namespace
 
 void expose_strength(py::module_& m) {
@@ -195,24 +263,13 @@ void expose_strength(py::module_& m) {
            "skeleton: a halfjoint.Skeleton. table: None (built-in table) or a path to a CSV "
            "file; table_text: CSV text instead. Starts as a 50th-percentile male, every "
            "half-joint 'generic'.")
-      .def(
-          "set_population",
-          [](StrengthModel& sm, const std::string& sex, double percentile, double scale,
-             std::optional<double> body_mass, std::optional<double> height) {
-            Population p;
-            p.sex = parse_sex(sex, "sex");
-            p.percentile = percentile;
-            p.scale = scale;
-            p.body_mass = body_mass;
-            p.height = height;
-            sm.set_population(p);
-          },
-          py::arg("sex") = "male", py::arg("percentile") = 50.0, py::arg("scale") = 1.0,
-          py::arg("body_mass") = py::none(), py::arg("height") = py::none(),
-          "sex: 'male' or 'female'. percentile in (0, 100): strengths x max(0.2, 1 + z 0.277). "
-          "scale: a further multiplier (> 0). body_mass (kg) and height (m) feed the Anderson "
-          "lower-limb rows; None: the reference subject (75 kg / 1.75 m male, 62 kg / 1.65 m "
-          "female).")
+      .def("set_population", &set_population, py::arg("sex") = "male", py::arg("percentile") = 50.0,
+           py::arg("scale") = 1.0, py::arg("body_mass") = py::none(),
+           py::arg("height") = py::none(),
+           "sex: 'male' or 'female'. percentile in (0, 100): strengths x max(0.2, 1 + z 0.277). "
+           "scale: a further multiplier (> 0). body_mass (kg) and height (m) feed the Anderson "
+           "lower-limb rows; None: the reference subject (75 kg / 1.75 m male, 62 kg / 1.65 m "
+           "female).")
       .def_property_readonly("population", &population_dict,
                              "dict: sex, percentile, scale, body_mass, height, percentile_scale.")
       .def(
@@ -221,50 +278,24 @@ void expose_strength(py::module_& m) {
           py::arg("gravity"),
           "Direction of gravity for angle-to-vertical features (Chaffin's shoulder angle). "
           "Default (0, 0, -1); only the direction counts.")
-      .def(
-          "assign",
-          [](StrengthModel& sm, const py::handle& half_joint, const std::string& action,
-             const py::object& bones, const py::object& dof, double sign, double offset_deg,
-             double scale) {
-            StrengthAssignment a;
-            a.action = action;
-            if (!bones.is_none()) {
-              if (!py::isinstance<py::sequence>(bones) || py::isinstance<py::str>(bones) ||
-                  py::len(bones) != 2) {
-                throw Error("bones: expected (proximal, distal) or None");
-              }
-              auto t = py::reinterpret_borrow<py::sequence>(bones);
-              if (py::isinstance<py::str>(t[0]) && t[0].cast<std::string>() == "gravity") {
-                a.proximal = kGravity;
-              } else {
-                a.proximal = to_bone(sm, t[0], "bones[0] (proximal)");
-              }
-              a.distal = to_bone(sm, t[1], "bones[1] (distal)");
-            }
-            if (!dof.is_none()) a.dof = to_dof(sm, dof, "dof");
-            a.sign = sign;
-            a.offset_deg = offset_deg;
-            a.scale = scale;
-            sm.assign(to_half_joint(sm, half_joint), a);
-          },
-          py::arg("half_joint"), py::arg("action"), py::kw_only(), py::arg("bones") = py::none(),
-          py::arg("dof") = py::none(), py::arg("sign") = 1.0, py::arg("offset_deg") = 0.0,
-          py::arg("scale") = 1.0,
-          "Assigns a table action to a half-joint.\n"
-          "half_joint: index (2*dof for d+, 2*dof+1 for d-) or (bone, axis index, '+'|'-').\n"
-          "bones: (proximal, distal), names or indices; the angle goes from the proximal "
-          "bone's direction (head->tail) to the distal's. proximal may be 'gravity' (the "
-          "downward vertical). None: (parent, the half-joint's bone) for angle actions, "
-          "e.g. (upper arm, forearm) for an elbow dof on the forearm; (the bone, its only "
-          "child) for chaffin_shoulder, e.g. (upper arm, forearm) for a shoulder dof.\n"
-          "dof: None = unsigned angle between the directions, 0..180 deg (0 = straight "
-          "joint). A dof (index or (bone, axis)) = the signed angle about its current world "
-          "axis, for actions whose zero is not a straight joint (hip, ankle).\n"
-          "sign (+1/-1) and offset_deg: angle = wrap(sign * measured + offset_deg) in the "
-          "table's convention (e.g. hip: dof=hip axis, offset_deg=180 for a pelvis bone "
-          "pointing up; ankle: offset_deg=-90). chaffin_shoulder takes none of dof, sign, "
-          "offset.\n"
-          "scale: multiplier (> 0) for this half-joint.")
+      .def("assign", &assign, py::arg("half_joint"), py::arg("action"), py::kw_only(),
+           py::arg("bones") = py::none(), py::arg("dof") = py::none(), py::arg("sign") = 1.0,
+           py::arg("offset_deg") = 0.0, py::arg("scale") = 1.0,
+           "Assigns a table action to a half-joint.\n"
+           "half_joint: index (2*dof for d+, 2*dof+1 for d-) or (bone, axis index, '+'|'-').\n"
+           "bones: (proximal, distal), names or indices; the angle goes from the proximal "
+           "bone's direction (head->tail) to the distal's. proximal may be 'gravity' (the "
+           "downward vertical). None: (parent, the half-joint's bone) for angle actions, "
+           "e.g. (upper arm, forearm) for an elbow dof on the forearm; (the bone, its only "
+           "child) for chaffin_shoulder, e.g. (upper arm, forearm) for a shoulder dof.\n"
+           "dof: None = unsigned angle between the directions, 0..180 deg (0 = straight "
+           "joint). A dof (index or (bone, axis)) = the signed angle about its current world "
+           "axis, for actions whose zero is not a straight joint (hip, ankle).\n"
+           "sign (+1/-1) and offset_deg: angle = wrap(sign * measured + offset_deg) in the "
+           "table's convention (e.g. hip: dof=hip axis, offset_deg=180 for a pelvis bone "
+           "pointing up; ankle: offset_deg=-90). chaffin_shoulder takes none of dof, sign, "
+           "offset.\n"
+           "scale: multiplier (> 0) for this half-joint.")
       .def(
           "set_constant",
           [](StrengthModel& sm, const py::handle& half_joint, double newton_metres) {
@@ -290,45 +321,16 @@ void expose_strength(py::module_& m) {
       .def(
           "describe", [](const StrengthModel& sm, int h) { return sm.describe(h); },
           py::arg("half_joint"))
-      .def(
-          "evaluate",
-          [](StrengthModel& sm, SkeletonHandle& sk, const py::object& fatigue) {
-            Workspace& ws = synced_workspace(sm, sk);
-            const int n = sm.half_joint_count();
-            Eigen::VectorXd f;
-            if (!fatigue.is_none()) f = to_vector(fatigue, n, "fatigue");
-            Eigen::VectorXd st0(n), st(n), mean(n);
-            sm.evaluate(sk.model, ws, fatigue.is_none() ? nullptr : f.data(), st0.data(), st.data(),
-                        mean.data());
-            py::dict d;
-            d["st0"] = st0;
-            d["strength"] = st;
-            d["mean_strength"] = mean;
-            d["assumed"] = assumed_array(sm);
-            return d;
-          },
-          py::arg("skeleton"), py::arg("fatigue") = py::none(),
-          "Strengths at the skeleton's current angles: dict of (n_half_joints,) arrays st0 "
-          "(population-scaled, before fatigue), strength (st0 x strength_decrement(fatigue)), "
-          "mean_strength (the 50th percentile at this fatigue, used by percent_capable), "
-          "assumed (bool). fatigue: None (0) or (n_half_joints,).")
-      .def(
-          "percent_capable",
-          [](StrengthModel& sm, SkeletonHandle& sk, const py::object& torque,
-             const py::object& fatigue) {
-            Workspace& ws = synced_workspace(sm, sk);
-            const int n = sm.half_joint_count();
-            const Eigen::VectorXd tau = to_vector(torque, n, "torque");
-            Eigen::VectorXd f;
-            if (!fatigue.is_none()) f = to_vector(fatigue, n, "fatigue");
-            Eigen::VectorXd out(n);
-            halfjoint::percent_capable(sk.model, ws, sm, tau, f, out);
-            return out;
-          },
-          py::arg("skeleton"), py::arg("torque"), py::arg("fatigue") = py::none(),
-          "MODEL.md 3: 100 Phi((st_mean - torque) / (0.277 st_mean)) per half-joint, st_mean "
-          "the 50th-percentile strength of the chosen sex at this posture and fatigue. "
-          "torque: (n_half_joints,) half-joint torques, N m.")
+      .def("evaluate", &evaluate, py::arg("skeleton"), py::arg("fatigue") = py::none(),
+           "Strengths at the skeleton's current angles: dict of (n_half_joints,) arrays st0 "
+           "(population-scaled, before fatigue), strength (st0 x strength_decrement(fatigue)), "
+           "mean_strength (the 50th percentile at this fatigue, used by percent_capable), "
+           "assumed (bool). fatigue: None (0) or (n_half_joints,).")
+      .def("percent_capable", &percent_capable, py::arg("skeleton"), py::arg("torque"),
+           py::arg("fatigue") = py::none(),
+           "MODEL.md 3: 100 Phi((st_mean - torque) / (0.277 st_mean)) per half-joint, st_mean "
+           "the 50th-percentile strength of the chosen sex at this posture and fatigue. "
+           "torque: (n_half_joints,) half-joint torques, N m.")
       .def_property_readonly("n_half_joints", &StrengthModel::half_joint_count)
       .def_property_readonly(
           "actions",

@@ -22,7 +22,7 @@ void vec3(CanonicalImage& img, const Vec3& v) {
 }
 
 void optional_f64(CanonicalImage& img, const std::optional<double>& v) {
-  img.u64(v.has_value());
+  img.u64(v.has_value() ? 1 : 0);
   img.f64(v.value_or(0.0));
 }
 
@@ -152,9 +152,9 @@ std::uint64_t hash_options(const SimulationOptions& o) {
                    o.max_position_error, o.max_orientation_error, o.max_step}) {
     img.f64(v);
   }
-  img.u64(o.guards);
-  img.u64(o.comfort);
-  img.u64(o.ik.reference_svd);
+  img.u64(o.guards ? 1 : 0);
+  img.u64(o.comfort ? 1 : 0);
+  img.u64(o.ik.reference_svd ? 1 : 0);
   img.i64(static_cast<int>(o.guard_activation));
   img.i64(o.max_iterations);
   return img.hash();
@@ -175,46 +175,46 @@ void check_fingerprint(const StateFingerprint& saved, const StateFingerprint& cu
   }
 }
 
-std::size_t encoded_state_size(const Eigen::VectorXd& angles, const FatigueBank::State& f) {
-  const std::size_t n = f.fatigue.size();
-  return sizeof(kStateMagic) + 4 * 8                             // magic, fingerprint
-         + 8 + 8 * static_cast<std::size_t>(angles.size())       // angles
-         + 8 + 8                                                 // time, frame
-         + 4 * (8 + 8 * n)                                       // fatigue, MA, MF, MR
-         + 8 + sizeof(detail::HistoryCursor) * f.history.size()  // history cursors
-         + 8 + 8 * f.ring.size()                                 // ring
-         + 8;                                                    // checksum
+std::size_t encoded_state_size(const Eigen::VectorXd& angles, const FatigueBank::State& bank) {
+  const std::size_t n = bank.fatigue.size();
+  return sizeof(kStateMagic) + 4 * sizeof(std::uint64_t)            // magic, fingerprint
+         + 8 + 8 * static_cast<std::size_t>(angles.size())          // angles
+         + 8 + 8                                                    // time, frame
+         + 4 * (8 + 8 * n)                                          // fatigue, MA, MF, MR
+         + 8 + sizeof(detail::HistoryCursor) * bank.history.size()  // history cursors
+         + 8 + 8 * bank.ring.size()                                 // ring
+         + 8;                                                       // checksum
 }
 
 void encode_state(char* out, const Eigen::VectorXd& angles, double time, std::int64_t frame,
-                  const FatigueBank::State& f, const StateFingerprint& fp) {
+                  const FatigueBank::State& bank, const StateFingerprint& fingerprint) {
   Writer w{out};
   std::memcpy(w.p, kStateMagic, sizeof(kStateMagic));
   w.p += sizeof(kStateMagic);
-  w.put(fp.skeleton);
-  w.put(fp.strength);
-  w.put(fp.fatigue);
-  w.put(fp.options);
+  w.put(fingerprint.skeleton);
+  w.put(fingerprint.strength);
+  w.put(fingerprint.fatigue);
+  w.put(fingerprint.options);
   w.put_array(angles.data(), static_cast<std::uint64_t>(angles.size()));
   w.put(time);
   w.put(frame);
-  w.put_array(f.fatigue.data(), f.fatigue.size());
-  w.put_array(f.MA.data(), f.MA.size());
-  w.put_array(f.MF.data(), f.MF.size());
-  w.put_array(f.MR.data(), f.MR.size());
-  w.put_array(f.history.data(), f.history.size());
-  w.put_array(f.ring.data(), f.ring.size());
+  w.put_array(bank.fatigue.data(), bank.fatigue.size());
+  w.put_array(bank.MA.data(), bank.MA.size());
+  w.put_array(bank.MF.data(), bank.MF.size());
+  w.put_array(bank.MR.data(), bank.MR.size());
+  w.put_array(bank.history.data(), bank.history.size());
+  w.put_array(bank.ring.data(), bank.ring.size());
   w.put(xxh64(out, static_cast<std::size_t>(w.p - out)));
 }
 
 std::string encode_state(const Eigen::VectorXd& angles, double time, std::int64_t frame,
-                         const FatigueBank::State& f, const StateFingerprint& fp) {
-  std::string out(encoded_state_size(angles, f), '\0');
-  encode_state(out.data(), angles, time, frame, f, fp);
+                         const FatigueBank::State& bank, const StateFingerprint& fingerprint) {
+  std::string out(encoded_state_size(angles, bank), '\0');
+  encode_state(out.data(), angles, time, frame, bank, fingerprint);
   return out;
 }
 
-void decode_state(const char* data, std::size_t size, SimulationState& s) {
+void decode_state(const char* data, std::size_t size, SimulationState& out) {
   constexpr std::size_t kHeader = sizeof(kStateMagic) + 4 * sizeof(std::uint64_t);
   if (size >= sizeof(kOldStateMagic) &&
       std::memcmp(data, kOldStateMagic, sizeof(kOldStateMagic)) == 0) {
@@ -235,23 +235,23 @@ void decode_state(const char* data, std::size_t size, SimulationState& s) {
     throw Error("restore_state: the state is corrupted or truncated (checksum mismatch)");
   }
   Reader r{data, sizeof(kStateMagic), body};
-  s.fingerprint.skeleton = r.get<std::uint64_t>();
-  s.fingerprint.strength = r.get<std::uint64_t>();
-  s.fingerprint.fatigue = r.get<std::uint64_t>();
-  s.fingerprint.options = r.get<std::uint64_t>();
+  out.fingerprint.skeleton = r.get<std::uint64_t>();
+  out.fingerprint.strength = r.get<std::uint64_t>();
+  out.fingerprint.fatigue = r.get<std::uint64_t>();
+  out.fingerprint.options = r.get<std::uint64_t>();
   const auto n = r.get<std::uint64_t>();
   if (n > (body - r.pos) / sizeof(double)) throw Error("restore_state: truncated state");
-  s.angles.resize(static_cast<Eigen::Index>(n));
-  if (n > 0) std::memcpy(s.angles.data(), data + r.pos, n * sizeof(double));
+  out.angles.resize(static_cast<Eigen::Index>(n));
+  if (n > 0) std::memcpy(out.angles.data(), data + r.pos, n * sizeof(double));
   r.pos += n * sizeof(double);
-  s.time = r.get<double>();
-  s.frame = r.get<std::int64_t>();
-  r.get_array(s.fatigue.fatigue);
-  r.get_array(s.fatigue.MA);
-  r.get_array(s.fatigue.MF);
-  r.get_array(s.fatigue.MR);
-  r.get_array(s.fatigue.history);
-  r.get_array(s.fatigue.ring);
+  out.time = r.get<double>();
+  out.frame = r.get<std::int64_t>();
+  r.get_array(out.fatigue.fatigue);
+  r.get_array(out.fatigue.MA);
+  r.get_array(out.fatigue.MF);
+  r.get_array(out.fatigue.MR);
+  r.get_array(out.fatigue.history);
+  r.get_array(out.fatigue.ring);
   if (r.pos != body) throw Error("restore_state: trailing bytes in the state");
 }
 

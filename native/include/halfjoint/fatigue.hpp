@@ -10,7 +10,6 @@
 #include <string>
 #include <vector>
 
-#include "halfjoint/checks.hpp"
 #include "halfjoint/endurance.hpp"
 #include "halfjoint/limits.hpp"
 #include "halfjoint/named_enum.hpp"

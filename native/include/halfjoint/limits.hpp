@@ -1,6 +1,7 @@
 #pragma once
-// Size and range caps of the core, and the one-line checks that enforce them
-// (docs/RELIABILITY.md, "No crash on any input").
+// Size and range caps of the core, the ranges of the options, and the two checks that
+// enforce them all: require_size and require_range (docs/RELIABILITY.md, "No crash on any
+// input").
 //
 // Why caps at all: without them a typo (FatigueBank(10**9), bin_width = 1e-12) ends in
 // std::bad_alloc deep inside a constructor, and a physically absurd value (a 1e308 kg
@@ -10,8 +11,10 @@
 // each at most kMaxBoneMass heavy, at most kMaxCoordinate from the origin, under at most
 // kMaxGravity and kMaxForce, a torque is below 65536 x 1e6 x 1e4 x 2e6 + ... ~ 1e21 N m,
 // and the squares the solvers form (~1e42) are far from DBL_MAX (1.8e308).
+#include <cmath>
 #include <cstddef>
 #include <cstdio>
+#include <limits>
 #include <string>
 
 #include "halfjoint/errors.hpp"
@@ -68,13 +71,42 @@ inline void require_size(std::size_t value, std::size_t limit, const std::string
   }
 }
 
-// Throws Error("<what> must be in [lo, hi], got <value>") when value is NaN, infinite or
-// outside [lo, hi].
-inline void require_range(double value, double lo, double hi, const std::string& what) {
-  if (!(value >= lo && value <= hi)) {
-    throw Error(what + " must be in [" + format_number(lo) + ", " + format_number(hi) + "], got " +
-                format_number(value));
+// An interval of the real line; an infinite end is open. Options state their range as one
+// of these, so that validate() and the module's listing (halfjoint.options()) agree.
+struct Range {
+  double lower = -std::numeric_limits<double>::infinity();
+  double upper = std::numeric_limits<double>::infinity();
+  bool lower_closed = false;
+  bool upper_closed = false;
+
+  bool contains(double v) const {
+    if (!std::isfinite(v)) return false;
+    const bool above = lower_closed ? v >= lower : v > lower;
+    const bool below = upper_closed ? v <= upper : v < upper;
+    return above && below;
   }
+  // "finite and > 0", "finite and >= 0" or "in [0, 1)".
+  std::string text() const;
+};
+
+// (lower, inf), [lower, inf), and the bounded intervals.
+constexpr Range above(double lower) {
+  return {lower, std::numeric_limits<double>::infinity(), false, false};
+}
+constexpr Range at_least(double lower) {
+  return {lower, std::numeric_limits<double>::infinity(), true, false};
+}
+constexpr Range closed_open(double lower, double upper) { return {lower, upper, true, false}; }
+constexpr Range open_closed(double lower, double upper) { return {lower, upper, false, true}; }
+constexpr Range closed(double lower, double upper) { return {lower, upper, true, true}; }
+
+// Throws Error("<what> must be <range>, got <value>") when value is NaN, infinite or
+// outside the range, e.g. "mass (kg) must be in [0, 1e+06], got -1".
+void require_range(double value, const Range& range, const std::string& what);
+
+// The same for the closed range [lo, hi] (the caps above).
+inline void require_range(double value, double lo, double hi, const std::string& what) {
+  require_range(value, closed(lo, hi), what);
 }
 
 // Same for every component of a small vector: |v[i]| <= limit ("<what>[1] must be ...").

@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-#include "halfjoint/checks.hpp"
+#include "halfjoint/limits.hpp"
 #include "halfjoint/fatigue.hpp"
 #include "halfjoint/named_enum.hpp"
 #include "halfjoint/prioritized_ik.hpp"
@@ -56,7 +56,7 @@ inline constexpr EnumName<GuardActivation> kGuardActivationNames[] = {
 GuardActivation parse_guard_activation(const std::string& name);
 std::string to_string(GuardActivation activation);
 
-// Ranges of the options (checks.hpp): validate() checks them and halfjoint.options() lists
+// Ranges of the options (limits.hpp): validate() checks them and halfjoint.options() lists
 // them, so the two cannot disagree.
 inline constexpr Range kFatigueGuardRange = closed_open(0.0, 1.0);  // f_guard
 inline constexpr Range kNonNegative = at_least(0.0);                // beta, comfort_k, damping

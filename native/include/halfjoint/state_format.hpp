@@ -55,11 +55,11 @@ void check_fingerprint(const StateFingerprint& saved, const StateFingerprint& cu
 
 // The byte image above: its size, written into `out` (encoded_state_size bytes; e.g. a
 // Python bytes object, so the image is written once), or as a string.
-std::size_t encoded_state_size(const Eigen::VectorXd& angles, const FatigueBank::State& fatigue);
+std::size_t encoded_state_size(const Eigen::VectorXd& angles, const FatigueBank::State& bank);
 void encode_state(char* out, const Eigen::VectorXd& angles, double time, std::int64_t frame,
-                  const FatigueBank::State& fatigue, const StateFingerprint& fingerprint);
+                  const FatigueBank::State& bank, const StateFingerprint& fingerprint);
 std::string encode_state(const Eigen::VectorXd& angles, double time, std::int64_t frame,
-                         const FatigueBank::State& fatigue, const StateFingerprint& fingerprint);
+                         const FatigueBank::State& bank, const StateFingerprint& fingerprint);
 // Checks magic, length and checksum (Error "restore_state: ... corrupted ...") and parses
 // into `out`, reusing its storage; the values themselves are range-checked by
 // Simulation::restore_state.
