@@ -10,6 +10,7 @@ contacts_overlay.py marks the feet in contact in the viewport.
 import bpy
 
 from . import analysis, native
+from .modal_job import ModalJob
 
 last_jobs: dict = {}  # armature name -> finished AnalysisJob (export, panel)
 
@@ -25,7 +26,7 @@ def _armature(context):
     return arms[0] if len(arms) == 1 else None  # the scene's only armature
 
 
-class HALFJOINT_OT_analyse_animation(bpy.types.Operator):
+class HALFJOINT_OT_analyse_animation(ModalJob, bpy.types.Operator):
     """Analyse the active armature's animation: foot contacts, static torques and fatigue
     in the clip's own time, without changing the pose or the action"""
 
@@ -35,8 +36,7 @@ class HALFJOINT_OT_analyse_animation(bpy.types.Operator):
     frame_step: bpy.props.IntProperty(name="Step", default=1, min=1, description="Every N-th frame")
     frames_per_tick: bpy.props.IntProperty(name="Frames per tick", default=200, min=1)
 
-    _job = None
-    _timer = None
+    job_name, cancelled_text, failed_text = "analysis", "analysis cancelled", "analysis failed"
 
     @classmethod
     def poll(cls, context):
@@ -78,49 +78,17 @@ class HALFJOINT_OT_analyse_animation(bpy.types.Operator):
             self.report({"ERROR"}, native.error)
             return {"CANCELLED"}
         try:
-            self._job = self._make_job(context)
-            self._job.start()
+            job = self._make_job(context)
+            job.start()
         except (ValueError, RuntimeError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
-        wm = context.window_manager
-        wm.progress_begin(0, 100)
-        self._timer = wm.event_timer_add(0.001, window=context.window)
-        wm.modal_handler_add(self)
-        return {"RUNNING_MODAL"}
+        return self.begin_modal(context, job)
 
-    def _end(self, context):
-        wm = context.window_manager
-        wm.event_timer_remove(self._timer)
-        wm.progress_end()
-        context.workspace.status_text_set(None)
-
-    def modal(self, context, event):
-        job = self._job
-        if event.type == "ESC":
-            job.cancel()
-            self._end(context)
-            self.report({"INFO"}, "analysis cancelled")
-            return {"CANCELLED"}
-        if event.type != "TIMER":
-            return {"RUNNING_MODAL"}
-        try:
-            if job.step(self.frames_per_tick):
-                self._end(context)
-                self._done(job)
-                for area in context.screen.areas if context.screen else ():
-                    area.tag_redraw()
-                return {"FINISHED"}
-        except Exception as exc:
-            job.cancel()
-            self._end(context)
-            self.report({"ERROR"}, f"analysis failed: {exc}")
-            return {"CANCELLED"}
-        context.window_manager.progress_update(int(100 * job.progress))
-        context.workspace.status_text_set(
-            f"Halfjoint analysis: {job.next_index}/{len(job.frames)} frames (Esc cancels)"
-        )
-        return {"RUNNING_MODAL"}
+    def finished(self, context, job):
+        self._done(job)
+        for area in context.screen.areas if context.screen else ():
+            area.tag_redraw()
 
 
 class HALFJOINT_PT_contacts(bpy.types.Panel):

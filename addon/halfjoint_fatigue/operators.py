@@ -3,6 +3,7 @@
 import bpy
 
 from . import bake, evaluation, native, session
+from .modal_job import ModalJob
 
 
 def _armature(context):
@@ -46,7 +47,7 @@ class HALFJOINT_OT_invalidate(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class HALFJOINT_OT_bake(bpy.types.Operator):
+class HALFJOINT_OT_bake(ModalJob, bpy.types.Operator):
     """Bake solved rotations into a new action and fatigue into keyed bone properties"""
 
     bl_idname = "halfjoint.bake"
@@ -57,8 +58,9 @@ class HALFJOINT_OT_bake(bpy.types.Operator):
     frame_end: bpy.props.IntProperty(name="End", default=-1, description="-1: scene end")
     frames_per_tick: bpy.props.IntProperty(name="Frames per tick", default=10, min=1)
 
-    _job = None
-    _timer = None
+    job_name = "bake"
+    cancelled_text = "bake cancelled; nothing changed"
+    failed_text = "bake failed, nothing changed"
 
     def _make_job(self, context):
         scene = context.scene
@@ -85,48 +87,16 @@ class HALFJOINT_OT_bake(bpy.types.Operator):
         if not _need_native(self):
             return {"CANCELLED"}
         try:
-            self._job = self._make_job(context)
-            self._job.start()
+            job = self._make_job(context)
+            job.start()
         except (ValueError, RuntimeError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
-        wm = context.window_manager
-        wm.progress_begin(0, 100)
-        self._timer = wm.event_timer_add(0.001, window=context.window)
-        wm.modal_handler_add(self)
-        return {"RUNNING_MODAL"}
+        return self.begin_modal(context, job)
 
-    def _end(self, context):
-        wm = context.window_manager
-        wm.event_timer_remove(self._timer)
-        wm.progress_end()
-        context.workspace.status_text_set(None)
-
-    def modal(self, context, event):
-        job = self._job
-        if event.type == "ESC":
-            job.cancel()
-            self._end(context)
-            self.report({"INFO"}, "bake cancelled; nothing changed")
-            return {"CANCELLED"}
-        if event.type != "TIMER":
-            return {"RUNNING_MODAL"}
-        try:
-            if job.step(self.frames_per_tick):
-                self._end(context)
-                job.finish()
-                self.report({"INFO"}, f"baked {len(job.frames)} frames into {job.action.name}")
-                return {"FINISHED"}
-        except Exception as exc:
-            job.cancel()
-            self._end(context)
-            self.report({"ERROR"}, f"bake failed, nothing changed: {exc}")
-            return {"CANCELLED"}
-        context.window_manager.progress_update(int(100 * job.progress))
-        context.workspace.status_text_set(
-            f"Halfjoint bake: {job.next_index}/{len(job.frames)} frames (Esc cancels)"
-        )
-        return {"RUNNING_MODAL"}
+    def finished(self, context, job):
+        job.finish()
+        self.report({"INFO"}, f"baked {len(job.frames)} frames into {job.action.name}")
 
 
 class HALFJOINT_OT_use_original_action(bpy.types.Operator):
