@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .body_map import BodyMap, RestBone
+from .body_map_types import BodyMap, RestBone
 
 # segment: (mass % M, mass % F, CoM % M, CoM % F, measured from the top/distal end?)
 # "from_top": de Leva measures head and trunk parts from the upper end, while rig bones of

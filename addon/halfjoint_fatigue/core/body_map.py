@@ -20,18 +20,42 @@ the toes point (the feet's horizontal direction); left is up x forward, so left 
 come from geometry, and names are only hints (a facing read from names when the rig has no
 feet, Blender's -Y front when nothing tells). Anything else hanging from a mapped bone
 (twist and helper bones, props' sockets) belongs to that bone's segment. Rigs that are not
-humanoid (one arm, a prop) fall back to names for what they have (``name_part``), with a
+humanoid (one arm, a prop) fall back to names for what they have (``body_map_names``), with a
 note; nothing here raises on a strange tree.
 
 Segments are de Leva's (``anthropometry.DE_LEVA``); ``part`` is the anatomical part a
 bone is (``clavicle``, ``toes`` ...), ``joint`` the joint its rotation turns (at its head).
 """
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
+from .body_map_names import by_names, fallback_frame, name_part
+from .body_map_types import (
+    LIMB_PARTS,
+    PARTS,
+    PRIMARY_PARTS,
+    BodyFrame,
+    BodyMap,
+    BonePart,
+    RestBone,
+    label,
+    missing_segments,
+    unit,
+)
 from .naming import parse
+
+__all__ = [
+    "LIMB_PARTS",
+    "PARTS",
+    "PRIMARY_PARTS",
+    "BodyFrame",
+    "BodyMap",
+    "BonePart",
+    "RestBone",
+    "build_body_map",
+    "label",
+    "name_part",
+]
 
 LONG_BRANCH = 0.25  # x figure size: a limb or the trunk, not a hand, a breast or a helper
 FOOT_ZONE = 0.2  # the foot starts in the lowest fifth of the leg's drop
@@ -41,98 +65,6 @@ FOREARM_TO_UPPER_ARM = 0.95
 CLAVICLE_TO_UPPER_ARM = 0.6
 HAND_TO_FOREARM = 0.5  # a rig's hand bone (wrist to knuckles or fingertips) / forearm
 THIGH_SHARE = 0.49  # thigh 422 mm of hip-to-ankle 856 mm (de Leva male: thigh + shank)
-
-# part -> (mass segment, the joint a rotation of the bone turns)
-PARTS = {
-    "pelvis": ("trunk", "root"),
-    "spine": ("trunk", "trunk"),
-    "hip_bone": ("trunk", "pelvis"),  # pelvis to hip joint (LHipJoint, pelvis.L)
-    "neck": ("head", "neck"),
-    "head": ("head", "neck"),
-    "face": ("head", "face"),  # jaw, eyes, face bones under the head
-    "clavicle": ("trunk", "clavicle"),
-    "upper_arm": ("upper_arm", "shoulder"),
-    "forearm": ("forearm", "elbow"),
-    "hand": ("hand", "wrist"),
-    "finger": ("hand", "finger"),
-    "thigh": ("thigh", "hip"),
-    "shank": ("shank", "knee"),
-    "foot": ("foot", "ankle"),
-    "toes": ("foot", "toe"),
-}
-PRIMARY_PARTS = (
-    "pelvis",
-    "spine",
-    "head",
-    "upper_arm",
-    "forearm",
-    "hand",
-    "thigh",
-    "shank",
-    "foot",
-)
-LIMB_PARTS = ("upper_arm", "forearm", "hand", "thigh", "shank", "foot")
-
-
-@dataclass
-class RestBone:
-    name: str
-    parent: int  # index of an earlier bone, -1 for a root
-    head: tuple  # rest, armature space, metres
-    tail: tuple
-    deform: bool = True
-
-
-@dataclass
-class BonePart:
-    part: str | None = None  # a key of PARTS, None: not part of the body
-    side: str | None = None  # "L", "R" or None
-    role: str = "unmapped"  # primary | auxiliary | helper | unmapped
-    note: str = ""
-    attached: bool = False  # hangs from a segment off its main path (twist bone, breast, face)
-
-    @property
-    def segment(self):
-        return PARTS[self.part][0] if self.part else None
-
-    @property
-    def joint(self):
-        return PARTS[self.part][1] if self.part else None
-
-
-@dataclass
-class BodyFrame:
-    up: np.ndarray
-    forward: np.ndarray
-    left: np.ndarray
-
-
-@dataclass
-class BodyMap:
-    bones: list  # BonePart per input bone
-    frame: BodyFrame
-    humanoid: bool
-    missing: list = field(default_factory=list)  # "thigh.L", ...: no bone carries it
-    notes: list = field(default_factory=list)  # what was uncertain, and why
-    spine: list = field(default_factory=list)  # bone indices, pelvis first
-
-    def summary(self) -> dict:
-        """{"thigh.L": [bone indices], ...} for the primary parts found."""
-        out = {}
-        for i, b in enumerate(self.bones):
-            if b.role == "primary" and b.part in PRIMARY_PARTS:
-                out.setdefault(_label(b.part, b.side), []).append(i)
-        return out
-
-
-def _label(part, side):
-    return f"{part}.{side}" if side else part
-
-
-def _unit(v):
-    v = np.asarray(v, dtype=float)
-    n = np.linalg.norm(v)
-    return v / n if n > 1e-12 else np.zeros(3)
 
 
 class _Tree:
@@ -190,9 +122,9 @@ class _Tree:
         child_len = np.linalg.norm(self.tail[child] - self.head[child])
         if child_len >= np.sqrt(n):  # a twist bone is shorter than the bone it twists
             return False
-        cdir = _unit(self.tail[child] - self.head[child])
+        cdir = unit(self.tail[child] - self.head[child])
         return (
-            -0.05 < t < 0.95 and off < 0.1 * np.sqrt(n) and cdir @ _unit(d) > np.cos(np.radians(15))
+            -0.05 < t < 0.95 and off < 0.1 * np.sqrt(n) and cdir @ unit(d) > np.cos(np.radians(15))
         )
 
     def main_path(self, hub, first) -> list:
@@ -215,7 +147,7 @@ def _skeleton_members(bones) -> tuple:
     """(bones to read the body from, note): the deforming ones when a rig mixes deforming
     and control bones (generated Rigify: the DEF- bones are the body), else all. When the
     deforming bones hang from control bones they form no tree, and the map falls back to
-    their names (``_by_names``)."""
+    their names (``body_map_names.by_names``)."""
     deform = [i for i, b in enumerate(bones) if b.deform]
     if 0 < len(deform) < len(bones) and len(deform) >= 10:
         return deform, f"read from the {len(deform)} deforming bones"
@@ -228,21 +160,21 @@ def build_body_map(bones: list, gravity=None) -> BodyMap:
     parts = [BonePart() for _ in bones]
     members, member_note = _skeleton_members(bones)
     notes = [member_note] if member_note else []
-    up_hint = _unit(-np.asarray(gravity, dtype=float)) if gravity is not None else None
+    up_hint = unit(-np.asarray(gravity, dtype=float)) if gravity is not None else None
     if up_hint is None or not up_hint.any():
         up_hint = np.array([0.0, 0.0, 1.0])
     if not members:
-        return BodyMap(parts, _fallback_frame(bones, parts, up_hint), False, notes=["no bones"])
+        return BodyMap(parts, fallback_frame(bones, parts, up_hint), False, notes=["no bones"])
     tree = _Tree(bones, members)
     found = _find_hubs(tree)
     if found is None:
-        return _by_names(bones, parts, members, up_hint, notes)
+        return by_names(bones, parts, members, up_hint, notes)
     pelvis, chest, limbs_p, limbs_c, head_branch, spine = found
     legs = [tree.main_path(pelvis, u) for u in limbs_p]
     arms = [tree.main_path(chest, u) for u in limbs_c]
     hip_pts = [_leg_hip_point(tree, p) for p in legs]
     sh_pts = [tree.head[p[0]] for p in arms]
-    up = _unit(np.mean(sh_pts, axis=0) - np.mean(hip_pts, axis=0))
+    up = unit(np.mean(sh_pts, axis=0) - np.mean(hip_pts, axis=0))
     if not up.any():
         up = up_hint
     elif gravity is not None and up @ up_hint > np.cos(np.radians(30.0)):
@@ -258,7 +190,7 @@ def build_body_map(bones: list, gravity=None) -> BodyMap:
     forward, fnote = _forward(tree, leg_parts, up, bones, limbs_p, pelvis)
     if fnote:
         notes.append(fnote)
-    left = _unit(np.cross(up, forward))
+    left = unit(np.cross(up, forward))
     frame = BodyFrame(up, forward, left)
     centre = tree.head[pelvis]
     for path, lp in zip(legs, leg_parts, strict=True):
@@ -277,7 +209,7 @@ def build_body_map(bones: list, gravity=None) -> BodyMap:
     _spread(bones, tree, parts)
     _name_check(bones, parts, notes)
     bm = BodyMap(parts, frame, True, notes=notes, spine=spine)
-    bm.missing = _missing(bm)
+    bm.missing = missing_segments(bm)
     return bm
 
 
@@ -316,16 +248,16 @@ def _find_hubs(tree):
     # The legs point away from the other hub (down from the pelvis); arms point sideways
     # or hang towards the pelvis.
     def away(h, other, limbs):
-        axis = _unit(tree.head[other] - tree.head[h])
+        axis = unit(tree.head[other] - tree.head[h])
         ends = [_far_point(tree, h, u) for u in limbs]
-        return float(np.mean([_unit(e - tree.head[h]) @ axis for e in ends]))
+        return float(np.mean([unit(e - tree.head[h]) @ axis for e in ends]))
 
     if away(a, b, limbs_a) > away(b, a, limbs_b):
         a, b, limbs_a, limbs_b, path = b, a, limbs_b, limbs_a, path[::-1]
     limbs_a = _pick_pair(tree, a, limbs_a)
     limbs_b = _pick_pair(tree, b, limbs_b)
     # Head: among the chest's other branches, the one reaching farthest along the spine.
-    axis = _unit(tree.head[b] - tree.head[a])
+    axis = unit(tree.head[b] - tree.head[a])
     others = [u for u in tree.nbrs[b] if u not in path and u not in limbs_b]
     head = None
     if others:
@@ -387,7 +319,7 @@ def _read_leg(tree, path, up) -> dict:
     to the lowest point) stands in for down."""
     pts = _joints(tree, path)
     if up is None:
-        down = _unit(max(pts, key=lambda p: float(np.linalg.norm(p - pts[0]))) - pts[0])
+        down = unit(max(pts, key=lambda p: float(np.linalg.norm(p - pts[0]))) - pts[0])
     else:
         down = -up
     depth = [float((p - pts[0]) @ down) for p in pts]
@@ -402,7 +334,7 @@ def _read_leg(tree, path, up) -> dict:
         second = pts[2] - pts[1]
         rest = sum(float(np.linalg.norm(pts[j + 1] - pts[j])) for j in range(1, len(path)))
         short = np.linalg.norm(first) < 0.35 * rest
-        if short and _unit(first) @ _unit(second) < np.cos(np.radians(20.0)):
+        if short and unit(first) @ unit(second) < np.cos(np.radians(20.0)):
             out[path[0]] = "hip_bone"
             k = 1
     foot = next((j for j in range(k + 1, len(path)) if depth[j] >= (1.0 - FOOT_ZONE) * drop), None)
@@ -436,9 +368,9 @@ def _forward(tree, leg_parts, up, bones, leg_roots, pelvis):
             d = end - tree.head[feet[0]]
             d = d - up * (d @ up)
             if np.linalg.norm(d) > 1e-6:
-                dirs.append(_unit(d))
+                dirs.append(unit(d))
     if dirs:
-        f = _unit(np.sum(dirs, axis=0))
+        f = unit(np.sum(dirs, axis=0))
         if f.any():
             return f, ""
     # Names: a limb named left lies on the figure's left.
@@ -450,11 +382,11 @@ def _forward(tree, leg_parts, up, bones, leg_roots, pelvis):
             sides.append(off if s == "L" else -off)
     if sides:
         left = np.sum(sides, axis=0)
-        left = _unit(left - up * (left @ up))
+        left = unit(left - up * (left @ up))
         if left.any():
-            return _unit(np.cross(left, up)), "facing read from the bone names (no feet)"
+            return unit(np.cross(left, up)), "facing read from the bone names (no feet)"
     f = np.array([0.0, -1.0, 0.0])
-    f = _unit(f - up * (f @ up))
+    f = unit(f - up * (f @ up))
     return f, "facing unknown (no feet, no side names): Blender's front (-Y) assumed"
 
 
@@ -578,163 +510,3 @@ def _name_check(bones, parts, notes):
         s = parse(b.name).side
         if p.side and s and s != p.side and p.role == "primary":
             notes.append(f"{b.name}: named {s} but lies on the figure's {p.side} side")
-
-
-def _missing(bm) -> list:
-    have = set(bm.summary())
-    want = ["pelvis", "head"] + [f"{p}.{s}" for p in LIMB_PARTS for s in ("L", "R")]
-    return [w for w in want if w not in have]
-
-
-# ---- fallback for rigs that are not whole humanoids: names -----------------------------
-
-_NAME_PARTS = {
-    "head": "head",
-    "hips": "pelvis",
-    "pelvis": "pelvis",
-    "spine": "spine",
-    "chest": "spine",
-    "upperchest": "spine",
-    "torso": "spine",
-    "abdomen": "spine",
-    "waist": "spine",
-    "upperarm": "upper_arm",
-    "arm": "upper_arm",
-    "humerus": "upper_arm",
-    "forearm": "forearm",
-    "lowerarm": "forearm",
-    "hand": "hand",
-    "thigh": "thigh",
-    "upleg": "thigh",
-    "upperleg": "thigh",
-    "femur": "thigh",
-    "shin": "shank",
-    "leg": "shank",
-    "lowerleg": "shank",
-    "calf": "shank",
-    "foot": "foot",
-}
-_NAME_PREFIX_PARTS = {
-    "neck": "neck",
-    "clavicle": "clavicle",
-    "collar": "clavicle",
-    "shoulder": "clavicle",
-    "thumb": "finger",
-    "index": "finger",
-    "middle": "finger",
-    "ring": "finger",
-    "pinky": "finger",
-    "finger": "finger",
-    "palm": "finger",
-    "toe": "toes",
-    "ball": "toes",
-    "heel": "foot",
-}
-
-
-def name_part(name) -> str | None:
-    p = parse(name)
-    if p.key in _NAME_PARTS:
-        return _NAME_PARTS[p.key]
-    for prefix, part in _NAME_PREFIX_PARTS.items():
-        if p.key.startswith(prefix):
-            return part
-    return None
-
-
-def _by_names(bones, parts, members, up_hint, notes):
-    notes.append(
-        "no pelvis and chest found (not a whole humanoid): body parts read from the bone "
-        "names, up from gravity"
-    )
-    parsed = [parse(b.name) for b in bones]
-    layers = {p.layer for i, p in enumerate(parsed) if i in members}
-    layer = "DEF" if "DEF" in layers else ("ORG" if "ORG" in layers else "")
-    for i in members:
-        p = parsed[i]
-        part = name_part(bones[i].name)
-        if part is None:
-            continue
-        if p.key == "pelvis" and p.side:
-            part = "hip_bone"
-        rigify_spine = not any(parsed[m].key == "head" for m in members) and any(
-            parsed[m].key == "spine" and parsed[m].index == 6 for m in members
-        )
-        if rigify_spine and p.key == "spine" and p.index is not None and p.index >= 4:
-            part = "head" if p.index >= 6 else "neck"
-        role = "primary" if part in PRIMARY_PARTS and p.layer == layer else "auxiliary"
-        parts[i] = BonePart(
-            part, p.side if part not in ("spine", "pelvis", "head", "neck") else None, role
-        )
-    # The lowest trunk bone of the chain is the pelvis (it turns the whole body).
-    member_set = set(members)
-    for i in members:
-        if parts[i].part not in ("pelvis", "spine") or parts[i].role != "primary":
-            continue
-        j = bones[i].parent
-        below = False
-        while j >= 0:
-            if j in member_set and parts[j].part in ("pelvis", "spine"):
-                below = True
-                break
-            j = bones[j].parent
-        parts[i].part = "spine" if below else "pelvis"
-    pelvises = [i for i in members if parts[i].part == "pelvis" and parts[i].role == "primary"]
-    for i in pelvises[1:]:
-        parts[i].part = "spine"
-    _spread_names(bones, parts)
-    for i in set(range(len(bones))) - member_set:
-        if parts[i].part is None:
-            parts[i] = BonePart(None, None, "helper", "not a deforming bone")
-    frame = _fallback_frame(bones, parts, up_hint)
-    if frame is not None and notes is not None:
-        notes.append("facing from the bone names and Blender's front (-Y)")
-    bm = BodyMap(parts, frame, False, notes=notes)
-    bm.spine = [
-        i for i, p in enumerate(parts) if p.part in ("pelvis", "spine") and p.role == "primary"
-    ]
-    bm.missing = _missing(bm)
-    return bm
-
-
-def _spread_names(bones, parts):
-    for i, b in enumerate(bones):
-        if parts[i].part is not None:
-            continue
-        j = b.parent
-        while j >= 0:
-            if parts[j].part in ("hand", "foot", "head") and parts[j].role != "unmapped":
-                part = {"hand": "finger", "foot": "toes", "head": "face"}[parts[j].part]
-                parts[i] = BonePart(
-                    part, parts[j].side, "auxiliary", f"under {bones[j].name}", True
-                )
-                break
-            j = bones[j].parent
-
-
-def _fallback_frame(bones, parts, up):
-    """Up from gravity; left from limbs named by side (seen from the trunk), else Blender's
-    +X; forward = left x up."""
-    trunk = [
-        np.asarray(b.head, dtype=float)
-        for b, p in zip(bones, parts, strict=True)
-        if p.part in ("pelvis", "spine", "head", "neck")
-    ]
-    roots = [np.asarray(b.head, dtype=float) for b in bones if b.parent < 0]
-    ref = np.mean(trunk or roots or [np.zeros(3)], axis=0)
-    sides = []
-    for b, p in zip(bones, parts, strict=True):
-        # Limb roots only (a named bone whose parent is not of its side): the rest of a
-        # limb may reach forward.
-        if p.side and p.role == "primary" and (b.parent < 0 or parts[b.parent].side != p.side):
-            off = np.asarray(b.head, dtype=float) - ref
-            sides.append(off if p.side == "L" else -off)
-    left = _unit(np.sum(sides, axis=0)) if sides else np.zeros(3)
-    left = _unit(left - up * (left @ up))
-    if not left.any():
-        x = np.array([1.0, 0.0, 0.0])
-        left = _unit(x - up * (x @ up))
-        if not left.any():
-            left = _unit(np.cross(up, [0.0, -1.0, 0.0]))
-    forward = _unit(np.cross(left, up))
-    return BodyFrame(np.asarray(up, dtype=float), forward, left)
