@@ -95,7 +95,7 @@ def main():
 
     addon_utils.enable("halfjoint_fatigue", default_set=True, handle_error=raise_)
     from halfjoint_fatigue import bake, native, scene_inputs
-    from halfjoint_fatigue.core import frame_range, reports
+    from halfjoint_fatigue.core import body_map_messages, frame_range, reports
 
     scene = bpy.context.scene
     obj = pick_armature(scene, job.get("armature"))
@@ -122,6 +122,8 @@ def main():
     print(f"halfjoint bake: {obj.name}, frames {a}:{b}, time scale {s.time_scale}")
     try:
         bj = bake.BakeJob(scene, obj, a, b)
+        for line in body_map_messages.lines(bj.rig):
+            print(f"halfjoint bake: {line}")
         stop_if_asked()
         bj.run(report=lambda line: (stop_if_asked(), print(line, flush=True)))
     except ValueError as exc:

@@ -22,6 +22,8 @@ except ImportError:  # core/ used without Blender (host-side tests, reports)
 if bpy is not None:
     from . import (
         analysis_operator,  # motion analysis
+        body_map_panel,
+        body_map_props,
         contacts_overlay,
         evaluation,
         native,
@@ -37,10 +39,12 @@ if bpy is not None:
 def _classes():
     return (
         *properties.CLASSES,
+        *body_map_props.CLASSES,
         *overlay_props.CLASSES,
         *operators.CLASSES,
         *render_arcs.CLASSES,
         *panel.CLASSES,
+        *body_map_panel.CLASSES,
         *analysis_operator.CLASSES,
     )
 
@@ -49,6 +53,7 @@ def register():
     for cls in _classes():
         bpy.utils.register_class(cls)
     properties.register_props()
+    body_map_props.register_props()
     overlay_props.register_props()
     evaluation.register_handlers()
     overlay.register()  # draw handler, handlers, session subscription
@@ -64,6 +69,7 @@ def unregister():
     overlay.unregister()
     evaluation.unregister_handlers()
     overlay_props.unregister_props()
+    body_map_props.unregister_props()
     properties.unregister_props()
     for cls in reversed(_classes()):
         bpy.utils.unregister_class(cls)

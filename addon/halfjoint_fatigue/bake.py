@@ -13,6 +13,7 @@ import numpy as np
 from rna_prop_ui import rna_idprop_ui_create
 
 from . import compat, evaluation, pose_writer, rig_mapping, session
+from .core import body_map_messages
 from .core.reports import BakeRecord
 
 SOURCE_KEY = "hj_source_action"  # on the baked action: the original action's name
@@ -247,6 +248,7 @@ class BakeJob:
                 for ld in self.rig.loads
             ],
             "unmapped_bones": self.rig.unmapped,
+            "body_map": body_map_messages.summary(self.rig),
             "strength_actions": {
                 f"{b}:{a}{side}": act
                 for (b, a, side), act in zip(

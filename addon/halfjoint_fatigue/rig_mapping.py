@@ -11,8 +11,15 @@ import math
 import numpy as np
 from mathutils import Euler, Matrix, Vector
 
-from . import compat, scene_inputs
-from .core import anthropometry, body_map, euler, joint_actions, rotation_channels
+from . import body_map_props, compat, scene_inputs
+from .core import (
+    anthropometry,
+    body_map,
+    body_map_overrides,
+    euler,
+    joint_actions,
+    rotation_channels,
+)
 from .core.rig_model import LoadSpec, ModelBone, RigModel, TaskSpec
 
 UNLIMITED = (-2.0 * math.pi, 2.0 * math.pi)
@@ -92,20 +99,12 @@ def _parse_actions(text: str) -> dict:
     return out
 
 
-def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigModel:
-    """Rest model of armature object ``obj`` (at the current frame for load positions).
-
-    ``com_priority``: an int adds a centre-of-mass task (CoM over the supports) at that
-    priority level when the rig has supports; None: no CoM task.
-    """
-    if obj is None or obj.type != "ARMATURE":
-        raise ValueError(f"{getattr(obj, 'name', obj)!r} is not an armature")
-    scene_inputs.check_armature(obj)  # 0 dofs, bad bone settings: an error before any frame
-    arm = obj.data
+def rest_bones(obj, scene) -> tuple:
+    """(Blender bones parents first, their RestBones in metres, armature rest space)."""
     s = armature_scale(obj, scene)
-    bones = _ordered_bones(arm)
+    bones = _ordered_bones(obj.data)
     index = {b.name: i for i, b in enumerate(bones)}
-    mass_in = [
+    rest = [
         body_map.RestBone(
             b.name,
             index[b.parent.name] if b.parent else -1,
@@ -115,7 +114,35 @@ def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigMo
         )
         for b in bones
     ]
-    body = body_map.build_body_map(mass_in, gravity=gravity(obj))
+    return bones, rest
+
+
+def read_body_map(obj, scene, use_stored=True) -> tuple:
+    """(bones, rest bones, BodyMap): the map by structure, with the fields edited in the
+    map stored on the armature winning (``use_stored``; body_map_props). A stored field
+    naming a bone the armature no longer has is an error naming the field and the bone."""
+    bones, rest = rest_bones(obj, scene)
+    body = body_map.build_body_map(rest, gravity=gravity(obj))
+    if use_stored:
+        stale = body_map_props.stale_fields(obj.data)
+        edits = body_map_props.stored_edits(obj.data)
+        edits.update(stale)  # a stale field that was not edited is stale all the same
+        body = body_map_overrides.apply(body, rest, edits, armature=obj.name)
+    return bones, rest, body
+
+
+def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigModel:
+    """Rest model of armature object ``obj`` (at the current frame for load positions).
+
+    ``com_priority``: an int adds a centre-of-mass task (CoM over the supports) at that
+    priority level when the rig has supports; None: no CoM task.
+    """
+    if obj is None or obj.type != "ARMATURE":
+        raise ValueError(f"{getattr(obj, 'name', obj)!r} is not an armature")
+    scene_inputs.check_armature(obj)  # 0 dofs, bad bone settings: an error before any frame
+    s = armature_scale(obj, scene)
+    bones, mass_in, body = read_body_map(obj, scene)
+    index = {b.name: i for i, b in enumerate(bones)}
     masses = anthropometry.map_masses(mass_in, body, body_mass, sex)
     model_bones = []
     for i, (b, bi, bm) in enumerate(zip(bones, mass_in, masses.bones, strict=True)):

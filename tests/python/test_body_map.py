@@ -219,3 +219,238 @@ def test_a_one_armed_rig_maps_what_is_there_and_lists_what_is_not():
     m = anthropometry.map_masses(ins, bm, 75.0)
     thigh_r = [b for b, k in zip(m.bones, keep, strict=True) if truth[k] == ("thigh", "R")]
     assert thigh_r[0].mass > 10.0
+
+
+# ---- the map stored on the armature (core/body_map_overrides.py) ------------------------
+
+from halfjoint_fatigue.core import body_map_overrides  # noqa: E402
+
+G = 9.81
+
+
+def _com_point(bone, frac):
+    h, t = np.asarray(bone.head), np.asarray(bone.tail)
+    return h + frac * (t - h)
+
+
+def _with_helper_thigh():
+    """The canonical figure plus a deforming helper beside the left thigh (hip to knee,
+    hanging from the pelvis, a leaf): the structure keeps LeftUpLeg as the thigh."""
+    bones, _truth, gravity, _rot = _figure("cmu")
+    pelvis = next(i for i, b in enumerate(bones) if b.name == "Hips")
+    off = np.array([0.02, 0.0, 0.0])
+    bones.append(
+        body_map.RestBone(
+            "ThighHelper.L",
+            pelvis,
+            tuple(np.asarray(J["hip.L"]) + off),
+            tuple(np.asarray(J["knee.L"]) + off),
+        )
+    )
+    return bones, gravity
+
+
+def test_a_stored_field_moves_the_segment_mass_and_its_moment():
+    bones, gravity = _with_helper_thigh()
+    bm = body_map.build_body_map(bones, gravity=gravity)
+    auto = body_map_overrides.detected(bm, bones)
+    assert auto["thigh_L"] == "LeftUpLeg" and auto["pelvis"] == "Hips"
+    edited = body_map_overrides.apply(bm, bones, {"thigh_L": "ThighHelper.L"})
+    m0 = anthropometry.map_masses(bones, bm, 80.0)
+    m1 = anthropometry.map_masses(bones, edited, 80.0)
+    by0 = {b.name: b for b in m0.bones}
+    by1 = {b.name: b for b in m1.bones}
+    thigh = 80.0 * 0.1416  # de Leva male thigh
+    assert by0["LeftUpLeg"].mass == pytest.approx(thigh) and by0["ThighHelper.L"].mass == 0.0
+    assert by1["ThighHelper.L"].mass == pytest.approx(thigh) and by1["LeftUpLeg"].mass == 0.0
+    assert m1.total_mass == pytest.approx(m0.total_mass, rel=1e-12)
+    assert "thigh.L" not in m1.missing_segments
+    # The thigh's weight now hangs at 40.95 % of the helper (hip -> knee): its moment about
+    # the hip joint is the helper's centre of mass times the weight.
+    helper = bones[-1]
+    c = _com_point(helper, by1["ThighHelper.L"].com)
+    expect = _com_point(helper, 0.4095)
+    np.testing.assert_allclose(c, expect, atol=1e-12)
+    hip = np.asarray(J["hip.L"])
+    moment = np.cross(c - hip, thigh * np.array([0, 0, -G]))
+    np.testing.assert_allclose(moment, np.cross(expect - hip, [0, 0, -thigh * G]), atol=1e-9)
+
+
+def test_a_cleared_field_leaves_the_segment_out_and_lists_it():
+    bones, _truth, gravity, _rot = _figure("cmu")
+    bm = body_map.build_body_map(bones, gravity=gravity)
+    edited = body_map_overrides.apply(bm, bones, {"hand_R": ""})
+    m = anthropometry.map_masses(bones, edited, 80.0)
+    assert "hand.R" in m.missing_segments
+    assert m.total_mass == pytest.approx(80.0 * (1 - 0.0061 / 0.99995), rel=1e-3)
+    by = {b.name: b for b in m.bones}
+    assert by["RightHand"].mass == 0.0 and "left out" in by["RightHand"].note
+
+
+def test_stored_trunk_is_the_chain_from_pelvis_to_chest():
+    bones, _truth, gravity, _rot = _figure("cmu")
+    bm = body_map.build_body_map(bones, gravity=gravity)
+    edited = body_map_overrides.apply(bm, bones, {"chest": "LowerBack"})
+    names = [bones[i].name for i in edited.spine]
+    assert names == ["Hips", "LowerBack"]
+    m = anthropometry.map_masses(bones, edited, 80.0)
+    by = {b.name: b for b in m.bones}
+    # Two trunk bones: lower + mid trunk on the pelvis, upper trunk on the chest.
+    assert by["Hips"].mass == pytest.approx(80.0 * (0.1117 + 0.1633) / 0.99995, rel=1e-3)
+    assert by["LowerBack"].mass == pytest.approx(80.0 * 0.1596 / 0.99995, rel=1e-3)
+    assert by["Spine1"].mass == 0.0
+    with pytest.raises(ValueError, match="'LeftUpLeg' does not hang below pelvis bone 'LowerBack'"):
+        body_map_overrides.apply(bm, bones, {"chest": "LeftUpLeg", "pelvis": "LowerBack"})
+
+
+def test_a_stale_field_names_the_segment_and_the_bone():
+    bones, _truth, gravity, _rot = _figure("cmu")
+    bm = body_map.build_body_map(bones, gravity=gravity)
+    with pytest.raises(body_map_overrides.StaleMapError) as err:
+        body_map_overrides.apply(bm, bones, {"thigh_L": "LeftUpLeg_old"}, armature="Rig")
+    msg = str(err.value)
+    assert "thigh.L is bone 'LeftUpLeg_old'" in msg and "armature 'Rig'" in msg
+    with pytest.raises(ValueError, match="two segments: thigh.L and shank.L"):
+        body_map_overrides.apply(bm, bones, {"thigh_L": "LeftLeg", "shank_L": "LeftLeg"})
+
+
+def _cmu_imported_hand():
+    """The figure with CMU's hand as Blender's BVH import makes it (01_01.bvh): the finger
+    base and the thumb start at the hand's head (BVH offset 0), and the zero-length hand
+    bone got its parent's offset as its length (tail = wrist + elbow-to-wrist)."""
+    bones, _truth, gravity, _rot = _figure("cmu")
+    out = []
+    for b in bones:
+        if b.name.endswith("Fingers") or b.name.endswith("Thumb"):
+            continue  # rebuilt below, under the hand
+        out.append(b)
+    idx = {b.name: i for i, b in enumerate(out)}
+    for s, w in (("L", "Left"), ("R", "Right")):
+        wrist, elbow = np.asarray(J[f"wrist.{s}"]), np.asarray(J[f"elbow.{s}"])
+        h = idx[f"{w}Hand"]
+        out[h] = body_map.RestBone(
+            out[h].name, out[h].parent, tuple(wrist), tuple(wrist + (wrist - elbow))
+        )
+        base = len(out)
+        out += [
+            body_map.RestBone(f"{w}FingerBase", h, tuple(wrist), J[f"knuckle.{s}"]),
+            body_map.RestBone(f"{w}Fingers", base, J[f"knuckle.{s}"], J[f"tip.{s}"]),
+            body_map.RestBone(f"{w}Thumb", h, tuple(wrist), J[f"thumb.{s}"]),
+        ]
+    return out, gravity
+
+
+@pytest.mark.parametrize("sex", ["male", "female"])
+def test_an_imported_zero_length_hand_has_de_levas_centre_of_mass(sex):
+    bones, gravity = _cmu_imported_hand()
+    bm = body_map.build_body_map(bones, gravity=gravity)
+    m = anthropometry.map_masses(bones, bm, 80.0, sex)
+    by = {b.name: b for b in m.bones}
+    i = next(k for k, b in enumerate(bones) if b.name == "LeftHand")
+    assert bm.bones[i].part == "hand"
+    wrist, elbow = np.asarray(J["wrist.L"]), np.asarray(J["elbow.L"])
+    forearm = np.linalg.norm(wrist - elbow)  # 0.26 m
+    # de Leva: hand (wrist -> MET3) 86.2 / 78.0 mm over forearm 268.9 / 264.3 mm; CoM at
+    # 79.00 / 74.74 % of the hand from the wrist.
+    hand_len = forearm * (0.0862 / 0.2689 if sex == "male" else 0.0780 / 0.2643)
+    frac = 0.79 if sex == "male" else 0.7474
+    c = _com_point(bones[i], by["LeftHand"].com)
+    expect = wrist + frac * hand_len * (wrist - elbow) / forearm
+    np.testing.assert_allclose(c, expect, atol=1e-12)
+    assert np.linalg.norm(c - wrist) == pytest.approx(frac * hand_len)  # ~0.066 m, not 0.21
+    assert "not the hand" in by["LeftHand"].note
+    # The arm's statics about the shoulder (arm held out level): with the hand's weight at
+    # de Leva's place, the moment is what a hand calculation gives.
+    sh = np.asarray(J["shoulder.L"])
+    g = np.array([0.0, 0.0, -G])
+    got = sum(
+        np.cross(_com_point(bones[k], by[bones[k].name].com) - sh, by[bones[k].name].mass * g)
+        for k in range(len(bones))
+        if bones[k].name.startswith(
+            ("LeftArm", "LeftForeArm", "LeftHand", "LeftFinger", "LeftThumb")
+        )
+    )
+    col = 0 if sex == "male" else 1
+    total = anthropometry._column_total(col) / 100.0
+    m_ua, m_fa, m_h = (
+        80.0 * anthropometry.DE_LEVA[s][col] / 100.0 / total
+        for s in ("upper_arm", "forearm", "hand")
+    )
+    c_ua = anthropometry.DE_LEVA["upper_arm"][2 + col] / 100.0
+    c_fa = anthropometry.DE_LEVA["forearm"][2 + col] / 100.0
+    ua_len = np.linalg.norm(np.asarray(J["elbow.L"]) - sh)
+    arm = (
+        m_ua * c_ua * ua_len
+        + m_fa * (ua_len + c_fa * forearm)
+        + m_h * (ua_len + forearm + frac * hand_len)
+    )
+    # arm along +X, weight along -Z: moment (r x F) about -Y... |M| = G * sum m_i x_i
+    assert np.linalg.norm(got) == pytest.approx(G * arm, rel=1e-12)
+
+
+def test_a_hand_bone_of_hand_length_keeps_its_own_centre_of_mass():
+    bones, _truth, gravity, _rot = _figure("cmu")
+    bm = body_map.build_body_map(bones, gravity=gravity)
+    m = anthropometry.map_masses(bones, bm, 80.0)
+    by = {b.name: b for b in m.bones}
+    assert by["LeftHand"].com == pytest.approx(0.79)  # wrist -> knuckle: 0.09 m, a hand
+
+
+def _partial(drop=(), extra=False):
+    """The canonical figure without the bones named in ``drop`` (and their children), with
+    a third arm on the chest when ``extra``."""
+    bones, _truth, gravity, _rot = _figure("cmu")
+    keep, out, new_index = set(), [], {}
+    for i, b in enumerate(bones):
+        gone = any(k in b.name for k in drop) or (b.parent >= 0 and b.parent not in keep)
+        if gone:
+            continue
+        keep.add(i)
+        new_index[i] = len(out)
+        out.append(body_map.RestBone(b.name, new_index.get(b.parent, -1), b.head, b.tail))
+    if extra:
+        chest = next(i for i, b in enumerate(out) if b.name == "Spine1")
+        n = len(out)
+        out += [
+            body_map.RestBone("ExtraArm", chest, (0.0, -0.05, 1.30), (0.0, -0.33, 1.30)),
+            body_map.RestBone("ExtraForeArm", n, (0.0, -0.33, 1.30), (0.0, -0.60, 1.30)),
+        ]
+    return out, gravity
+
+
+@pytest.mark.parametrize(
+    "drop, extra, absent",
+    [
+        (("RightShoulder",), False, ["upper_arm.R", "forearm.R", "hand.R"]),
+        (("HipJoint",), False, [f"{p}.{s}" for s in "LR" for p in ("thigh", "shank", "foot")]),
+        ((), True, []),
+        (
+            ("RightShoulder", "LHipJoint"),
+            False,
+            ["upper_arm.R", "forearm.R", "hand.R", "thigh.L", "shank.L", "foot.L"],
+        ),
+    ],
+    ids=["one arm", "no legs", "extra limb", "one arm one leg"],
+)
+def test_partial_rigs_map_what_is_there_and_list_what_is_not(drop, extra, absent):
+    bones, gravity = _partial(drop, extra)
+    bm = body_map.build_body_map(bones, gravity=gravity)
+    assert sorted(bm.missing) == sorted(absent)
+    m = anthropometry.map_masses(bones, bm, 80.0)
+    # No silent zero: every bone that carries a segment has a mass, and the mass present is
+    # de Leva's share of the segments present.
+    for b in m.bones:
+        if b.role == "primary":
+            assert b.mass > 0.0, b.name
+    want = {"LeftArm": "upper_arm", "LeftForeArm": "forearm", "LeftHand": "hand"}
+    by = {b.name: b for b in m.bones}
+    for name, seg in want.items():
+        assert by[name].segment == seg and by[name].mass == pytest.approx(
+            80.0 * anthropometry.DE_LEVA[seg][0] / anthropometry._column_total(0)
+        )
+    lost = sum(anthropometry.DE_LEVA[s.split(".")[0]][0] for s in absent)
+    assert m.total_mass == pytest.approx(
+        80.0 * (1 - lost / anthropometry._column_total(0)), rel=1e-9
+    )
+    if extra:
+        assert by["ExtraArm"].mass == 0.0 and by["ExtraArm"].role != "primary"

@@ -34,6 +34,13 @@ DE_LEVA = {
 }
 
 
+# de Leva's hand (wrist joint centre to the 3rd metacarpale) over his forearm (elbow to
+# wrist), male / female: 86.2 / 268.9 mm and 78.0 / 264.3 mm (shared/data/anthropometry.md).
+HAND_TO_FOREARM = (0.0862 / 0.2689, 0.0780 / 0.2643)
+# A hand bone this far from de Leva's proportion (x or /) is not the hand: its tail marks
+# no joint (Blender's BVH import gives a zero-length bone its parent's length).
+HAND_LENGTH_TOLERANCE = 2.0
+
 # The rest bones the mass mapping reads are the body map's.
 BoneIn = RestBone
 
@@ -102,6 +109,9 @@ def map_masses(bones: list, body: BodyMap, body_mass: float, sex: str = "male") 
             out[i].com = 1.0 - com if from_top and _up(bones[i], up) else com
             continue
         _split_segment(bones, out, idx, seg_mass, com, from_top, up)
+    for (seg, side), idx in groups.items():
+        if seg == "hand" and len(idx) == 1:
+            _place_hand(bones, out, idx[0], side, col)
     for bm in out:
         if bm.role == "auxiliary" and not bm.note:
             bm.note = f"mass counted in {bm.segment}"
@@ -110,6 +120,43 @@ def map_masses(bones: list, body: BodyMap, body_mass: float, sex: str = "male") 
     ]
     mapping.missing_segments = list(body.missing)
     return mapping
+
+
+def _place_hand(bones, out, i, side, col):
+    """The hand's centre of mass at de Leva's place (79.0 % / 74.7 % of the hand length from
+    the wrist) when the hand bone's length is not the hand's: a bone whose children (the
+    fingers) start at its own head, or one outside HAND_LENGTH_TOLERANCE of de Leva's
+    hand-to-forearm proportion. The hand length is then de Leva's proportion of this rig's
+    forearm (elbow to wrist), along the hand bone (for an imported zero-length bone, the
+    forearm's direction)."""
+    forearm = [
+        j
+        for j, b in enumerate(out)
+        if b.role == "primary" and b.segment == "forearm" and b.side == side
+    ]
+    if not forearm:
+        return
+    elbow = np.asarray(bones[min(forearm, key=lambda j: _depth(bones, j))].head, dtype=float)
+    wrist = np.asarray(bones[i].head, dtype=float)
+    forearm_len = float(np.linalg.norm(wrist - elbow))
+    length = _length(bones[i])
+    if forearm_len <= 0.0 or length <= 0.0:
+        return
+    hand_len = HAND_TO_FOREARM[col] * forearm_len
+    kids = [j for j, b in enumerate(bones) if b.parent == i]
+    from_head = bool(kids) and all(
+        np.linalg.norm(np.asarray(bones[j].head, dtype=float) - wrist) < 0.05 * length for j in kids
+    )
+    ratio = length / hand_len
+    if not from_head and 1.0 / HAND_LENGTH_TOLERANCE <= ratio <= HAND_LENGTH_TOLERANCE:
+        return
+    frac = DE_LEVA["hand"][2 + col] / 100.0
+    out[i].com = frac * hand_len / length
+    why = "its fingers start at its head" if from_head else f"{ratio:.2f} x de Leva's hand"
+    out[i].note = (
+        f"hand bone {length:.3f} m is not the hand ({why}): centre of mass at de Leva's "
+        f"{frac:.3f} x hand length {hand_len:.3f} m (of the forearm's {forearm_len:.3f} m)"
+    )
 
 
 def _split_segment(bones, out, idx, seg_mass, com, from_top, up):

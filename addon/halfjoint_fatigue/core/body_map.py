@@ -427,7 +427,9 @@ def _read_arm(tree, path, up) -> dict:
                     cost += 0.3
                 if hand is None:
                     if h < len(path):
-                        cost += 0.5 * abs(np.log(seg[h] / max(fa, 1e-9) / HAND_TO_FOREARM))
+                        cost += 0.5 * abs(
+                            np.log(max(seg[h], 1e-9) / max(fa, 1e-9) / HAND_TO_FOREARM)
+                        )
                     else:
                         cost += 0.4
                 if best is None or cost < best[0]:
