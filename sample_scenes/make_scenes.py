@@ -13,7 +13,7 @@ import math
 import os
 import sys
 
-from mathutils import Matrix
+from mathutils import Matrix, Vector
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 if HERE not in sys.path:
@@ -23,6 +23,37 @@ import scene_lib as sl  # noqa: E402
 
 SKIN = (0.42, 0.52, 0.70)  # blue-grey: never confused with the green-red fatigue arcs
 SKIN_DARK = (0.30, 0.36, 0.48)
+
+
+# --------------------------------------------------------------------------- motions
+
+# Every figure here faces -Y with +X on its left and +Z up. Keys and limits are given as
+# physical motions (flexion moves the bone's tip forward, knee flexion backward, abduction
+# away from the midline) and turned into a rotation about a local axis by the rest geometry
+# (right-hand rule), never by assuming which way +X turns a bone.
+FORWARD = (0.0, -1.0, 0.0)
+BACKWARD = (0.0, 1.0, 0.0)
+LEFT = (1.0, 0.0, 0.0)
+RIGHT = (-1.0, 0.0, 0.0)
+
+
+def motion_sign(arm, bone, axis, towards) -> float:
+    """+1 or -1: the sign of a rotation about ``bone``'s local ``axis`` that moves its tail
+    towards ``towards`` (armature rest space)."""
+    b = arm.data.bones[bone]
+    a = b.matrix_local.to_3x3().col["XYZ".index(axis)]
+    v = a.cross(b.tail_local - b.head_local)
+    along = v.dot(Vector(towards))
+    if abs(along) < 0.5 * v.length:  # the axis does not turn the tip that way
+        raise ValueError(f"{bone}: local {axis} does not move the tip towards {towards}")
+    return 1.0 if along > 0.0 else -1.0
+
+
+def motion_limits(arm, bone, axis, towards, lo, hi) -> tuple:
+    """IK limits (degrees) of a motion towards ``towards`` of lo..hi degrees (lo < 0: the
+    opposite motion) as limits of the local axis."""
+    sign = motion_sign(arm, bone, axis, towards)
+    return (lo, hi) if sign > 0 else (-hi, -lo)
 
 
 # --------------------------------------------------------------------------- arm_lift
@@ -51,15 +82,20 @@ def build_arm_lift():
     arm = rig.build(scene, col)
     pb = arm.pose.bones
     sl.set_dofs(pb["DEF-spine.003"], free="")  # the trunk is held by the world
-    sl.set_dofs(pb["DEF-upper_arm.R"], free="X", limits={"X": (-60, 180)})
-    sl.set_dofs(pb["DEF-forearm.R"], free="X", limits={"X": (0, 150)})
+    # Shoulder flexion -60..180 and elbow flexion 0..150 degrees (tips forward).
+    ua_lim = motion_limits(arm, "DEF-upper_arm.R", "X", FORWARD, -60, 180)
+    sl.set_dofs(pb["DEF-upper_arm.R"], free="X", limits={"X": ua_lim})
+    fa_lim = motion_limits(arm, "DEF-forearm.R", "X", FORWARD, 0, 150)
+    sl.set_dofs(pb["DEF-forearm.R"], free="X", limits={"X": fa_lim})
     sl.set_dofs(pb["DEF-hand.R"], free="")
 
     # FK, as in the paper: the shoulder and elbow flexion angles are keyed (two dofs, no
     # reach goal; a 3-d position goal would over-determine a 2-dof arm). Rest (arm hanging),
     # lift to a curl hold, hold, lower, rest: fatigue rises while holding and recovers after.
+    # Both keys flex: the elbow, then the hand, swing forward and up.
     for bone, hold_deg in (("DEF-upper_arm.R", ARM_HOLD[0]), ("DEF-forearm.R", ARM_HOLD[1])):
-        keys = [(f, (hold_deg if held else 0.0, 0.0, 0.0)) for f, held in ARM_KEYS]
+        x = motion_sign(arm, bone, "X", FORWARD) * hold_deg
+        keys = [(f, (x if held else 0.0, 0.0, 0.0)) for f, held in ARM_KEYS]
         sl.key_rotations(pb[bone], keys)
     skin = sl.material("Skin", SKIN)
     sl.body_shapes(
@@ -208,21 +244,34 @@ def _humanoid_dofs(arm):
     for pb in arm.pose.bones:
         sl.set_dofs(pb, free="")  # fingers, toes, pelvis and clavicles are rigid here
     pbs = arm.pose.bones
+
+    def dofs(bone, free, motions, symmetric=None):
+        """motions: {axis: (towards, lo, hi)} physical ranges; symmetric: {axis: +-deg}."""
+        lim = {a: motion_limits(arm, bone, a, t, lo, hi) for a, (t, lo, hi) in motions.items()}
+        lim.update({a: (-d, d) for a, d in (symmetric or {}).items()})
+        sl.set_dofs(pbs[bone], free, lim)
+
     sl.set_dofs(pbs["DEF-spine"], free="")  # the root, held by the world
-    # Per vertebra group: a few degrees each add up along the spine (lumbar to thoracic).
+    # Per vertebra group: a few degrees each add up along the spine (lumbar to thoracic):
+    # flexion 25, extension 6, a little twist and side bend.
     for name in ("DEF-spine.001", "DEF-spine.002", "DEF-spine.003"):
-        sl.set_dofs(pbs[name], "XYZ", {"X": (-6, 25), "Y": (-3, 3), "Z": (-2, 2)})
+        dofs(name, "XYZ", {"X": (FORWARD, -6, 25)}, {"Y": 3, "Z": 2})
     # The neck stays rigid: free, the whole-body solver would drop the head for the goals.
-    for s, sign in (("L", 1.0), ("R", -1.0)):
-        # Local Z points forward on both arms: +Z abducts the left arm, adducts the right.
-        abd = (-10, 35) if sign > 0 else (-35, 10)
-        sl.set_dofs(pbs["DEF-upper_arm." + s], "XYZ", {"X": (-40, 150), "Y": (-25, 25), "Z": abd})
-        sl.set_dofs(pbs["DEF-forearm." + s], "X", {"X": (0, 145)})
-        sl.set_dofs(pbs["DEF-hand." + s], "XZ", {"X": (-45, 45), "Z": (-20, 20)})
-        # Standing: the legs keep nearly straight (a little hip and knee give); the feet are
-        # the supports, flat on the floor (ankles rigid).
-        sl.set_dofs(pbs["DEF-thigh." + s], "XZ", {"X": (-5, 15), "Z": (-4, 4)})
-        sl.set_dofs(pbs["DEF-shin." + s], "X", {"X": (0, 12)})
+    for s, out in (("L", LEFT), ("R", RIGHT)):
+        # Shoulder flexion 150 / extension 40, abduction 35 / adduction 10, rotation 25.
+        dofs(
+            "DEF-upper_arm." + s,
+            "XYZ",
+            {"X": (FORWARD, -40, 150), "Z": (out, -10, 35)},
+            {"Y": 25},
+        )
+        dofs("DEF-forearm." + s, "X", {"X": (FORWARD, 0, 145)})  # elbow flexion (arm down)
+        dofs("DEF-hand." + s, "XZ", {}, {"X": 45, "Z": 20})  # wrist flexion / deviation
+        # Standing: the legs keep nearly straight (hip flexion 15 / extension 5, knee
+        # flexion 12: the heel goes back); the feet are the supports, flat on the floor
+        # (ankles rigid).
+        dofs("DEF-thigh." + s, "XZ", {"X": (FORWARD, -5, 15)}, {"Z": 4})
+        dofs("DEF-shin." + s, "X", {"X": (BACKWARD, 0, 12)})
         pbs["DEF-foot." + s][sl.SUPPORT_PROP] = 1
 
 
