@@ -75,6 +75,8 @@ class HALFJOINT_PT_fatigue_body_map(panel._FatigueTab, bpy.types.Panel):
         pg = body_map_props.stored(obj.data)
         if pg is None:
             _lines(layout, "Not stored: the structure decides at every evaluation.")
+            for note in rig.body_notes if rig is not None else []:
+                _lines(layout, note)
             layout.operator(HALFJOINT_OT_detect_body_map.bl_idname, text="Store Body Map")
             return
         if not pg.humanoid:

@@ -78,6 +78,9 @@ HUMANOID_DEGREES = {
 def test_humanoid_ranges_are_the_physical_motions(bone, axis, at_max, at_min):
     make_scenes.build_box_lift()
     arm = _armature()
+    for p in arm.pose.bones:  # the reach goals' IK would pose the arms itself
+        for con in p.constraints:
+            con.mute = True
     pb = arm.pose.bones[bone]
     lo, hi = (math.degrees(getattr(pb, f"ik_{m}_{axis.lower()}")) for m in ("min", "max"))
     want_lo, want_hi = HUMANOID_DEGREES[(bone, axis)]

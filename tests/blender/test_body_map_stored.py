@@ -8,12 +8,21 @@ root held), never from what the add-on printed.
 """
 
 import os
+import types
 
 import bpy
 import numpy as np
 import pytest
 import rigs
-from halfjoint_fatigue import body_map_props, compat, motion_import, rig_mapping, simulation_builder
+from mathutils import Quaternion
+from halfjoint_fatigue import (
+    bake,
+    body_map_props,
+    compat,
+    motion_import,
+    rig_mapping,
+    simulation_builder,
+)
 from halfjoint_fatigue.core import anthropometry, body_map_messages
 
 BODY = 80.0
@@ -71,8 +80,8 @@ def _raised_leg_check(obj, rig):
     """Thigh raised 90 degrees about its local X: the hip dofs' muscle torques against the
     statics by hand. Returns the moment."""
     pb = obj.pose.bones["thigh.L"]
-    pb.rotation_mode = "XYZ"
-    pb.rotation_euler = (np.radians(90.0), 0.0, 0.0)
+    assert pb.rotation_mode == "QUATERNION"  # as the rig was read
+    pb.rotation_quaternion = Quaternion((1.0, 0.0, 0.0), np.radians(90.0))
     bpy.context.view_layer.update()
     q = rig_mapping.read_pose(obj, rig)
     tau, axes = _muscle_torques(obj, rig, q)
@@ -92,7 +101,7 @@ def test_an_edited_field_moves_the_thigh_mass_and_the_hip_torque_follows(tmp_pat
     by = {b.name: b for b in before.bones}
     assert by["thigh.L"].mass == pytest.approx(THIGH) and by["thigh_helper.L"].mass == 0.0
     m_before = _raised_leg_check(obj, before)
-    obj.pose.bones["thigh.L"].rotation_euler = (0.0, 0.0, 0.0)
+    obj.pose.bones["thigh.L"].rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
 
     pg = _detect(obj)
     assert pg.thigh_L == "thigh.L" and pg.pelvis == "spine" and pg.hand_R == "hand.R"
@@ -262,3 +271,62 @@ def test_cmu_imported_hand_centre_of_mass_and_shoulder_statics():
     assert weighing == {"LeftArm", "LeftForeArm", "LeftHand"}
     for d in dofs:
         assert tau[d] == pytest.approx(-axes[d] @ moment, abs=1e-6 * np.linalg.norm(moment))
+
+
+def test_the_bake_report_says_an_arm_alone_is_not_a_humanoid():
+    obj = rigs.loaded_arm()
+    job = bake.BakeJob(bpy.context.scene, obj, 1, 4)
+    job.run(report=None)
+    body = job.record().settings["body_map"]
+    assert body["humanoid"] is False
+    assert "'Arm' is not a whole humanoid" in body["messages"][0]
+    assert {"thigh.L", "upper_arm.R", "head"} <= set(body["missing_segments"])
+    # The arm's own bones keep de Leva's masses (the fallback by names).
+    by = {b.name: b for b in job.rig.bones}
+    assert by["forearm.L"].mass == pytest.approx(75.0 * 0.0162, rel=1e-9)
+
+
+class _Layout:
+    """Records what a panel draws (labels, fields, operators)."""
+
+    def __init__(self, out=None):
+        self.out = out if out is not None else []
+        self.alert = False
+
+    def column(self, align=False):
+        return _Layout(self.out)
+
+    row = column
+
+    def label(self, text="", icon="NONE"):
+        self.out.append(("label", text, icon, self.alert))
+
+    def operator(self, idname, text="", icon="NONE"):
+        assert hasattr(bpy.types, "HALFJOINT_OT_" + idname.split(".")[1])
+        self.out.append(("operator", idname, text))
+
+    def prop_search(self, data, prop, search_data, search_prop, text=""):
+        assert prop in data.bl_rna.properties and search_prop == "bones"
+        self.out.append(("field", text, getattr(data, prop), self.alert))
+
+
+def _draw_panel():
+    panel = types.SimpleNamespace(layout=_Layout())
+    bpy.types.HALFJOINT_PT_fatigue_body_map.draw(panel, bpy.context)
+    return panel.layout.out
+
+
+def test_the_panel_shows_one_field_per_segment_edits_and_stale_bones():
+    obj = _rig_with_short_helper()
+    bpy.context.scene.halfjoint.armature = obj
+    drawn = _draw_panel()
+    assert ("operator", "halfjoint.detect_body_map", "Store Body Map") in drawn
+    pg = _detect(obj)
+    fields = [d for d in _draw_panel() if d[0] == "field"]
+    assert len(fields) == 15 and ("field", "thigh.L", "thigh.L", False) in fields
+    pg.thigh_L = "thigh_helper.L"
+    obj.data.bones["hand.R"].name = "palm.R"
+    drawn = _draw_panel()
+    assert ("field", "thigh.L *", "thigh_helper.L", False) in drawn
+    assert ("field", "hand.R", "hand.R", True) in drawn  # red: no such bone any more
+    assert any(d[0] == "label" and "no bone 'hand.R'" in d[1] for d in drawn)

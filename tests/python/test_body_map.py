@@ -163,7 +163,7 @@ def test_actions_follow_the_motion_whatever_the_axes(seed, placement):
         axes = [q[:, k] for k in range(3)]
         pairs, _ = joint_actions.dof_actions(part, bm.frame, side, d, axes)
         s = 1.0 if side == "L" else -1.0
-        for a, (plus, minus) in zip(axes, pairs, strict=True):
+        for a, (plus, _minus) in zip(axes, pairs, strict=True):
             v = _tip_motion(a, d)
             if part == "thigh" and plus in ("hip_flexion", "hip_extension"):
                 # Thigh hangs down: flexion swings the knee forward.
