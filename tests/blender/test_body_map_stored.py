@@ -14,7 +14,6 @@ import bpy
 import numpy as np
 import pytest
 import rigs
-from mathutils import Quaternion
 from halfjoint_fatigue import (
     bake,
     body_map_props,
@@ -24,6 +23,7 @@ from halfjoint_fatigue import (
     simulation_builder,
 )
 from halfjoint_fatigue.core import anthropometry, body_map_messages
+from mathutils import Quaternion
 
 BODY = 80.0
 THIGH = BODY * 0.1416  # de Leva male thigh, % of body mass
