@@ -18,6 +18,7 @@ from halfjoint_fatigue import (
     bake,
     body_map_props,
     compat,
+    evaluation,
     motion_import,
     rig_mapping,
     simulation_builder,
@@ -330,3 +331,15 @@ def test_the_panel_shows_one_field_per_segment_edits_and_stale_bones():
     assert ("field", "thigh.L *", "thigh_helper.L", False) in drawn
     assert ("field", "hand.R", "hand.R", True) in drawn  # red: no such bone any more
     assert any(d[0] == "label" and "no bone 'hand.R'" in d[1] for d in drawn)
+
+
+def test_editing_a_field_drops_the_cached_rig():
+    obj = _rig_with_short_helper()
+    pg = _detect(obj)
+    scene = bpy.context.scene
+    rig = evaluation.evaluator(obj, scene).rig
+    assert {b.name: b for b in rig.bones}["thigh.L"].mass > 0.0
+    pg.thigh_L = "thigh_helper.L"
+    rig = evaluation.evaluator(obj, scene).rig  # a new evaluator reads the edited map
+    by = {b.name: b for b in rig.bones}
+    assert by["thigh.L"].mass == 0.0 and by["thigh_helper.L"].mass > 0.0
