@@ -122,13 +122,13 @@ def main():
     print(f"halfjoint bake: {obj.name}, frames {a}:{b}, time scale {s.time_scale}")
     try:
         bj = bake.BakeJob(scene, obj, a, b)
-        for line in body_map_messages.lines(bj.rig):
-            print(f"halfjoint bake: {line}")
         stop_if_asked()
         bj.run(report=lambda line: (stop_if_asked(), print(line, flush=True)))
     except ValueError as exc:
         fail(str(exc))
     stop_if_asked()
+    for line in body_map_messages.lines(bj.rig):  # what the body map lacks (summary.json too)
+        print(f"halfjoint bake: {line}")
     rec = bj.record()
     rec.settings["guards"] = bool(s.guards)
     rec.settings["scene"] = job["scene"]

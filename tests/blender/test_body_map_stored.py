@@ -7,7 +7,9 @@ Expected torques are computed here by hand from the posed bone positions Blender
 root held), never from what the add-on printed.
 """
 
+import json
 import os
+import subprocess
 import types
 
 import bpy
@@ -343,3 +345,25 @@ def test_editing_a_field_drops_the_cached_rig():
     rig = evaluation.evaluator(obj, scene).rig  # a new evaluator reads the edited map
     by = {b.name: b for b in rig.bones}
     assert by["thigh.L"].mass == 0.0 and by["thigh_helper.L"].mass > 0.0
+
+
+def test_the_cli_bake_says_an_arm_alone_is_not_a_humanoid(tmp_path):
+    """scripts/halfjoint bake prints the body map's messages (~5 s: a second Blender)."""
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    scene = os.path.join(root, "sample_scenes", "arm_lift.blend")
+    env = dict(os.environ)
+    env.setdefault("HALFJOINT_BUILD", os.path.join(root, "build"))
+    out = tmp_path / "out"
+    r = subprocess.run(
+        ["/usr/bin/python3", os.path.join(root, "scripts", "halfjoint"), "bake", scene]
+        + ["--frames", "1:3", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
+    assert r.returncode == 0, r.stderr
+    assert "halfjoint bake: armature 'ArmRig' is not a whole humanoid" in r.stdout
+    assert "no bone carries: head, upper_arm.L" in r.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["settings"]["body_map"]["humanoid"] is False
