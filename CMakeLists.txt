@@ -17,6 +17,11 @@ option(HALFJOINT_BUILD_BENCHMARKS "Build the Google Benchmark suite" ON)
 option(HALFJOINT_BUILD_PYTHON "Build the pybind11 module 'halfjoint'" ON)
 option(HALFJOINT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(HALFJOINT_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang only; ASan+UBSan)" OFF)
+option(HALFJOINT_WERROR "Warnings in halfjoint's own code are errors (the test command's builds)" OFF)
+option(HALFJOINT_COVERAGE "Instrument for gcov/gcovr line coverage (the test command's sanitizer build)" OFF)
+
+# The lint stage's clang-tidy reads the compile database (scripts/testing/lint.py).
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 if(HALFJOINT_SANITIZE)
   # Sanitizer builds exist to run the native tests; -fno-sanitize-recover turns every
@@ -38,7 +43,21 @@ if(HALFJOINT_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+if(HALFJOINT_COVERAGE)
+  # gcov counts per line; the sanitizer build's -O1 keeps the lines close to the source.
+  add_compile_options(--coverage)
+  add_link_options(--coverage)
+endif()
+
+# Warnings for halfjoint's own code only: Eigen, GLM, pybind11, Python, GoogleTest and KDL
+# come in as imported targets or system folders, whose headers are SYSTEM includes (no
+# warnings from them). -Werror is on in the test command's Release and sanitizer builds
+# (HALFJOINT_WERROR) and off elsewhere, so a newer compiler's new warning (the Blender 4.3
+# and 5.2 chroots build with GCC 14 and newer) does not stop a user's or a chroot's build.
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(HALFJOINT_WERROR)
+  add_compile_options(-Werror)
+endif()
 
 # No version in find_package: Eigen's config accepts only its own major version, so
 # "3.3" would reject Eigen 5 (Debian sid). The minimum is checked here instead.

@@ -36,8 +36,9 @@ except ImportError:  # the module built in the repository
                 break
             except ImportError:
                 sys.path.remove(path)
-import halfjoint as hj  # noqa: E402
 import numpy as np  # noqa: E402
+
+import halfjoint as hj  # noqa: E402
 
 DEG = math.pi / 180.0
 BODY_MASS = 73.0  # kg, de Leva's male reference subject
@@ -193,7 +194,7 @@ def plot(path, off, on):
     a.legend(fontsize=8)
     a = ax[1, 1]
     n = len(on["time"])
-    for i, shade in zip(np.linspace(0, n - 1, 5).astype(int), np.linspace(0.25, 1.0, 5)):
+    for i, shade in zip(np.linspace(0, n - 1, 5).astype(int), np.linspace(0.25, 1.0, 5), strict=True):
         for r, c in ((off, (0.6, 0.6, 0.6)), (on, (0.1, 0.3, 0.9))):
             pts = hand_xy(r["angles"][i])
             a.plot(pts[:, 0], pts[:, 1], "-o", color=c, alpha=shade, ms=3)

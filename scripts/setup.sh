@@ -27,6 +27,8 @@ PACKAGES=(
   blender libegl1 libegl-mesa0 libgl1-mesa-dri libglx-mesa0 xvfb xauth
   # formatting; clang with libFuzzer and the sanitizer runtimes for the fuzzing stage
   clang-format clang libclang-rt-14-dev
+  # the lint and coverage stages: shell lint, C++ static analysis, line coverage
+  shellcheck clang-tidy gcovr python3-coverage
   # real motion for the rig-zoo and analysis tests: CMU clips as BVH (assimp-testmodels)
   assimp-testmodels
   # the Debian 13 and sid chroots for the Blender 4.3 and 5.2 tests (scripts/blender_chroot.sh)

@@ -19,6 +19,15 @@ Env knobs (for developers; CI sets none):
   HALFJOINT_FUZZ_SECONDS=60          seconds per fuzz harness (scripts/fuzz.sh)
   HALFJOINT_CHROOT_43, HALFJOINT_CHROOT_52, ...   see scripts/blender_chroot.sh
 
+Quality gates (what each checks is said in its module):
+  lint       scripts/testing/lint.py: clang-format and ruff format differences, ruff check,
+             shellcheck (.shellcheckrc), clang-tidy (.clang-tidy) on native/ and bindings/
+  coverage   scripts/testing/coverage.py: gcovr over the sanitizer build's native tests and
+             python3-coverage over the python and Blender 3.4 stages; one line per area,
+             written to docs/COVERAGE.md on a full run
+The Release and sanitizer builds compile halfjoint's own code with -Wall -Wextra -Wpedantic
+-Werror (HALFJOINT_WERROR=ON; Eigen's, pybind11's, GoogleTest's headers are SYSTEM).
+
 Where things are said once: the overlay contract in scripts/testing/overlay.py, the chroots'
 background preparation and sid's SKIP rule in scripts/testing/chroots.py, each stage's
 command in scripts/testing/stages.py.

@@ -72,6 +72,7 @@ int add_bone(SkeletonHandle& sk, const std::string& name, int parent, const py::
 // ---- per-bone and per-dof arrays
 std::vector<std::string> bone_names(const SkeletonHandle& sk) {
   std::vector<std::string> names;
+  names.reserve(sk.model.bones().size());
   for (const Bone& b : sk.model.bones()) names.push_back(b.name);
   return names;
 }

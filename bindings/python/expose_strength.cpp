@@ -154,6 +154,7 @@ py::dict assignment_dict(const StrengthModel& sm, int h) {
 std::vector<std::string> per_half_joint(const StrengthModel& sm,
                                         const std::string& (StrengthModel::*get)(int) const) {
   std::vector<std::string> v;
+  v.reserve(static_cast<std::size_t>(sm.half_joint_count()));
   for (int h = 0; h < sm.half_joint_count(); ++h) v.push_back((sm.*get)(h));
   return v;
 }

@@ -212,7 +212,11 @@ const OptionSpec kOptions[] = {
        d.options.guard_activation = parse_guard_activation(text("guard_activation", v));
      },
      [](const Draft& d) -> py::object { return py::str(to_string(d.options.guard_activation)); }},
-    {"support_split", Kind::Choice, false, {}, support_split_choices,
+    {"support_split",
+     Kind::Choice,
+     false,
+     {},
+     support_split_choices,
      "where the split point t of two supports comes from (MODEL.md 2)",
      [](Draft& d, const py::handle& v) {
        d.options.support_split = parse_support_split(text("support_split", v));

@@ -186,7 +186,7 @@ StrengthTable StrengthTable::parse(const std::string& text, const std::string& o
         table.columns_.push_back(name);
       }
       for (const char* r : required) {
-        if (!col.count(r)) throw Error(loc.prefix(0, "") + "missing column '" + r + "'");
+        if (col.count(r) == 0) throw Error(loc.prefix(0, "") + "missing column '" + r + "'");
       }
       have_header = true;
       continue;
@@ -209,7 +209,7 @@ StrengthTable StrengthTable::parse(const std::string& text, const std::string& o
     if (row.action.empty()) throw Error(where("action") + "empty action name");
     row.sex = parse_sex(field("sex").text, where_s("sex"));
     row.curve = parse_curve(field("model").text, where_s("model"));
-    if (col.count("base")) row.base = field("base").text;
+    if (col.count("base") != 0) row.base = field("base").text;
     std::vector<int> pcol;
     for (int i = 0; i < 4; ++i) {
       const std::string name = "p" + std::to_string(i + 1);

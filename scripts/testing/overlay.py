@@ -64,7 +64,11 @@ def overlay_files(root: Path = ROOT) -> list[str]:
 
 
 def _say(label: str, msg: str) -> None:
-    print(f"[halfjoint] {label}: {msg}", flush=True)
+    # "[halfjoint] blender43: overlay: PASS FILE"; on the host "[halfjoint] overlay: PASS FILE".
+    if label == "overlay" and msg.startswith("overlay"):
+        print(f"[halfjoint] {msg}", flush=True)
+    else:
+        print(f"[halfjoint] {label}: {msg}", flush=True)
 
 
 def run_files(

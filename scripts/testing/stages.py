@@ -8,10 +8,12 @@ FAIL with a reason (runner.py: ``passed``, ``skipped``, ``failed``, ``by_exit_co
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import re
 
-from testing import chroots, overlay
+from testing import chroots, coverage, overlay
+from testing.lint import lint
 from testing.runner import (
     Background,
     Context,
@@ -19,6 +21,7 @@ from testing.runner import (
     Stage,
     by_exit_code,
     failed,
+    log,
     pytest_outcome,
     skipped,
 )
@@ -53,7 +56,7 @@ def build(ctx: Context) -> Outcome:
     # Explicit options: the cache may hold others from scripts/main.sh (which builds the same
     # folder without tests), and the suite needs everything.
     options = ["-DHALFJOINT_BUILD_TESTS=ON", "-DHALFJOINT_BUILD_BENCHMARKS=ON"]
-    options += ["-DHALFJOINT_BUILD_PYTHON=ON", "-DHALFJOINT_SANITIZE=OFF"]
+    options += ["-DHALFJOINT_BUILD_PYTHON=ON", "-DHALFJOINT_SANITIZE=OFF", "-DHALFJOINT_WERROR=ON"]
     return by_exit_code(ctx.run(["bash", "scripts/build.sh", ctx.build, *options])[0])
 
 
@@ -79,11 +82,17 @@ def sanitize_build(ctx: Context) -> Outcome:
         "-DHALFJOINT_SANITIZE=ON",
         "-DHALFJOINT_BUILD_PYTHON=OFF",
     ]
-    options += ["-DHALFJOINT_BUILD_BENCHMARKS=OFF", "-DHALFJOINT_BUILD_TESTS=ON"]
+    options += [
+        "-DHALFJOINT_BUILD_BENCHMARKS=OFF",
+        "-DHALFJOINT_BUILD_TESTS=ON",
+        "-DHALFJOINT_WERROR=ON",
+    ]
+    options += ["-DHALFJOINT_COVERAGE=ON"]  # the native line coverage (coverage.py)
     return by_exit_code(ctx.run(["bash", "scripts/build.sh", ctx.sanitize_dir, *options])[0])
 
 
 def sanitize_native(ctx: Context) -> Outcome:
+    coverage.forget_native_counts(ctx)
     rc, out = ctest(ctx, ctx.sanitize_dir)
     # A sanitizer report always fails, even if a test somehow exited 0 after it.
     if SANITIZER_REPORT.search(out):
@@ -104,6 +113,13 @@ def python(ctx: Context) -> Outcome:
         )
     }
     cmd = [ctx.python, "-m", "pytest", "tests/python", "-p", "no:cacheprovider", "-ra"]
+    if importlib.util.find_spec("coverage") is not None:  # python3-coverage (setup.sh)
+        data = coverage.python_data(ctx, "python")
+        data.unlink(missing_ok=True)
+        sources = ",".join(coverage.ADDON_SOURCES)
+        cmd[1:2] = ["-m", "coverage", "run", f"--data-file={data}", f"--source={sources}", "-m"]
+    else:
+        log("python: no line coverage (python3-coverage is not installed: bash scripts/setup.sh)")
     return pytest_outcome(ctx.run(cmd, env=env)[0])
 
 
@@ -121,7 +137,10 @@ def blender(ctx: Context) -> Outcome:
         "-q",
         "-ra",
     ]
-    return pytest_outcome(ctx.run(cmd, env={"HALFJOINT_BUILD": str(ctx.build)})[0])
+    data = coverage.python_data(ctx, "blender")  # run_pytest_in_blender.py measures the add-on
+    data.unlink(missing_ok=True)
+    env = {"HALFJOINT_BUILD": str(ctx.build), "HALFJOINT_COVERAGE_DATA": str(data)}
+    return pytest_outcome(ctx.run(cmd, env=env)[0])
 
 
 def overlay_host(ctx: Context) -> Outcome:
@@ -135,6 +154,12 @@ def overlay_host(ctx: Context) -> Outcome:
 STAGES = [
     Stage("setup", setup, "scripts/setup.sh (installs whatever Debian package is missing)"),
     Stage("build", build, "scripts/build.sh build (Release, module + tests + benchmarks)"),
+    Stage(
+        "lint",
+        lint,
+        "format check, ruff check, shellcheck, clang-tidy (scripts/testing/lint.py)",
+        needs=("build",),
+    ),
     Stage("native", native, "ctest in build/", needs=("build",)),
     Stage(
         "bench",
@@ -170,6 +195,11 @@ STAGES = [
         overlay_host,
         "tests/overlay/test_*.py in a real Blender 3.4 window (overlay.py)",
         needs=("build",),
+    ),
+    Stage(
+        "coverage",
+        coverage.coverage_stage,
+        "line coverage of native/src and the add-on, measured by the stages above (coverage.py)",
     ),
     Stage(
         "blender43",

@@ -11,6 +11,9 @@ Everything after ``--`` goes to ``pytest.main``. Before that, this puts on ``sys
   (has ``__init__.py``), else ``addon/`` (which then holds the package);
   ``HALFJOINT_ADDON_PARENT`` overrides it.
 
+With ``HALFJOINT_COVERAGE_DATA=FILE`` the add-on's line coverage (python3-coverage) of the
+run is saved to FILE (the test command's blender stage sets it).
+
 The process exits with pytest's exit code (0 all passed, 1 failures, 5 no tests, ...).
 
 With ``HALFJOINT_PATHS_ONLY=1`` it only sets up those paths (and, in a real window, turns
@@ -50,6 +53,21 @@ def _setup_paths():
     return module_dir, addon_parent
 
 
+def _start_coverage():
+    """Line coverage of the add-on's packages (python3-coverage) into $HALFJOINT_COVERAGE_DATA,
+    started before any test imports the add-on (scripts/testing/coverage.py reads it)."""
+    data_file = os.environ.get("HALFJOINT_COVERAGE_DATA")
+    if not data_file:
+        return None
+    import coverage
+
+    source = [os.path.join(ROOT, "addon", name) for name in ("halfjoint_fatigue", "halfjoint_cli")]
+    cov = coverage.Coverage(data_file=data_file, source=source)
+    cov.erase()
+    cov.start()
+    return cov
+
+
 def main():
     module_dir, addon_parent = _setup_paths()
     if os.environ.get("HALFJOINT_PATHS_ONLY") == "1":
@@ -74,8 +92,12 @@ def main():
     )
     sys.stdout.flush()
     os.chdir(ROOT)
+    cov = _start_coverage()
     # No .pytest_cache in the checkout; the caller can still pass its own -p options.
     code = pytest.main(["-p", "no:cacheprovider", *argv])
+    if cov is not None:
+        cov.stop()
+        cov.save()
     sys.stdout.flush()
     sys.stderr.flush()
     sys.exit(int(code))

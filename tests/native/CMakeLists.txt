@@ -6,7 +6,7 @@ file(GLOB HALFJOINT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/t
 add_executable(halfjoint_tests ${HALFJOINT_TEST_SOURCES})
 target_link_libraries(halfjoint_tests PRIVATE halfjoint_core GTest::gtest GTest::gtest_main
                                               ${orocos_kdl_LIBRARIES})
-target_include_directories(halfjoint_tests PRIVATE ${orocos_kdl_INCLUDE_DIRS}
-                                                   ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(halfjoint_tests SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+target_include_directories(halfjoint_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 include(GoogleTest)
 gtest_discover_tests(halfjoint_tests DISCOVERY_TIMEOUT 60)

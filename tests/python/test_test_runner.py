@@ -116,3 +116,20 @@ def test_the_real_table_is_consistent():
     expected = "setup build native bench sanitize-build sanitize-native fuzz python blender overlay"
     expected += " blender43 overlay43 blender52 overlay52"
     assert [n for n in names if n in expected.split()] == expected.split()
+
+
+def test_coverage_summary_replaces_only_its_block(tmp_path):
+    from testing import coverage
+
+    doc = tmp_path / "docs" / "COVERAGE.md"
+    doc.parent.mkdir()
+    doc.write_text(
+        f"# Coverage\n\nintro\n\n{coverage.BEGIN}\nold numbers\n{coverage.END}\n\n## Prose\n"
+    )
+    coverage._write_doc(_ctx(tmp_path), ["native/src: 90.0% of lines (9 of 10)"])
+    text = doc.read_text()
+    assert "old numbers" not in text
+    assert "- native/src: 90.0% of lines (9 of 10)" in text
+    assert text.startswith("# Coverage\n\nintro\n\n") and text.endswith(
+        f"{coverage.END}\n\n## Prose\n"
+    )

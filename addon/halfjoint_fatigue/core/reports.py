@@ -111,8 +111,6 @@ def summary(rec: BakeRecord) -> dict:
 def tipping_frames(rec: BakeRecord) -> list:
     """Frames whose two-foot split point lies beyond a foot (MODEL.md 2: the pose would tip
     over; the torques are those of the clamped split), with the unclamped t."""
-    import numpy as np
-
     tipping = rec.arrays.get("tipping")
     if tipping is None:
         return []

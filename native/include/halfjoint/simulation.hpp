@@ -26,8 +26,8 @@
 #include <string>
 #include <vector>
 
-#include "halfjoint/limits.hpp"
 #include "halfjoint/fatigue.hpp"
+#include "halfjoint/limits.hpp"
 #include "halfjoint/named_enum.hpp"
 #include "halfjoint/prioritized_ik.hpp"
 #include "halfjoint/skeleton.hpp"
