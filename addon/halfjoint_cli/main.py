@@ -4,9 +4,9 @@ import argparse
 import importlib
 import sys
 
-# Subcommands, each in its own module of this package. "render" is issue 6's slot: it is
-# listed here and appears as soon as halfjoint_cli/render.py exists.
-SUBCOMMANDS = ("bake", "render", "analyze")
+# Subcommands, each in its own module of this package (a "-" in a name is "_" in its
+# module's); one appears as soon as its module exists.
+SUBCOMMANDS = ("bake", "render", "analyze", "batch", "batch-shot")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -17,10 +17,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in SUBCOMMANDS:
+        module = f"halfjoint_cli.{name.replace('-', '_')}"
         try:
-            mod = importlib.import_module(f"halfjoint_cli.{name}")
+            mod = importlib.import_module(module)
         except ModuleNotFoundError as exc:
-            if exc.name != f"halfjoint_cli.{name}":
+            if exc.name != module:
                 raise
             continue
         p = mod.add_parser(sub)
