@@ -26,14 +26,17 @@ def add_parser(sub):
     p = sub.add_parser(
         "batch", help="many shots (scenes, clips, manifests) locally or on a Dask cluster"
     )
-    p.add_argument("inputs", nargs="+", metavar="INPUT",
-                   help=".blend (bake), .bvh/.fbx (analyze), or a .csv/.json manifest")  # fmt: skip
+    p.add_argument("inputs", nargs="*", metavar="INPUT",
+                   help=".blend (bake), .bvh/.fbx (analyze), or a .csv/.json manifest "
+                        "(none with --report-only: every shot found in DIR)")  # fmt: skip
     p.add_argument("--out", required=True, metavar="DIR", help="the batch's folder")
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="local shot processes at a time (default 1)")  # fmt: skip
     p.add_argument("--engine", choices=("local", "dask"), default="local")
     p.add_argument("--scheduler", metavar="tcp://HOST:8786", help="the Dask scheduler")
     p.add_argument("--force", action="store_true", help="redo shots that are done")
+    p.add_argument("--report-only", action="store_true",
+                   help="run nothing: report the shots done (e.g. by a farm), the rest 'not run'")  # fmt: skip
     return p
 
 
@@ -55,7 +58,7 @@ class Progress:
 
     def line(self, name: str, result: dict) -> str:
         self.done += 1
-        if result["status"] != "skipped":
+        if result["status"] not in ("skipped", "done"):
             self.ran += 1
         elapsed = time.time() - self.t0
         left = self.total - self.done
@@ -103,9 +106,13 @@ def run(args) -> int:
         raise UsageError("--engine dask needs --scheduler tcp://HOST:8786")
     if args.engine == "local" and args.scheduler:
         raise UsageError("--scheduler is for --engine dask")
+    if args.report_only and (args.force or args.engine != "local"):
+        raise UsageError("--report-only runs nothing: no --force, no --engine")
     out = checks.out_dir(args.out, names=(), force=True)
+    if not args.inputs and not args.report_only:
+        raise UsageError("no INPUT: give scenes, clips or manifests (or --report-only)")
     try:
-        shots = batch_plan.plan(args.inputs)
+        shots = batch_plan.plan(args.inputs) if args.inputs else batch_plan.from_folder(out)
     except batch_plan.PlanError as exc:
         raise UsageError(
             f"{len(exc.problems)} problem(s) in the batch, nothing was run:\n  "
@@ -128,13 +135,19 @@ def run(args) -> int:
 
     for s in shots:  # done shots are skipped here, without starting anything
         folder = os.path.join(out, "shots", s.name)
+        if not args.inputs:  # the folder's own shots: the report reads their state
+            continue
         if not args.force:
             ns = batch_key.parse_command(s.command_args())
             key = batch_key.shot_key(ns, batch_key.file_sha256(s.input))
             if batch_shot.is_done(folder, key):
-                finished(s.name, {"shot": s.name, "status": "skipped", "exit_code": 0})
+                status = "done" if args.report_only else "skipped"
+                finished(s.name, {"shot": s.name, "status": status, "exit_code": 0})
                 continue
-        commands[s.name] = shot_command(out, s, args.force)
+        if args.report_only:  # not done with these inputs and settings
+            results[s.name] = {"shot": s.name, "status": "not run"}
+        else:
+            commands[s.name] = shot_command(out, s, args.force)
 
     def done(name, rc, stdout, stderr):
         finished(name, _result_of(name, rc, stdout, stderr))
@@ -155,7 +168,7 @@ def run(args) -> int:
     failed = [r["shot"] for r in rows if r["status"] == "failed"]
     for p in paths:
         print(f"halfjoint batch: wrote {p}")
-    n_skip = sum(r["status"] == "skipped" for r in rows)
+    n_skip = sum(r["status"] in ("skipped", "done") for r in rows)
     print(f"halfjoint batch: {len(rows) - len(failed) - n_skip} done, {n_skip} skipped, "
           f"{len(failed)} failed{': ' + ', '.join(failed) if failed else ''}", flush=True)  # fmt: skip
-    return 1 if failed else 0
+    return 1 if failed or any(r["status"] == "not run" for r in rows) else 0

@@ -235,3 +235,28 @@ def plan(inputs: list) -> list:
         raise PlanError(["no shots: give .blend scenes, motion clips or a manifest"])
     return shots
 
+
+
+def from_folder(out: str) -> list:
+    """The shots a batch folder knows of: its finished shot folders (shot.json) and the
+    attempts recorded in logs/ (NAME.run.json), for a report of work done elsewhere (a
+    farm running ``batch-shot`` per task)."""
+    found = {}
+    logs = os.path.join(out, "logs")
+    for e in sorted(os.listdir(logs)) if os.path.isdir(logs) else []:
+        if e.endswith(".run.json"):
+            try:
+                with open(os.path.join(logs, e)) as fh:
+                    doc = json.load(fh)
+                found[doc["shot"]] = Shot(doc["shot"], doc["task"], doc.get("input", ""))
+            except (OSError, ValueError, KeyError):
+                continue
+    shots_dir = os.path.join(out, "shots")
+    for e in sorted(os.listdir(shots_dir)) if os.path.isdir(shots_dir) else []:
+        try:
+            with open(os.path.join(shots_dir, e, "shot.json")) as fh:
+                doc = json.load(fh)
+            found[e] = Shot(e, doc["task"], doc["input"])
+        except (OSError, ValueError, KeyError):
+            continue
+    return [found[k] for k in sorted(found)]

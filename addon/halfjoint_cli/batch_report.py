@@ -49,17 +49,23 @@ def _label(hj) -> str:
 
 
 def shot_row(out: str, shot, result: dict | None) -> dict:
-    """One row of batch.csv: the shot's summary and the last run's record."""
+    """One row of batch.csv: the shot's summary and its run's record.
+
+    ``result`` is this run's (ok, skipped, done, failed) or None (not run now: then the last
+    attempt's record in logs/ says whether it failed, and a folder says it is done).
+    """
     folder = os.path.join(out, "shots", shot.name)
-    run = result or _load(os.path.join(out, "logs", f"{shot.name}.run.json")) or {}
-    summary = _load(os.path.join(folder, "summary.json")) if result is None or (
-        result.get("status") != "failed") else None  # fmt: skip
-    status = (result or {}).get("status") or ("ok" if summary else "not run")
+    last = _load(os.path.join(out, "logs", f"{shot.name}.run.json")) or {}
+    summary = _load(os.path.join(folder, "summary.json"))
+    status = (result or {}).get("status")
+    if status is None:
+        status = "done" if summary else ("failed" if last.get("status") == "failed" else "not run")
     row = dict.fromkeys(COLUMNS, "")
     row.update(shot=shot.name, task=shot.task, input=shot.input, status=status)
+    # The wall time of the run that made the outputs (or of the failed attempt).
+    row["wall_s"] = f"{last['wall_s']:.1f}" if "wall_s" in last else ""
     if status == "failed":
-        row["error"] = (result or {}).get("error", "")
-        row["wall_s"] = f"{run.get('wall_s', 0.0):.1f}"
+        row["error"] = (result or last).get("error", "")
         return row
     if summary is None:
         return row
@@ -68,11 +74,6 @@ def shot_row(out: str, shot, result: dict | None) -> dict:
     row["frames"] = f"{fr[0]}:{fr[1]}" if len(fr) == 2 else ""
     row["n_frames"] = summary.get("n_frames", "")
     row["simulated_s"] = f"{summary.get('simulated_time_s', 0.0):.6g}"
-    if status == "skipped":  # the time of the run that made the outputs
-        prev = _load(os.path.join(out, "logs", f"{shot.name}.run.json")) or {}
-        row["wall_s"] = f"{prev.get('wall_s', 0.0):.1f}"
-    else:
-        row["wall_s"] = f"{run.get('wall_s', 0.0):.1f}"
     hjs = sorted(summary.get("half_joints", []), key=lambda h: -h["peak_fatigue"])
     if hjs:
         row["peak_fatigue"] = f"{hjs[0]['peak_fatigue']:.4g}"
@@ -186,7 +187,8 @@ def html_text(out: str, rows: list) -> str:
 
 
 def write(out: str, shots: list, results: dict) -> list:
-    """batch.csv and index.html for ``shots`` (results: name -> this run's result)."""
+    """batch.csv and index.html for ``shots`` (results: name -> this run's result):
+    (their paths, the rows)."""
     rows = [shot_row(out, s, results.get(s.name)) for s in shots]
 
     def put(text):

@@ -185,7 +185,8 @@ def run_shot(out: str, name: str | None, command_args: list, force: bool = False
     t0 = time.time()
     digest = batch_key.file_sha256(src)
     key = batch_key.shot_key(ns, digest)
-    result = {"shot": name, "task": ns.command, "key": key, "host": socket.gethostname()}
+    result = {"shot": name, "task": ns.command, "input": src, "key": key,
+              "host": socket.gethostname()}  # fmt: skip
     if not force and is_done(paths["folder"], key):
         return dict(result, status="skipped", exit_code=0, wall_s=0.0)
     remove_stale_attempts(paths["shots"], name)
