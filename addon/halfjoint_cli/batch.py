@@ -81,6 +81,11 @@ class Progress:
         )
 
 
+# The closing line's counts: status names of the report's rows (batch_report.shot_row).
+COUNTED = {"done": ("ok",), "skipped": ("skipped", "done"), "not run": ("not run",),
+           "failed": ("failed",)}  # fmt: skip
+
+
 def shot_command(out: str, shot, force: bool) -> list:
     argv = [sys.executable, batch_shot.HALFJOINT, "batch-shot", "--out", out, "--name", shot.name]
     return argv + (["--force"] if force else []) + ["--", *shot.command_args()]
@@ -145,7 +150,7 @@ def run(args) -> int:
                 finished(s.name, {"shot": s.name, "status": status, "exit_code": 0})
                 continue
         if args.report_only:  # not done with these inputs and settings
-            results[s.name] = {"shot": s.name, "status": "not run"}
+            finished(s.name, {"shot": s.name, "status": "not run"})
         else:
             commands[s.name] = shot_command(out, s, args.force)
 
@@ -168,7 +173,7 @@ def run(args) -> int:
     failed = [r["shot"] for r in rows if r["status"] == "failed"]
     for p in paths:
         print(f"halfjoint batch: wrote {p}")
-    n_skip = sum(r["status"] in ("skipped", "done") for r in rows)
-    print(f"halfjoint batch: {len(rows) - len(failed) - n_skip} done, {n_skip} skipped, "
-          f"{len(failed)} failed{': ' + ', '.join(failed) if failed else ''}", flush=True)  # fmt: skip
-    return 1 if failed or any(r["status"] == "not run" for r in rows) else 0
+    count = {k: sum(r["status"] in v for r in rows) for k, v in COUNTED.items()}
+    print(f"halfjoint batch: {', '.join(f'{n} {k}' for k, n in count.items() if n or k != 'not run')}"
+          f"{': ' + ', '.join(failed) if failed else ''}", flush=True)  # fmt: skip
+    return 1 if count["failed"] or count["not run"] else 0

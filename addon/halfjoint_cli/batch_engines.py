@@ -66,7 +66,7 @@ def run_dask(commands: dict, client, on_done) -> None:
             key=f"halfjoint-shot-{name}-{run_id}", pure=False,
         )  # fmt: skip
         futures[fut] = name
-    for fut in dask_completed(list(futures)):
+    for fut in dask_completed(list(futures), loop=client.loop):
         name = futures[fut]
         try:
             p = fut.result()

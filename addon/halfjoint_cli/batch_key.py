@@ -40,8 +40,14 @@ def input_of(ns) -> str:
 
 
 def options_of(ns) -> dict:
-    """The parsed options that shape the outputs, JSON-ready and in a fixed order."""
-    return {k: v for k, v in sorted(vars(ns).items()) if k not in NOT_SETTINGS}
+    """The parsed options that shape the outputs, JSON-ready and in a fixed order (a frame
+    range as its two numbers: ``1:20`` and `` 1 : 20`` are one shot)."""
+    from halfjoint_fatigue.core import frame_range
+
+    opts = {k: v for k, v in sorted(vars(ns).items()) if k not in NOT_SETTINGS}
+    if isinstance(opts.get("frames"), str):
+        opts["frames"] = list(frame_range.parse(opts["frames"]))
+    return opts
 
 
 def shot_key(ns, input_sha256: str) -> str:

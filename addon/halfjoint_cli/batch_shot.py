@@ -69,15 +69,11 @@ def read_shot_file(folder: str):
 
 
 def is_done(folder: str, key: str) -> bool:
-    """A finished folder of this key whose every listed file is there with its size."""
+    """A finished folder of this key whose every listed file is there."""
     doc = read_shot_file(folder)
     if not doc or doc.get("key") != key:
         return False
-    for name, info in doc.get("files", {}).items():
-        p = os.path.join(folder, name)
-        if not os.path.isfile(p) or os.path.getsize(p) != info["bytes"]:
-            return False
-    return True
+    return all(os.path.isfile(os.path.join(folder, f)) for f in doc.get("files", ()))
 
 
 def _pid_alive(pid: int) -> bool:
@@ -215,16 +211,12 @@ def run_shot(out: str, name: str | None, command_args: list, force: bool = False
                 "module_version": batch_key.module_version(),
                 "key": key,
                 "command": ["halfjoint", *command_args],
-                "files": {
-                    f: {
-                        "bytes": os.path.getsize(os.path.join(done, f)),
-                        "sha256": batch_key.file_sha256(os.path.join(done, f)),
-                    }
-                    for f in files
-                },
+                "files": files,  # sizes and hashes go to the run record (timings vary)
             }
+            sizes = {f: os.path.getsize(os.path.join(done, f)) for f in files}
             _write_json_atomic(os.path.join(done, SHOT_FILE), doc)
             status = _move_into_place(done, paths["folder"], tmp, key)
+            result["files"] = sizes
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     wall = time.time() - t0

@@ -19,7 +19,7 @@ sys.path.insert(0, os.path.join(ROOT, "addon"))
 MANIFEST = """input,task,frames,time_scale,step
 {scenes}/arm_lift.blend,bake,40:70,,
 {scenes}/box_lift.blend,bake,26:40,,
-{scenes}/overhead_hold.blend,bake,20:36,120,
+{scenes}/overhead_hold.blend,bake,60:90,2000,
 {bvh}/01_01.bvh,analyze,1:120,,2
 """
 SHOT_NAMES = ["01_01", "arm_lift", "box_lift", "overhead_hold"]
