@@ -31,6 +31,8 @@ PACKAGES=(
   assimp-testmodels
   # the Debian 13 and sid chroots for the Blender 4.3 and 5.2 tests (scripts/blender_chroot.sh)
   debootstrap
+  # batch: the Dask engine (scheduler + workers, tests/batch) and the report page's browser test
+  python3-distributed chromium
 )
 
 # Run a command as root (directly, or through sudo for a developer who is not root).

@@ -12,7 +12,7 @@ import json
 import os
 
 # summary.json keys whose values are wall-clock timings of the run (seconds measured).
-TIMING_KEYS = ("timings_s", "timings")
+TIMING_KEYS = ("timings_s",)
 MARK = "<wall-clock timing>"
 
 
