@@ -133,6 +133,9 @@ def run(args) -> int:
     where = f"{args.jobs} local process(es)" if client is None else (
         f"Dask at {args.scheduler} ({workers} worker(s))")  # fmt: skip
     print(f"halfjoint batch: {len(shots)} shot(s) into {out}, {where}", flush=True)
+    if client is not None and workers == 0:
+        print("halfjoint batch: warning: the scheduler has no workers yet; the shots wait for "
+              "one (start `dask worker ADDRESS` on a machine)", file=sys.stderr, flush=True)  # fmt: skip
 
     def finished(name, result):
         results[name] = result

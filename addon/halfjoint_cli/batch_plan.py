@@ -32,8 +32,19 @@ MANIFEST_TYPES = (".csv", ".json")
 # --frames, --force and those writing outside the shot's folder: bake --save, analyze --video).
 SETTINGS = {
     "bake": ("guards", "time_scale", "armature"),
-    "analyze": ("step", "body_mass", "sex", "percentile", "strength_multiplier", "factors",
-                "integrator", "w_rest", "w_load", "armature", "bvh_scale"),  # fmt: skip
+    "analyze": (
+        "step",
+        "body_mass",
+        "sex",
+        "percentile",
+        "strength_multiplier",
+        "factors",
+        "integrator",
+        "w_rest",
+        "w_load",
+        "armature",
+        "bvh_scale",
+    ),  # fmt: skip
 }
 RESERVED = ("input", "task", "frames", "name", "settings")
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
@@ -165,7 +176,7 @@ def _json_rows(path):
     if isinstance(data, dict):
         data = data.get("shots")
     if not isinstance(data, list):
-        raise PlanError([f"{path}: expected a list of shots (or {{\"shots\": [...]}})"])
+        raise PlanError([f'{path}: expected a list of shots (or {{"shots": [...]}})'])
     out = []
     for n, row in enumerate(data, start=1):
         n = f"{os.path.basename(path)} shot {n}"
@@ -234,7 +245,6 @@ def plan(inputs: list) -> list:
     if not shots:
         raise PlanError(["no shots: give .blend scenes, motion clips or a manifest"])
     return shots
-
 
 
 def from_folder(out: str) -> list:

@@ -77,9 +77,7 @@ def shot_row(out: str, shot, result: dict | None) -> dict:
     hjs = sorted(summary.get("half_joints", []), key=lambda h: -h["peak_fatigue"])
     if hjs:
         row["peak_fatigue"] = f"{hjs[0]['peak_fatigue']:.4g}"
-        row["most_fatigued"] = "; ".join(
-            f"{_label(h)} {h['peak_fatigue']:.3g}" for h in hjs[:TOP]
-        )
+        row["most_fatigued"] = "; ".join(f"{_label(h)} {h['peak_fatigue']:.3g}" for h in hjs[:TOP])
     hit = [h for h in hjs if h.get("time_to_exhaustion_s") is not None]
     if hit:
         first = min(hit, key=lambda h: h["time_to_exhaustion_s"])
@@ -162,9 +160,12 @@ def _images(out: str, row: dict) -> tuple:
 
 
 def html_text(out: str, rows: list) -> str:
-    head = "".join(
-        f'<th data-sort data-key="{c}">{html.escape(c.replace("_", " "))}</th>' for c in SHOWN
-    ) + "<th>plot</th><th>contact sheet</th>"
+    head = (
+        "".join(
+            f'<th data-sort data-key="{c}">{html.escape(c.replace("_", " "))}</th>' for c in SHOWN
+        )
+        + "<th>plot</th><th>contact sheet</th>"
+    )
     body = []
     for row in rows:
         cells = []

@@ -30,12 +30,20 @@ def test_manifest_rows_are_reported_with_their_numbers(tmp_path):
     )
     err = _refused(tmp_path, write_manifest(tmp_path, text))
     lines = [ln.strip() for ln in err.splitlines()]
-    assert f"shots.csv row 3: input 'nothere.blend': no such readable file ({tmp_path}/nothere.blend)" in lines
+    assert (
+        f"shots.csv row 3: input 'nothere.blend': no such readable file ({tmp_path}/nothere.blend)"
+        in lines
+    )
     assert "shots.csv row 4: frames 9:3: the end comes before the start" in lines
-    assert any(ln.startswith("shots.csv row 5: unknown setting 'time_scale' for analyze") for ln in lines)
+    assert any(
+        ln.startswith("shots.csv row 5: unknown setting 'time_scale' for analyze") for ln in lines
+    )
     assert "shots.csv row 6: frames must be A:B with integers, got '1:x'" in lines
     assert "shots.csv row 6: argument --time-scale: invalid float value: 'abc'" in lines
-    assert any(ln.startswith("shots.csv row 7: shot name 'arm_lift' is also shots.csv row 2's") for ln in lines)
+    assert any(
+        ln.startswith("shots.csv row 7: shot name 'arm_lift' is also shots.csv row 2's")
+        for ln in lines
+    )
     assert not any("row 2:" in ln for ln in lines)
     assert "6 problem(s)" in err  # fmt: skip
 

@@ -18,9 +18,16 @@ import sys
 import time
 
 import pytest
-from conftest import BVH, HALFJOINT, ROOT, SCENES, SHOT_NAMES, halfjoint, module_built
-from conftest import write_manifest
-
+from conftest import (
+    BVH,
+    HALFJOINT,
+    ROOT,
+    SCENES,
+    SHOT_NAMES,
+    halfjoint,
+    module_built,
+    write_manifest,
+)
 from halfjoint_cli import batch_outputs
 
 pytestmark = pytest.mark.skipif(
@@ -134,14 +141,18 @@ def test_a_failing_shot_is_reported_and_the_others_go_on(local, tmp_path):
     text = open(local["manifest"]).read() + (
         f"{SCENES}/box_lift.blend,bake,26:30,,\n"  # same file, another name below
     )
-    text = text.replace("input,task,frames,time_scale,step", "input,task,frames,time_scale,step,armature,name")
+    text = text.replace(
+        "input,task,frames,time_scale,step", "input,task,frames,time_scale,step,armature,name"
+    )
     rows = text.splitlines()
     rows = [rows[0]] + [r + ",," for r in rows[1:-1]] + [rows[-1] + ",NoSuchRig,box_bad"]
     m = write_manifest(str(tmp_path), "\n".join(rows) + "\n")
     r = halfjoint("batch", m, "--out", local["out"])
     assert r.returncode == 1, r.stdout + r.stderr
     assert r.stdout.count(": skipped") == 4
-    assert "box_bad: failed (exit 2): halfjoint bake: error: no armature named 'NoSuchRig'" in r.stdout
+    assert (
+        "box_bad: failed (exit 2): halfjoint bake: error: no armature named 'NoSuchRig'" in r.stdout
+    )
     assert "1 failed: box_bad" in r.stdout
     with open(os.path.join(local["out"], "batch.csv")) as fh:
         rows = {row["shot"]: row for row in csv.DictReader(fh)}
@@ -215,10 +226,15 @@ def dask_cluster(tmp_path_factory):
                                       cwd=str(logs)))  # fmt: skip
         return procs[-1]
 
-    start("scheduler", [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"])
+    start(
+        "scheduler",
+        [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+    )
     workers = [
-        start(n, [dask, "worker", addr, "--nthreads", "1",
-                  "--no-nanny", "--name", n, "--no-dashboard"])  # fmt: skip
+        start(
+            n,
+            [dask, "worker", addr, "--nthreads", "1", "--no-nanny", "--name", n, "--no-dashboard"],
+        )  # fmt: skip
         for n in ("worker-a", "worker-b")
     ]
     from distributed import Client
@@ -314,7 +330,10 @@ def test_report_page_sorts_in_headless_chromium(local, tmp_path):
         assert b.eval(order) == sorted(peaks, key=peaks.get)
         b.click(*where)
         assert b.eval(order) == sorted(peaks, key=peaks.get, reverse=True)
-        assert b.eval("document.querySelector('th[data-key=peak_fatigue]').getAttribute('aria-sort')") == "descending"
+        assert (
+            b.eval("document.querySelector('th[data-key=peak_fatigue]').getAttribute('aria-sort')")
+            == "descending"
+        )
         shot = str(tmp_path / "index.png")
         b.screenshot(shot)
     finally:

@@ -12,7 +12,6 @@ import subprocess
 
 import pytest
 from conftest import BVH, ROOT, SCENES
-
 from halfjoint_cli import batch, batch_plan
 
 JOB_TYPE = os.path.join(ROOT, "scripts", "farm", "flamenco", "halfjoint_batch.js")
