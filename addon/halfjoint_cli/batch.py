@@ -86,9 +86,13 @@ COUNTED = {"done": ("ok",), "skipped": ("skipped", "done"), "not run": ("not run
            "failed": ("failed",)}  # fmt: skip
 
 
-def shot_command(out: str, shot, force: bool) -> list:
-    argv = [sys.executable, batch_shot.HALFJOINT, "batch-shot", "--out", out, "--name", shot.name]
-    return argv + (["--force"] if force else []) + ["--", *shot.command_args()]
+def shot_command(out: str, shot, force: bool, python: str | None = sys.executable) -> list:
+    """The shot's ``batch-shot`` command. Locally under this interpreter; elsewhere (Dask)
+    ``python=None``: scripts/halfjoint's own ``#!/usr/bin/env python3`` on that machine, as
+    a farm runs it (the launcher needs only the standard library)."""
+    argv = [batch_shot.HALFJOINT, "batch-shot", "--out", out, "--name", shot.name]
+    argv = ([python] if python else []) + argv + (["--force"] if force else [])
+    return argv + ["--", *shot.command_args()]
 
 
 def _result_of(name: str, rc: int, stdout: str, stderr: str) -> dict:
@@ -155,7 +159,7 @@ def run(args) -> int:
         if args.report_only:  # not done with these inputs and settings
             finished(s.name, {"shot": s.name, "status": "not run"})
         else:
-            commands[s.name] = shot_command(out, s, args.force)
+            commands[s.name] = shot_command(out, s, args.force, None if client else sys.executable)
 
     def done(name, rc, stdout, stderr):
         finished(name, _result_of(name, rc, stdout, stderr))

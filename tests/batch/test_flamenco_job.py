@@ -49,7 +49,7 @@ def test_flamenco_tasks_run_the_batch_shot_command(tmp_path):
                       "options": "", "force": False})  # fmt: skip
     assert [t["name"] for t in tasks] == ["shot-arm_lift", "shot-01_01", "report"]
     expected = [
-        batch.shot_command(out, s, force=False)[1:]  # without the interpreter
+        batch.shot_command(out, s, force=False, python=None)  # as on a Dask worker
         for s in (
             batch_plan.make_shot("a", scene, ROOT, frames="40:70")[0],
             batch_plan.make_shot("b", clip, ROOT)[0],
