@@ -15,8 +15,10 @@ object. Settings are the per-shot command's options without the dashes (``time_s
 ``time-scale``): the values are checked by that command's own argument parser.
 """
 
+import argparse
 import contextlib
 import csv
+import functools
 import io
 import json
 import os
@@ -28,24 +30,26 @@ from halfjoint_fatigue.core import frame_range
 TASKS = ("bake", "analyze")
 CLIP_TYPES = (".bvh", ".fbx")  # analysed by default; a .blend is baked by default
 MANIFEST_TYPES = (".csv", ".json")
-# The per-shot options a manifest may set, per task (the command's own options minus --out,
-# --frames, --force and those writing outside the shot's folder: bake --save, analyze --video).
-SETTINGS = {
-    "bake": ("guards", "time_scale", "armature"),
-    "analyze": (
-        "step",
-        "body_mass",
-        "sex",
-        "percentile",
-        "strength_multiplier",
-        "factors",
-        "integrator",
-        "w_rest",
-        "w_load",
-        "armature",
-        "bvh_scale",
-    ),  # fmt: skip
-}
+# Options of the per-shot commands that are not manifest settings: the batch's own (--out,
+# --frames, --force) and those writing outside the shot's folder (bake --save, analyze
+# --video). Every other option of bake and analyze is a setting, as the command defines it.
+NOT_SETTINGS = ("help", "out", "frames", "force", "save", "video", "video_seconds")
+TRUE, FALSE = ("1", "true", "yes", "on"), ("0", "false", "no", "off")
+
+
+@functools.cache
+def task_options(task: str) -> dict:
+    """{setting name: its argparse action} of ``halfjoint TASK`` (bake or analyze)."""
+    from .main import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return {
+        a.dest: a
+        for a in sub.choices[task]._actions
+        if a.option_strings and a.dest not in NOT_SETTINGS
+    }
+
+
 RESERVED = ("input", "task", "frames", "name", "settings")
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
 
@@ -72,8 +76,13 @@ class Shot:
         args = [self.task, self.input]
         if self.frames is not None:
             args += ["--frames", f"{self.frames[0]}:{self.frames[1]}"]
+        options = task_options(self.task)
         for k in sorted(self.settings):
-            args += [f"--{k.replace('_', '-')}", str(self.settings[k])]
+            flag, v = options[k].option_strings[-1], self.settings[k]
+            if options[k].nargs == 0:  # an on/off flag (store_true): given or not
+                args += [flag] if v is True or str(v).lower() in TRUE else []
+            else:
+                args += [flag, str(v)]
         return args
 
 
@@ -95,7 +104,7 @@ def _check_values(shot: Shot, problems: list) -> None:
             last = err.getvalue().strip().splitlines()[-1:] or ["bad settings"]
             problems.append(f"{shot.where}: {last[0].split('error: ', 1)[-1]}")
             return
-    shot.settings = {k: getattr(ns, k) for k in shot.settings}  # typed values
+    shot.settings = {k: getattr(ns, k) for k in shot.settings}  # typed values (a flag: bool)
 
 
 def make_shot(where, input_text, base_dir, task=None, frames=None, name=None, settings=None):
@@ -118,14 +127,18 @@ def make_shot(where, input_text, base_dir, task=None, frames=None, name=None, se
         except frame_range.FrameRangeError as exc:
             problems.append(f"{where}: {exc}")
     clean = {}
+    options = task_options(task)
     for k, v in settings.items():
         key = str(k).strip().replace("-", "_")
-        if key not in SETTINGS[task]:
+        if key not in options:
             problems.append(
-                f"{where}: unknown setting {k!r} for {task} (known: {', '.join(SETTINGS[task])})"
+                f"{where}: unknown setting {k!r} for {task} (known: {', '.join(options)})"
             )
         elif v is not None and str(v).strip() != "":
             clean[key] = v if isinstance(v, bool) else str(v).strip()
+            flag = options[key].nargs == 0
+            if flag and not (isinstance(v, bool) or clean[key].lower() in TRUE + FALSE):
+                problems.append(f"{where}: setting {k!r} is on or off (true/false), got {v!r}")
     if isinstance(clean.get("guards"), bool):
         clean["guards"] = "on" if clean["guards"] else "off"
     name = (name or "").strip() or os.path.splitext(os.path.basename(path))[0]
@@ -148,12 +161,12 @@ def _csv_rows(path):
     header = [h.strip() for h in rows[0][1]]
     if "input" not in header:
         raise PlanError([f"{label} row {rows[0][0]}: the header has no 'input' column: {header}"])
-    known = set(RESERVED) | {k for t in SETTINGS.values() for k in t}
+    known = set(RESERVED) | {k for t in TASKS for k in task_options(t)}
     unknown = [h for h in header if h.replace("-", "_") not in known]
     if unknown:
         raise PlanError([
             f"{label} row {rows[0][0]}: unknown column(s) {unknown} (settings: "
-            f"bake {', '.join(SETTINGS['bake'])}; analyze {', '.join(SETTINGS['analyze'])})"
+            f"bake {', '.join(task_options('bake'))}; analyze {', '.join(task_options('analyze'))})"
         ])  # fmt: skip
     out = []
     for line, row in rows[1:]:
