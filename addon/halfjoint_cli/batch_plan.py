@@ -51,7 +51,7 @@ def task_options(task: str) -> dict:
 
 
 RESERVED = ("input", "task", "frames", "name", "settings")
-_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
+SHOT_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
 
 
 class PlanError(ValueError):
@@ -142,7 +142,7 @@ def make_shot(where, input_text, base_dir, task=None, frames=None, name=None, se
     if isinstance(clean.get("guards"), bool):
         clean["guards"] = "on" if clean["guards"] else "off"
     name = (name or "").strip() or os.path.splitext(os.path.basename(path))[0]
-    if not _NAME.fullmatch(name):
+    if not SHOT_NAME.fullmatch(name):
         problems.append(f"{where}: shot name {name!r} must be letters, digits, . _ - (a folder)")
     shot = Shot(name, task, path, r, clean, where)
     _check_values(shot, problems)  # a bad frame range is left out of it (r is None)

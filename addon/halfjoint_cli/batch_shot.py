@@ -28,7 +28,7 @@ import tempfile
 import threading
 import time
 
-from . import batch_key
+from . import batch_key, batch_plan
 from .launch import ROOT
 from .main import UsageError
 
@@ -163,18 +163,20 @@ def run_shot(out: str, name: str | None, command_args: list, force: bool = False
     if command_args[:1] == ["--"]:
         command_args = command_args[1:]
     if not command_args or command_args[0] not in ("bake", "analyze"):
-        raise UsageError("batch-shot: give the shot's command after --: bake SCENE ... or "
+        raise UsageError("give the shot's command after --: bake SCENE ... or "
                          "analyze CLIP ...")  # fmt: skip
     if "--out" in command_args or "--force" in command_args:
-        raise UsageError("batch-shot: --out and --force belong before --, not to the command")
+        raise UsageError("--out and --force belong before --, not to the command")
     try:
         ns = batch_key.parse_command(command_args)
     except SystemExit as exc:
-        raise UsageError(f"batch-shot: bad shot command {command_args}") from exc
+        raise UsageError(f"bad shot command {command_args}") from exc
     src = batch_key.input_of(ns)
     if not os.path.isfile(src):
-        raise UsageError(f"batch-shot: cannot read {src!r}: no such readable file")
+        raise UsageError(f"cannot read {src!r}: no such readable file")
     name = name or os.path.splitext(os.path.basename(src))[0]
+    if not batch_plan.SHOT_NAME.fullmatch(name):
+        raise UsageError(f"--name {name!r} must be letters, digits, . _ - (a folder)")
     paths = shot_paths(out, name)
     for d in (paths["shots"], os.path.dirname(paths["log"])):
         os.makedirs(d, exist_ok=True)
@@ -190,7 +192,7 @@ def run_shot(out: str, name: str | None, command_args: list, force: bool = False
         prefix=f".{name}{TMP_MARK}{socket.gethostname()}-{os.getpid()}-", dir=paths["shots"]
     )
     done = os.path.join(tmp, "out")
-    argv = [sys.executable, HALFJOINT, ns.command, src, "--out", done, *command_args[2:]]
+    argv = [sys.executable, HALFJOINT, *command_args, "--out", done]
     started = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t0))
     with open(paths["log"], "a") as log:
         log.write(
