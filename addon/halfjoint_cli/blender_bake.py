@@ -95,7 +95,7 @@ def main():
 
     addon_utils.enable("halfjoint_fatigue", default_set=True, handle_error=raise_)
     from halfjoint_fatigue import bake, native, scene_inputs
-    from halfjoint_fatigue.core import frame_range, reports
+    from halfjoint_fatigue.core import body_map_messages, frame_range, reports
 
     scene = bpy.context.scene
     obj = pick_armature(scene, job.get("armature"))
@@ -127,6 +127,8 @@ def main():
     except ValueError as exc:
         fail(str(exc))
     stop_if_asked()
+    for line in body_map_messages.lines(bj.rig):  # what the body map lacks (summary.json too)
+        print(f"halfjoint bake: {line}")
     rec = bj.record()
     rec.settings["guards"] = bool(s.guards)
     rec.settings["scene"] = job["scene"]
