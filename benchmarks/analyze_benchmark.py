@@ -1,9 +1,10 @@
 """Motion analysis benchmark: ``halfjoint analyze`` vs today's bake of the same clip.
 
     /usr/bin/python3 benchmarks/analyze_benchmark.py [--clip 01_03.bvh] [--frames 1:3600]
-                                                     [--skip-bake] [--json OUT.json]
+                                                     [--skip-bake] [--skip-dynamics]
+                                                     [--json OUT.json]
 
-Whole processes, as a user runs them: wall time and the CPU time of the process and its
+Whole processes, as a user runs them (static analysis, ``--dynamics``, the bake): wall time and the CPU time of the process and its
 children (Blender included: start, import, analysis, reports). The analysis's own split
 (import, pose reading, contacts, the core loop in frames/s) comes from summary.json.
 
@@ -53,25 +54,30 @@ def main():
     ap.add_argument("--clip", default="/usr/share/assimp/models/BVH/01_03.bvh")
     ap.add_argument("--frames", default="1:3600")
     ap.add_argument("--skip-bake", action="store_true")
+    ap.add_argument("--skip-dynamics", action="store_true")
     ap.add_argument("--json")
     args = ap.parse_args()
     a, b = (int(v) for v in args.frames.split(":"))
     n = b - a + 1
     res = {"clip": args.clip, "frames": n, "load_average": os.getloadavg()}
     with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "analysis")
-        wall, cpu, _ = timed(
-            ["/usr/bin/python3", CLI, "analyze", args.clip, "--out", out, "--frames", args.frames]
-        )
-        with open(os.path.join(out, "summary.json")) as fh:
-            t = json.load(fh)["settings"]["timings_s"]
-        loop = t["loop_s"]
-        res["analyze"] = {"wall_s": wall, "cpu_s": cpu, "timings_s": t, "core_loop_fps": n / loop,
-                          "core_loop_fps_cpu": n / t["loop_cpu_s"]}  # fmt: skip
-        print(f"analyze {n} frames: wall {wall:.2f} s, CPU {cpu:.2f} s; import {t['import_s']:.2f} s, "
-              f"poses {t['read_poses_s']:.2f} s, contacts {t['contacts_s']:.2f} s, "
-              f"core loop {loop:.2f} s = {n / loop:.0f} frames/s wall, {n / t['loop_cpu_s']:.0f} frames/s CPU "
-              f"(native {t['native_s']:.2f} s)")  # fmt: skip
+        for mode in ("static", "dynamics"):
+            if mode == "dynamics" and args.skip_dynamics:
+                continue
+            out = os.path.join(tmp, f"analysis_{mode}")
+            extra = ["--dynamics"] if mode == "dynamics" else []
+            wall, cpu, _ = timed(["/usr/bin/python3", CLI, "analyze", args.clip, "--out", out,
+                                  "--frames", args.frames, *extra])  # fmt: skip
+            with open(os.path.join(out, "summary.json")) as fh:
+                t = json.load(fh)["settings"]["timings_s"]
+            loop = t["loop_s"]
+            res[f"analyze_{mode}"] = {"wall_s": wall, "cpu_s": cpu, "timings_s": t,
+                                      "core_loop_fps": n / loop,
+                                      "core_loop_fps_cpu": n / max(t["loop_cpu_s"], 1e-9)}  # fmt: skip
+            print(f"analyze {mode} {n} frames: wall {wall:.2f} s, CPU {cpu:.2f} s; "
+                  f"import {t['import_s']:.2f} s, poses {t['read_poses_s']:.2f} s, "
+                  f"contacts {t['contacts_s']:.2f} s, core {t['native_s']:.3f} s = "
+                  f"{n / max(t['native_s'], 1e-9):.0f} frames/s wall")  # fmt: skip
         if not args.skip_bake:
             scene = os.path.join(tmp, "clip.blend")
             script = os.path.join(tmp, "make_scene.py")

@@ -15,6 +15,10 @@ from .launch import ROOT, ensure_module, run_in_blender
 from .main import UsageError
 
 CLIP_TYPES = (".bvh", ".fbx", ".blend")
+# The add-on's (analysis.DEFAULT_DYNAMICS_WINDOW, MIN_DYNAMICS_WINDOW): this side runs
+# without Blender, so without the add-on's imports.
+DEFAULT_WINDOW = 9
+MIN_WINDOW = 5
 
 
 def add_parser(sub):
@@ -41,6 +45,14 @@ def add_parser(sub):
     p.add_argument("--armature", help="armature object of a .blend (default: the animated one)")
     p.add_argument("--bvh-scale", type=float, metavar="M",
                    help="metres per BVH unit (default: from the skeleton's height)")  # fmt: skip
+    p.add_argument("--dynamics", action="store_true",
+                   help="torques with the segments' accelerations (inverse dynamics, "
+                        "docs/DYNAMICS.md) instead of the static ones; the ground reaction "
+                        "from the body's momentum, split between the feet as in the statics")  # fmt: skip
+    p.add_argument("--dynamics-window", type=int, default=None, metavar="N",
+                   help="clip frames of the smoothing differentiator with --dynamics: odd, "
+                        f">= {MIN_WINDOW}, at most the analysed range "
+                        f"(default {DEFAULT_WINDOW}: 75 ms at 120 Hz; 5-7 for 30 Hz clips)")  # fmt: skip
     p.add_argument("--video", action="store_true",
                    help="also render a short review video with the fatigue arcs (review.mp4)")  # fmt: skip
     p.add_argument("--video-seconds", type=float, default=4.0, metavar="S",
@@ -51,6 +63,26 @@ def add_parser(sub):
 def parse_frames(text):
     """--frames A:B -> [A, B]: the grammar and limits of every subcommand (core/frame_range)."""
     return checks.frames(text)
+
+
+def check_dynamics_window(args, frames):
+    """--dynamics-window: odd, >= 5, within --frames (the clip's length is checked once it is
+    read, before the analysis). Given without --dynamics it is an error, not ignored."""
+    w = args.dynamics_window
+    if w is None:
+        return DEFAULT_WINDOW
+    if not args.dynamics:
+        raise UsageError("--dynamics-window needs --dynamics")
+    if w < MIN_WINDOW:
+        raise UsageError(f"--dynamics-window {w} is too small: at least {MIN_WINDOW} frames")
+    if w % 2 == 0:
+        raise UsageError(f"--dynamics-window {w} is even: it must be odd (centred on its frame)")
+    if frames is not None and w > frames[1] - frames[0] + 1:
+        raise UsageError(
+            f"--dynamics-window {w} is longer than --frames {frames[0]}:{frames[1]} "
+            f"({frames[1] - frames[0] + 1} frames)"
+        )
+    return w
 
 
 def check_out(out: str) -> None:
@@ -93,12 +125,14 @@ def run(args) -> int:
             raise UsageError(f"--{name.replace('_', '-')} must be positive, got {v}")
     if not args.video_seconds > 0:
         raise UsageError("--video-seconds must be positive")
+    frames = parse_frames(args.frames)
+    window = check_dynamics_window(args, frames)
     out = os.path.abspath(args.out)
     check_out(out)
     job = {
         "clip": clip,
         "out": out,
-        "frames": parse_frames(args.frames),
+        "frames": frames,
         "step": args.step,
         "settings": {
             k: v
@@ -116,6 +150,8 @@ def run(args) -> int:
         },
         "armature": args.armature,
         "bvh_scale": args.bvh_scale,
+        "dynamics": bool(args.dynamics),
+        "dynamics_window": window,
         "video": bool(args.video),
         "video_seconds": args.video_seconds,
     }

@@ -63,11 +63,17 @@ def main():
     log(f"{info.kind} {os.path.basename(info.path)}: armature {obj.name!r}, "
         f"{info.fps:g} fps, frames {info.frame_start}:{info.frame_end}"
         + (f", unit {info.unit}" if info.unit else ""))  # fmt: skip
-    log(f"analysing frames {a}:{b} every {job['step']} frame(s)")
+    dynamics = bool(job.get("dynamics"))
+    window = job.get("dynamics_window") or analysis.DEFAULT_DYNAMICS_WINDOW
+    if dynamics and window > b - a + 1:
+        fail(f"--dynamics-window {window} is longer than the {b - a + 1} frames analysed ({a}:{b})")
+    log(f"analysing frames {a}:{b} every {job['step']} frame(s)"
+        + (f", dynamics (window {window} frames)" if dynamics else ", statics"))  # fmt: skip
     try:
         aj = analysis.AnalysisJob(
             scene, obj, a, b, job["step"], fps=info.fps,
             time_offset_s=info.time_offset_s + (a - info.frame_start) / info.fps,
+            dynamics=dynamics, dynamics_window=window,
         )  # fmt: skip
         aj.run(report=lambda line: print(line, flush=True))
     except (analysis.AnalysisError, ValueError) as exc:

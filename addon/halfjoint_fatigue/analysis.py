@@ -3,9 +3,12 @@
 No IK and no ``frame_set``: the pose of every frame is read straight from the armature's
 action (``PoseSampler``: all keys of a curve at once with ``foreach_get``, ``evaluate`` only
 for curves whose keys do not fall on the analysed frames), so nothing in the file changes —
-every pose channel stays bit-identical. Then, per analysed frame, the core is handed that
-frame's supports (``Simulation.set_loads``, only when they change) and angles and steps the
-fatigue over the clip's own time step (``step / fps``).
+every pose channel stays bit-identical. Then the core takes all analysed frames in two
+calls: the torques with each frame's supports (``halfjoint.static_muscle_torques``, the
+statics of ``Simulation.step``; or the inverse dynamics below), and the fatigue path fed
+with them over the clip's own time step ``step / fps`` (``halfjoint.fatigue_from_torques``:
+``Simulation.step``'s split, strengths and fatigue, bit for bit, without its IK — keyed
+motion needs none, and the fatigue guards must not move a recorded pose).
 
 Support per frame (docs/ADDON.md "Foot contacts"): the feet detected on the floor
 (core/contacts.py) unless the support property of a foot bone is keyed (then its keys
@@ -16,6 +19,17 @@ joint — only segment accelerations do, which the static model leaves out. Flig
 computed with zero gravity and no support: zero static torque, the muscles recover; they are
 labelled ``flight`` in contacts.csv and counted in summary.json, never taken for a held
 posture.
+
+Dynamics (``dynamics=True``, docs/DYNAMICS.md 6): the torques include the segments'
+accelerations. Angles and the root's translation of every frame in A..B go through the
+Savitzky-Golay differentiator (``dynamics_window`` clip frames, cubic) and the recursive
+Newton-Euler inverse dynamics with the frame's feet as supports: the ground reaction is the
+rate of change of the body's momentum minus gravity, split between the feet by the statics'
+rule. Those torques feed the same half-joint split, strengths and fatigue
+(``halfjoint.fatigue_from_torques``; passive half-joints get no fatigue). Flight in
+dynamics: no support, the ground reaction is zero, real gravity, and the torques are those
+that move the limbs relative to the pelvis as the clip moves it (the pelvis's own
+acceleration from the clip); they are meaningful and fatigue the muscles.
 
 One job object serves the modal operator (``step`` some frames per timer tick, ``cancel``
 on Esc) and the background path (``run``), like bake.BakeJob.
@@ -40,6 +54,31 @@ last_results: dict = {}  # armature name -> AnalysisResult (sidebar and viewport
 
 class AnalysisError(ValueError):
     """Motion that cannot be analysed; the message names the bone, frame or setting."""
+
+
+DEFAULT_DYNAMICS_WINDOW = 9  # clip frames: 75 ms at 120 Hz (DYNAMICS.md 3)
+MIN_DYNAMICS_WINDOW = 5
+DYNAMICS_ORDER = 3  # cubic fits
+
+
+def check_dynamics_window(window, n_frames=None) -> int:
+    """The differentiator's window (clip frames): odd, >= 5, <= the analysed frames."""
+    if isinstance(window, bool) or not isinstance(window, (int, np.integer)):
+        raise AnalysisError(f"dynamics window must be a whole number of frames, got {window!r}")
+    if window < MIN_DYNAMICS_WINDOW:
+        raise AnalysisError(
+            f"dynamics window {window} is too small: at least {MIN_DYNAMICS_WINDOW} frames "
+            f"(a cubic fit needs more than 4 samples)"
+        )
+    if window % 2 == 0:
+        raise AnalysisError(
+            f"dynamics window {window} is even: it must be odd (centred on its frame)"
+        )
+    if n_frames is not None and window > n_frames:
+        raise AnalysisError(
+            f"dynamics window {window} is longer than the {n_frames} frames analysed"
+        )
+    return int(window)
 
 
 @dataclass
@@ -260,7 +299,8 @@ class AnalysisJob:
     """Analyse ``obj``'s action over frames A..B every ``frame_step`` frames."""
 
     def __init__(self, scene, obj, frame_start, frame_end, frame_step=1, settings=None,
-                 fps=None, time_offset_s=0.0, contact_settings=None):  # fmt: skip
+                 fps=None, time_offset_s=0.0, contact_settings=None, dynamics=False,
+                 dynamics_window=DEFAULT_DYNAMICS_WINDOW):  # fmt: skip
         if obj is None or obj.type != "ARMATURE":
             raise AnalysisError("analysis needs an armature object")
         if obj.animation_data is None or obj.animation_data.action is None:
@@ -281,7 +321,11 @@ class AnalysisJob:
         self.contact_settings = contact_settings or contact_rules.ContactSettings()
         self.all_frames = list(range(self.frame_start, self.frame_end + 1))
         self.frames = self.all_frames[:: self.frame_step]
-        self.outputs = []
+        self.dynamics = bool(dynamics)
+        self.dynamics_window = (
+            check_dynamics_window(dynamics_window, len(self.all_frames)) if self.dynamics else None
+        )
+        self.series = None  # (frames, n_half_joints) arrays of every output, from start()
         self.next_index = 0
         self.timings = {}
         self.result = None
@@ -353,13 +397,95 @@ class AnalysisJob:
         self.phases, self.airborne = contact_rules.classify_flight(self.phases, com_z, self.dt)
         self.supports = [() if p in (contact_rules.FLIGHT, contact_rules.UNSUPPORTED) else sp
                          for p, sp in zip(self.phases, self.supports, strict=True)]  # fmt: skip
-        self._load_key = None
         self.timings["setup_s"] = t1 - t0
         self.timings["read_poses_s"] = t2 - t1
-        self.timings["contacts_s"] = time.perf_counter() - t2
-        self.timings["native_s"] = 0.0
+        t3 = time.perf_counter()
+        self.timings["contacts_s"] = t3 - t2
         self._t_loop = time.perf_counter()
         self._cpu_loop = time.process_time()
+        if self.dynamics:
+            self._dynamics(q_all, offsets, keep)
+        else:
+            self._statics()
+        self.timings["native_s"] = time.perf_counter() - t3
+
+    def _statics(self) -> None:
+        """Static torques (MODEL.md 2) and their fatigue, all analysed frames at once: the
+        core's statics over the frames with each frame's supports, then Simulation.step's
+        fatigue path (the same functions, the same bits, without its IK: the pose is the
+        clip's). Flight: free fall, no gravity load on any joint (module docstring);
+        unsupported: gravity, the body held at its root (where else is unknown)."""
+        hj = native.load()
+        supports = [[(b, tuple(p)) for b, p in sup] for sup in self.supports]
+        out = hj.static_muscle_torques(
+            self.skeleton,
+            self.q,
+            supports,
+            gravity=tuple(float(c) for c in self.gravity),
+            split=str(getattr(self.settings, "support_split", "resultant")),
+        )
+        tau = out["muscle_torque"]
+        flight = np.array([p == contact_rules.FLIGHT for p in self.phases], dtype=bool)
+        tau[flight] = 0.0  # zero gravity and no support: no load at all
+        self.static = out
+        self.series = hj.fatigue_from_torques(self.sim, self.q, tau, self.dt)
+
+    def _dynamics(self, q_all, offsets, keep) -> None:
+        """Torques with the segments' accelerations and their fatigue, all frames at once
+        (module docstring; docs/DYNAMICS.md 6)."""
+        hj = native.load()
+        roots = [i for i, b in enumerate(self.rig.bones) if b.parent < 0]
+        for i in roots[1:]:
+            if not np.allclose(offsets[:, i], offsets[:, roots[0]], atol=1e-9):
+                raise AnalysisError(
+                    f"--dynamics: root bones {self.rig.bones[roots[0]].name!r} and "
+                    f"{self.rig.bones[i].name!r} move apart; the dynamics needs one moving root"
+                )
+        dt_clip = 1.0 / self.fps
+        # Every clip frame of A..B through the differentiator (then the analysed ones kept):
+        # the window is in clip frames whatever --step is. Euler angles unwrapped first (a
+        # 2 pi jump would read as a huge velocity).
+        w, order = self.dynamics_window, DYNAMICS_ORDER
+        ang = hj.smooth_derivatives(np.unwrap(q_all, axis=0), dt_clip, w, order)
+        root = hj.smooth_derivatives(offsets[:, roots[0]], dt_clip, w, order)
+        q = np.ascontiguousarray(ang["value"][keep])
+        supports = [[(b, tuple(p)) for b, p in sup] for sup in self.supports]
+        out = hj.inverse_dynamics(
+            self.skeleton,
+            q,
+            np.ascontiguousarray(ang["velocity"][keep]),
+            np.ascontiguousarray(ang["acceleration"][keep]),
+            gravity=tuple(float(c) for c in self.gravity),  # flight too: the root falls
+            supports_per_frame=supports,
+            split=str(getattr(self.settings, "support_split", "resultant")),
+            rest_points=True,  # the support points are on the rest feet (contacts.py)
+            root_velocity=np.ascontiguousarray(root["velocity"][keep]),
+            root_acceleration=np.ascontiguousarray(root["acceleration"][keep]),
+        )
+        self.dynamic = out
+        self.series = hj.fatigue_from_torques(self.sim, q, out["muscle_torque"], self.dt)
+
+    def ground_reaction_world(self) -> np.ndarray:
+        """(n, 3) dynamic ground force per analysed frame, newtons, world axes."""
+        mw = np.array(self.obj.matrix_world)[:3, :3]
+        rot = mw / np.linalg.norm(mw, axis=0)  # directions only: the object's scale left out
+        return np.asarray(self.dynamic["ground_force"]) @ rot.T
+
+    def _foot_shares(self) -> np.ndarray:
+        """(n, 2) share of the ground reaction on the left and right foot."""
+        shares = np.asarray(self.dynamic["support_shares"])
+        out = np.zeros((len(self.supports), 2))
+        side = {f.bone: 0 if f.side == "L" else 1 for f in self.feet}
+        for k, sup in enumerate(self.supports):
+            for j, (bone, _) in enumerate(sup):
+                out[k, side[bone]] = shares[k, j]
+        return out
+
+    def half_joint_series(self, key: str) -> np.ndarray:
+        """(analysed frames so far, n_half_joints) of one output (evaluation.HALF_JOINT_KEYS)."""
+        if self.series is None:  # cancelled
+            return np.zeros((0, 2 * self.rig.n_dofs))
+        return np.asarray(self.series[key][: self.next_index], dtype=float)
 
     @property
     def _unit(self) -> float:
@@ -406,36 +532,18 @@ class AnalysisJob:
 
     # -- the core, frame after frame -----------------------------------------------------
     def step(self, n_frames: int = 1) -> bool:
-        sim = self.sim
-        zero = (0.0, 0.0, 0.0)
-        t_native = 0.0
-        for _ in range(n_frames):
-            if self.done:
-                break
-            k = self.next_index
-            sup = self.supports[k]
-            flight = self.phases[k] == contact_rules.FLIGHT
-            if (sup, flight) != self._load_key:
-                # Flight: free fall, no gravity load on the joints (module docstring);
-                # unsupported: gravity, held at the root (where else is unknown).
-                g = zero if flight else self.gravity
-                sim.set_loads(loads=[], gravity=g, supports=list(sup))
-                self._load_key = (sup, flight)
-            t0 = time.perf_counter()
-            sim.set_angles(self.q[k])
-            self.outputs.append(sim.step(self.dt, self.dt))
-            t_native += time.perf_counter() - t0
-            self.next_index += 1
-        self.timings["native_s"] += t_native
+        """Advances the frames handed out (the numbers are computed at once in start():
+        a 3,600-frame clip takes ~0.1 s of native time)."""
+        self.next_index = min(len(self.frames), self.next_index + n_frames)
         return self.done
 
     def cancel(self) -> None:
-        self.outputs = []
+        self.series = None
 
     def finish(self) -> AnalysisResult:
         self.timings["loop_s"] = time.perf_counter() - self._t_loop
         self.timings["loop_cpu_s"] = time.process_time() - self._cpu_loop  # contention-proof
-        n = len(self.outputs)
+        n = self.n_done
         self.result = AnalysisResult(
             armature=self.obj.name,
             frames=list(self.frames[:n]),
@@ -450,6 +558,11 @@ class AnalysisJob:
         )
         last_results[self.obj.name] = self.result
         return self.result
+
+    @property
+    def n_done(self) -> int:
+        """Analysed frames with outputs."""
+        return self.next_index if self.series is not None else 0
 
     def run(self, report=print, every: int = 500) -> AnalysisResult:
         self.start()
@@ -475,9 +588,10 @@ class AnalysisJob:
         from . import evaluation
 
         arrays = {}
+        have = self.series if self.series is not None else {}
         for key in evaluation.HALF_JOINT_KEYS:
-            if self.outputs and key in self.outputs[0]:
-                arrays[key] = np.array([o[key] for o in self.outputs], dtype=float)
+            if key in have:
+                arrays[key] = self.half_joint_series(key)
         s = self.settings
         rig = self.rig
         settings = {
@@ -507,8 +621,11 @@ class AnalysisJob:
             "flight": "free fall: zero gravity load, no support (static torques 0, muscles recover)",
             "unsupported": "no foot down, not falling: gravity, the body held at its root bone",
             "timings_s": dict(self.timings),
+            "torques": self._torque_note(),
         }
-        n = len(self.outputs)
+        if self.dynamics:
+            settings["dynamics"] = self.dynamics_summary()
+        n = self.n_done
         return BakeRecord(
             frames=list(self.frames[:n]),
             time_s=self.time_s[:n],
@@ -516,6 +633,41 @@ class AnalysisJob:
             arrays=arrays,
             settings=settings,
         )
+
+    def _torque_note(self) -> str:
+        if not self.dynamics:
+            return "static (MODEL.md 2): weights and the floor, segment accelerations ignored"
+        return (
+            "dynamic (docs/DYNAMICS.md): inverse dynamics with the segments' accelerations, "
+            f"Savitzky-Golay window {self.dynamics_window} clip frames, order {DYNAMICS_ORDER}"
+        )
+
+    def dynamics_summary(self) -> dict:
+        """What --dynamics adds to summary.json: the settings and the ground reaction."""
+        n = self.n_done
+        g = self.ground_reaction_world()[:n]
+        weight = float(np.linalg.norm(self.gravity)) * float(sum(b.mass for b in self.rig.bones))
+        supported = np.array([bool(sp) for sp in self.supports[:n]], dtype=bool)
+        vertical = g[:, 2]
+        return {
+            "window_frames": self.dynamics_window,
+            "window_s": self.dynamics_window / self.fps,
+            "order": DYNAMICS_ORDER,
+            "differentiator": "Savitzky-Golay over every clip frame of the range, angles "
+            "unwrapped; the root's translation by the same fit",
+            "split": str(getattr(self.settings, "support_split", "resultant")),
+            "ground_reaction": "rate of change of the body's momentum minus gravity, split "
+            "between the feet in contact by the statics' rule; zero with no foot down",
+            "flight": "no support, zero ground reaction, gravity and the clip's pelvis "
+            "acceleration: the torques that move the limbs, fed to the fatigue",
+            "body_weight_n": weight,
+            "ground_force_z_n": {
+                "mean_supported": float(vertical[supported].mean()) if supported.any() else 0.0,
+                "max": float(vertical.max()) if n else 0.0,
+                "min": float(vertical.min()) if n else 0.0,
+            },
+            "tipping_frames": int(np.count_nonzero(np.asarray(self.dynamic["tipping"])[:n])),
+        }
 
     def contacts_summary(self) -> dict:
         r = self.result
@@ -542,6 +694,9 @@ class AnalysisJob:
         """Rows of contacts.csv: one per analysed frame."""
         r = self.result
         mw_unit = self._unit
+        if self.dynamics:
+            ground = self.ground_reaction_world()
+            shares = self._foot_shares()
         rows = []
         for k, f in enumerate(r.frames):
             row = [f, f"{r.time_s[k]:.9g}", r.phases[k]]
@@ -551,12 +706,24 @@ class AnalysisJob:
                 row += [int(heel or ball), int(heel), int(ball)]
                 for p in ("heel", "ball"):
                     row.append(f"{r.foot_points[(side, p)][k][2] * mw_unit:.5f}")
+            if self.dynamics:
+                row += [f"{v:.6g}" for v in ground[k]]
+                row += [f"{v:.6g}" for v in shares[k]]
             rows.append(row)
         return rows
+
+    @property
+    def contact_columns(self) -> list:
+        """contacts.csv's header: the dynamic ground reaction and its split with --dynamics."""
+        extra = DYNAMIC_CONTACT_COLUMNS if self.dynamics else []
+        return CONTACT_COLUMNS + extra
 
 
 CONTACT_COLUMNS = [
     "frame", "time_s", "support",
     "left_contact", "left_heel", "left_ball", "left_heel_z_m", "left_ball_z_m",
     "right_contact", "right_heel", "right_ball", "right_heel_z_m", "right_ball_z_m",
+]  # fmt: skip
+DYNAMIC_CONTACT_COLUMNS = [
+    "ground_fx_n", "ground_fy_n", "ground_fz_n", "left_share", "right_share",
 ]  # fmt: skip

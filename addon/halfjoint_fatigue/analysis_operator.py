@@ -26,14 +26,27 @@ def _armature(context):
 
 
 class HALFJOINT_OT_analyse_animation(bpy.types.Operator):
-    """Analyse the active armature's animation: foot contacts, static torques and fatigue
-    in the clip's own time, without changing the pose or the action"""
+    """Analyse the active armature's animation: foot contacts, static (or, with Dynamics,
+    inverse-dynamics) torques and fatigue in the clip's own time, without changing the pose
+    or the action"""
 
     bl_idname = "halfjoint.analyse_animation"
     bl_label = "Analyse Animation"
 
     frame_step: bpy.props.IntProperty(name="Step", default=1, min=1, description="Every N-th frame")
     frames_per_tick: bpy.props.IntProperty(name="Frames per tick", default=200, min=1)
+    dynamics: bpy.props.BoolProperty(
+        name="Dynamics",
+        default=False,
+        description="Torques with the segments' accelerations (inverse dynamics) instead of "
+        "the static ones; the ground reaction from the body's momentum",
+    )
+    dynamics_window: bpy.props.IntProperty(
+        name="Dynamics window",
+        default=analysis.DEFAULT_DYNAMICS_WINDOW,
+        min=analysis.MIN_DYNAMICS_WINDOW,
+        description="Frames of the smoothing differentiator (odd)",
+    )
 
     _job = None
     _timer = None
@@ -45,15 +58,17 @@ class HALFJOINT_OT_analyse_animation(bpy.types.Operator):
     def _make_job(self, context):
         scene = context.scene
         return analysis.AnalysisJob(
-            scene, _armature(context), scene.frame_start, scene.frame_end, self.frame_step
-        )
+            scene, _armature(context), scene.frame_start, scene.frame_end, self.frame_step,
+            dynamics=self.dynamics, dynamics_window=self.dynamics_window,
+        )  # fmt: skip
 
     def _done(self, job):
         job.finish()
         last_jobs[job.obj.name] = job
         n = len(job.result.frames)
         flight = job.result.phases.count("flight")
-        self.report({"INFO"}, f"analysed {n} frames of {job.obj.name} ({flight} in flight)")
+        kind = "dynamics" if job.dynamics else "statics"
+        self.report({"INFO"}, f"analysed {n} frames of {job.obj.name} ({kind}; {flight} in flight)")
 
     def execute(self, context):
         if native.load() is None:
@@ -135,7 +150,9 @@ class HALFJOINT_PT_contacts(bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        layout.operator(HALFJOINT_OT_analyse_animation.bl_idname)
+        row = layout.row(align=True)
+        row.operator(HALFJOINT_OT_analyse_animation.bl_idname)
+        row.operator(HALFJOINT_OT_analyse_animation.bl_idname, text="Dynamics").dynamics = True
         obj = _armature(context)
         res = analysis.last_results.get(obj.name) if obj is not None else None
         if res is None:

@@ -68,11 +68,9 @@ def write_into(job, info, folder: str) -> list:
     reports.write_png(rec, p)
     paths.append(p)
     p = os.path.join(folder, "contacts.csv")
-    from .analysis import CONTACT_COLUMNS
-
     with open(p, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(CONTACT_COLUMNS)
+        w.writerow(job.contact_columns)
         w.writerows(job.contacts_rows())
     paths.append(p)
     return paths

@@ -24,7 +24,7 @@ VIDEO_FPS = 12.0  # images per second of clip time (played back at that rate: re
 def _key_fatigue(job, frames_idx) -> None:
     obj, rig = job.obj, job.rig
     frames = np.array([job.frames[i] for i in frames_idx], dtype=float)
-    fatigue = np.array([job.outputs[i]["fatigue"] for i in frames_idx], dtype=float)
+    fatigue = job.half_joint_series("fatigue")[frames_idx]
     action = obj.animation_data.action
     for h, (bone, axis, side) in enumerate(rig.half_joint_labels()):
         prop = bake.property_name("hj_fatigue_", axis, side)

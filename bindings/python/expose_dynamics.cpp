@@ -8,7 +8,9 @@
 #include "expose.hpp"
 #include "halfjoint/inverse_dynamics.hpp"
 #include "halfjoint/kinematics.hpp"
+#include "halfjoint/limits.hpp"
 #include "halfjoint/savitzky_golay.hpp"
+#include "halfjoint/simulation.hpp"
 #include "skeleton_handle.hpp"
 
 namespace halfjoint::python {
@@ -208,6 +210,135 @@ py::dict smooth_derivatives_py(const py::handle& samples, double dt, int window,
   return d;
 }
 
+// The statics of Simulation::step over frames (MODEL.md 2): per frame forward kinematics and
+// centre of mass at q, the supports carried from rest to the pose (as Simulation does), the
+// muscle torques and the two-foot split. Same functions, same bits as Simulation::step.
+py::dict static_muscle_torques_py(SkeletonHandle& sk, const py::handle& q_in,
+                                  const py::iterable& supports_per_frame, const py::handle& gravity,
+                                  const std::string& split) {
+  const Skeleton& model = sk.model;
+  const int n = model.dof_count();
+  bool batch = false;
+  const RowMatrix q = to_frames(q_in, n, "q", &batch);
+  if (!batch) throw Error("q: expected a (frames, n_dofs) array");
+  const Eigen::Index frames = q.rows();
+  LoadCase base;
+  base.split = parse_support_split(split);
+  base.gravity = to_vec3(gravity, "gravity");
+  std::vector<std::vector<Support>> rest;
+  size_t f = 0;
+  for (const py::handle& item : supports_per_frame) {
+    rest.push_back(parse_supports(model, item.cast<py::iterable>(),
+                                  "supports_per_frame[" + std::to_string(f++) + "]"));
+    LoadCase check = base;
+    check.supports = rest.back();
+    validate(model, check);
+  }
+  if (static_cast<Eigen::Index>(rest.size()) != frames) {
+    throw Error("supports_per_frame: expected " + std::to_string(frames) + " lists, got " +
+                std::to_string(rest.size()));
+  }
+  RowMatrix tau(frames, n);
+  Eigen::VectorXd support_t(frames), t_unclamped(frames);
+  py::array_t<bool> tipping(frames);
+  Workspace ws(model);
+  LoadCase lc = base;
+  Eigen::VectorXd qf(n), tauf(n);
+  for (Eigen::Index k = 0; k < frames; ++k) {
+    qf = q.row(k).transpose();
+    forward_kinematics(model, qf, ws);
+    center_of_mass(model, ws);
+    lc.supports = rest[k];
+    for (Support& s : lc.supports) s.point = transform_point(ws, s.bone, s.point);
+    muscle_torques(model, ws, lc, tauf);
+    tau.row(k) = tauf.transpose();
+    const SupportShares sh = split_supports(model, ws, lc);
+    support_t[k] = sh.t;
+    t_unclamped[k] = sh.t_unclamped;
+    tipping.mutable_data()[k] = sh.tipping;
+  }
+  py::dict d;
+  d["muscle_torque"] = tau;
+  d["support_t"] = support_t;
+  d["support_t_unclamped"] = t_unclamped;
+  d["tipping"] = tipping;
+  return d;
+}
+
+// Simulation's fatigue path over frames, fed with given muscle torques; the simulation itself
+// is not changed (its strength model and per-half-joint fatigue models are copied, its
+// fatigue levels are the start).
+py::dict fatigue_from_torques_py(const Simulation& sim, const py::handle& q_in,
+                                 const py::handle& tau_in, double dt) {
+  const Skeleton& model = sim.skeleton();
+  const int n = model.dof_count(), nh = model.half_joint_count();
+  bool batch_q = false, batch_tau = false;
+  const RowMatrix q = to_frames(q_in, n, "q", &batch_q);
+  const RowMatrix tau = to_frames(tau_in, n, "muscle_torque", &batch_tau);
+  if (!batch_q || !batch_tau || q.rows() != tau.rows()) {
+    throw Error("q and muscle_torque must both be (frames, n_dofs) arrays of the same shape");
+  }
+  if (!(dt > 0.0 && dt <= kMaxStepSeconds)) {
+    throw Error("dt must be in (0, " + std::to_string(kMaxStepSeconds) + "] s, got " +
+                std::to_string(dt));
+  }
+  std::vector<FatigueParams> params;
+  params.reserve(nh);
+  for (int h = 0; h < nh; ++h) params.push_back(sim.half_joint_fatigue(h));
+  FatigueBank bank(std::move(params));
+  bank.set_fatigue(sim.fatigue());
+  const Eigen::Index frames = q.rows();
+  RowMatrix torque(frames, nh), st0(frames, nh), strength(frames, nh), normalized(frames, nh),
+      mht(frames, nh), ff(frames, nh), rf(frames, nh), mean(frames, nh), window(frames, nh),
+      mdr(frames, nh), fatigue(frames, nh);
+  Eigen::Array<bool, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> overloaded(frames, nh),
+      exhausted(frames, nh);
+  Workspace ws(model);
+  Eigen::VectorXd qf(n), tauf(n), tau_h(nh);
+  for (Eigen::Index f = 0; f < frames; ++f) {
+    qf = q.row(f).transpose();
+    tauf = tau.row(f).transpose();
+    FatigueOutputs out;
+    out.strength = strength.row(f).data();
+    out.normalized_torque = normalized.row(f).data();
+    out.mht = mht.row(f).data();
+    out.fatigue_factor = ff.row(f).data();
+    out.recovery_factor = rf.row(f).data();
+    out.mean_normalized_torque = mean.row(f).data();
+    out.window = window.row(f).data();
+    out.mdr = mdr.row(f).data();
+    out.fatigue = fatigue.row(f).data();
+    out.overloaded = overloaded.row(f).data();
+    out.exhausted = exhausted.row(f).data();
+    fatigue_step_from_torques(model, sim.strength(), bank, qf, tauf, dt, ws, tau_h,
+                              st0.row(f).data(), out);
+    torque.row(f) = tau_h.transpose();
+  }
+  auto bools = [&](const Eigen::Array<bool, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& a) {
+    py::array_t<bool> b({static_cast<py::ssize_t>(a.rows()), static_cast<py::ssize_t>(a.cols())});
+    std::copy(a.data(), a.data() + a.size(), b.mutable_data());
+    return b;
+  };
+  py::array_t<bool> passive(nh);
+  for (int h = 0; h < nh; ++h) passive.mutable_data()[h] = sim.strength().passive(h);
+  py::dict d;
+  d["torque"] = torque;
+  d["st0"] = st0;
+  d["strength"] = strength;
+  d["normalized_torque"] = normalized;
+  d["mht"] = mht;
+  d["fatigue_factor"] = ff;
+  d["recovery_factor"] = rf;
+  d["mean_normalized_torque"] = mean;
+  d["window"] = window;
+  d["mdr"] = mdr;
+  d["fatigue"] = fatigue;
+  d["overloaded"] = bools(overloaded);
+  d["exhausted"] = bools(exhausted);
+  d["passive"] = passive;
+  return d;
+}
+
 }  // namespace
 
 void expose_dynamics(py::module_& m) {
@@ -232,6 +363,25 @@ void expose_dynamics(py::module_& m) {
         "(frames, channels) spaced dt seconds; window odd >= 5 samples, 2 <= order < window. "
         "Returns a dict of value, velocity (1/s) and acceleration (1/s^2), shaped as samples. "
         "Exact on polynomials of degree <= order; angles must be unwrapped.");
+  m.def("static_muscle_torques", &static_muscle_torques_py, py::arg("skeleton"), py::arg("q"),
+        py::arg("supports_per_frame"), py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81),
+        py::arg("split") = "resultant",
+        "Static muscle torques (MODEL.md 2) over frames, as Simulation.step computes them: q "
+        "(frames, n_dofs); supports_per_frame, one list of (bone, point) per frame, points in "
+        "rest armature space attached to their bones (carried to each frame's pose). Returns "
+        "a dict: muscle_torque (frames, n_dofs), support_t, support_t_unclamped, tipping.");
+  m.def("fatigue_from_torques", &fatigue_from_torques_py, py::arg("simulation"), py::arg("q"),
+        py::arg("muscle_torque"), py::arg("dt"),
+        "Simulation.step's fatigue path (MODEL.md 2-4) over frames, fed with given muscle "
+        "torques (e.g. inverse_dynamics' muscle_torque; docs/DYNAMICS.md 6) instead of the "
+        "static ones: q and muscle_torque (frames, n_dofs), dt seconds per frame. Per frame "
+        "the half-joint split, st0 at the posture q and the fatigue step, passive half-joints "
+        "fed no load. Starts from the simulation's fatigue levels with fresh floating-average "
+        "histories and uses its strength and per-half-joint fatigue models; the simulation is "
+        "not changed. Returns a dict of (frames, n_half_joints) arrays: torque, st0, strength, "
+        "normalized_torque, mht, fatigue_factor, recovery_factor, mean_normalized_torque, "
+        "window, mdr, fatigue (after each step), overloaded, exhausted; passive "
+        "(n_half_joints,).");
 }
 
 }  // namespace halfjoint::python

@@ -205,4 +205,35 @@ void inverse_dynamics(const Skeleton& model, const Eigen::VectorXd& q, const Eig
   backward_forces(model, dws, tau_muscle);
 }
 
+void fatigue_step_from_torques(const Skeleton& model, const StrengthModel& strength,
+                               FatigueBank& bank, const Eigen::VectorXd& q,
+                               const Eigen::VectorXd& tau_muscle, double dt, Workspace& ws,
+                               Eigen::Ref<Eigen::VectorXd> half_joint_torque, double* st0,
+                               const FatigueOutputs& out) {
+  check_sizes(model, q, "angles");
+  check_sizes(model, tau_muscle, "muscle torques");
+  const int nh = model.half_joint_count();
+  if (strength.half_joint_count() != nh || static_cast<int>(bank.size()) != nh ||
+      half_joint_torque.size() != nh) {
+    throw Error("fatigue_step_from_torques: the strength model, fatigue bank and output need " +
+                std::to_string(nh) + " half-joints");
+  }
+  if (!(dt > 0.0 && std::isfinite(dt))) throw Error("dt must be positive and finite");
+  forward_kinematics(model, q, ws);
+  split_half_joints(tau_muscle, half_joint_torque);              // MODEL.md 2
+  strength.evaluate(model, ws, nullptr, st0, nullptr, nullptr);  // MODEL.md 3: st0(q)
+  // What the muscles hold: a passive half-joint's share is carried by ligaments and bone.
+  bool any_passive = false;
+  for (int h = 0; h < nh && !any_passive; ++h) any_passive = strength.passive(h);
+  if (!any_passive) {
+    bank.step(half_joint_torque.data(), st0, dt, out);
+    return;
+  }
+  Eigen::VectorXd held = half_joint_torque;
+  for (int h = 0; h < nh; ++h) {
+    if (strength.passive(h)) held[h] = 0.0;
+  }
+  bank.step(held.data(), st0, dt, out);
+}
+
 }  // namespace halfjoint

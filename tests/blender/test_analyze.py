@@ -231,7 +231,7 @@ def test_analysis_leaves_every_pose_channel_bit_identical():
     before = snapshot()
     job = analysis.AnalysisJob(scene, obj, 1, 240, 1, fps=info.fps)
     job.run(report=None)
-    assert len(job.outputs) == 240
+    assert job.n_done == 240 and job.half_joint_series("fatigue").shape[0] == 240
     assert snapshot() == before
 
 

@@ -48,7 +48,7 @@ def test_operator_analyses_the_active_armature_without_changing_it(tmp_path):
     res = analysis.last_results[obj.name]
     assert res.frames == list(range(scene.frame_start, scene.frame_end + 1))
     assert len(res.phases) == scene.frame_end - scene.frame_start + 1
-    assert analysis_operator.last_jobs[obj.name].outputs
+    assert analysis_operator.last_jobs[obj.name].n_done == len(res.frames)
     assert _pose(obj) == before and scene.frame_current == 100
 
 

@@ -262,3 +262,101 @@ def test_summary_lists_tipping_frames_from_the_simulation():
     tipping = reports.summary(rec)["tipping_frames"]
     assert [x["frame"] for x in tipping] == [2]
     assert tipping[0]["t_unclamped"] == pytest.approx((0.23 - 60 * 0.9 / 135) / 0.46)
+
+
+FATIGUE_KEYS = (
+    "torque", "st0", "strength", "normalized_torque", "mht", "fatigue_factor",
+    "recovery_factor", "mean_normalized_torque", "window", "mdr", "fatigue",
+    "overloaded", "exhausted",
+)  # fmt: skip
+
+
+def _held_load_sim(sk, passive_h):
+    strength = halfjoint.StrengthModel(sk)
+    strength.assign(passive_h, "passive")
+    sim = halfjoint.Simulation(sk, strength, comfort=False, guards=False, max_iterations=0)
+    # A heavy load far forward: the muscles work hard enough to fatigue within the clip.
+    sim.set_loads(loads=[("trunk", (0.0, -0.4, 1.5), (0, 0, -30 * G))], supports=FEET)
+    return sim
+
+
+def test_fatigue_from_torques_is_the_simulations_fatigue_path_bit_for_bit():
+    """Fed the simulation's own static torques, the batch path gives Simulation.step's
+    numbers exactly; a passive half-joint reports its torque and gets no fatigue."""
+    sk = stance()
+    rng = np.random.default_rng(7)
+    frames, dt = 240, 1 / 120
+    q = 0.2 * np.sin(np.linspace(0, 3, frames))[:, None] * rng.uniform(-1, 1, sk.n_dofs)
+    passive_h = 2 * 3 + 1  # trunk X, - side: the one the forward load drives
+    stepped = _held_load_sim(sk, passive_h)
+    outs = []
+    for k in range(frames):
+        stepped.set_angles(q[k])
+        outs.append(stepped.step(dt, dt))
+    tau = np.array([o["muscle_torque"] for o in outs])
+    batch = halfjoint.fatigue_from_torques(_held_load_sim(sk, passive_h), q, tau, dt)
+    for key in FATIGUE_KEYS:
+        want = np.array([o[key] for o in outs])
+        assert batch[key].shape == want.shape, key
+        assert np.array_equal(batch[key], want), key
+    assert batch["passive"][passive_h] and batch["passive"].sum() == 1
+    assert batch["torque"][:, passive_h].max() > 50.0  # the load is felt there ...
+    assert np.all(batch["fatigue"][:, passive_h] == 0.0)  # ... but nothing tires
+    assert batch["fatigue"][-1].max() > 0.0
+
+
+def test_fatigue_from_torques_takes_external_torques_and_leaves_the_simulation():
+    sk = stance()
+    sim = halfjoint.Simulation(sk, comfort=False, guards=False, max_iterations=0)
+    q = np.zeros((10, sk.n_dofs))
+    tau = np.zeros((10, sk.n_dofs))
+    tau[:, 0] = 40.0  # pelvis X, + direction only
+    out = halfjoint.fatigue_from_torques(sim, q, tau, 0.5)
+    assert np.all(out["torque"][:, 0] == 40.0) and np.all(out["torque"][:, 1] == 0.0)
+    assert out["fatigue"][-1, 0] > out["fatigue"][0, 0] > 0.0
+    assert np.all(out["fatigue"][:, 1] == 0.0)
+    assert np.all(sim.fatigue == 0.0) and sim.time == 0.0
+
+
+def test_fatigue_from_torques_errors_name_the_argument():
+    sk = stance()
+    sim = halfjoint.Simulation(sk, comfort=False, guards=False)
+    q = np.zeros((4, sk.n_dofs))
+    with pytest.raises(ValueError, match="muscle_torque"):
+        halfjoint.fatigue_from_torques(sim, q, np.zeros((4, sk.n_dofs + 1)), 0.01)
+    with pytest.raises(ValueError, match="same shape"):
+        halfjoint.fatigue_from_torques(sim, q, np.zeros((5, sk.n_dofs)), 0.01)
+    with pytest.raises(ValueError, match="dt"):
+        halfjoint.fatigue_from_torques(sim, q, q, 0.0)
+    bad = q.copy()
+    bad[2, 1] = np.nan
+    with pytest.raises(ValueError, match="frame 2"):
+        halfjoint.fatigue_from_torques(sim, q, bad, 0.01)
+
+
+def test_static_muscle_torques_over_frames_are_the_simulations_bit_for_bit():
+    sk = stance()
+    rng = np.random.default_rng(3)
+    frames = 50
+    q = rng.uniform(-0.3, 0.3, (frames, sk.n_dofs))
+    sim = halfjoint.Simulation(
+        sk, comfort=False, guards=False, max_iterations=0, support_split="segment_mass"
+    )
+    supports = [FEET if k % 3 else FEET[:1] for k in range(frames)]  # two, then one foot
+    want, t = [], []
+    for k in range(frames):
+        sim.set_loads(supports=supports[k])
+        sim.set_angles(q[k])
+        o = sim.step(0.01, 0.01)
+        want.append(o["muscle_torque"])
+        t.append(o["support_t_unclamped"])
+    got = halfjoint.static_muscle_torques(sk, q, supports, split="segment_mass")
+    assert np.array_equal(got["muscle_torque"], np.array(want))
+    assert np.array_equal(got["support_t_unclamped"], np.array(t), equal_nan=True)
+    assert np.isnan(got["support_t"][0]) and not np.isnan(got["support_t"][1])
+    with pytest.raises(ValueError, match="supports_per_frame: expected 50 lists, got 49"):
+        halfjoint.static_muscle_torques(sk, q, supports[:-1])
+    with pytest.raises(ValueError, match=r"supports_per_frame\[2\]"):
+        halfjoint.static_muscle_torques(
+            sk, q, supports[:2] + [[("nobone", (0, 0, 0))]] + supports[3:]
+        )

@@ -18,8 +18,10 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "halfjoint/fatigue.hpp"
 #include "halfjoint/skeleton.hpp"
 #include "halfjoint/static_torques.hpp"
+#include "halfjoint/strength.hpp"
 #include "halfjoint/workspace.hpp"
 
 namespace halfjoint {
@@ -71,5 +73,20 @@ struct DynamicsWorkspace {
 void inverse_dynamics(const Skeleton& model, const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
                       const Eigen::VectorXd& qdd, const RootMotion& root, const LoadCase& load_case,
                       DynamicsWorkspace& dws, Eigen::Ref<Eigen::VectorXd> tau_muscle);
+
+// The fatigue path of Simulation::step (MODEL.md 2-4) fed with given muscle torques (the
+// dynamic ones above, DYNAMICS.md 6) instead of its static ones, one frame: forward
+// kinematics at q, the half-joint split of tau_muscle (MODEL.md 2), st0 at that posture
+// (MODEL.md 3), and bank.step over dt (MODEL.md 4) in which a passive half-joint
+// (kPassiveAction: no muscle group drives it) is fed no load, as Simulation does; its
+// torque is still reported in half_joint_torque. Outputs: half_joint_torque and st0
+// (half_joint_count values each) and `out` (FatigueBank::step's). Fed the static torques,
+// it gives Simulation::step's numbers bit for bit (no IK: the pose is q). Throws Error
+// naming the input on a size mismatch or a non-finite value, with the bank unchanged.
+void fatigue_step_from_torques(const Skeleton& model, const StrengthModel& strength,
+                               FatigueBank& bank, const Eigen::VectorXd& q,
+                               const Eigen::VectorXd& tau_muscle, double dt, Workspace& ws,
+                               Eigen::Ref<Eigen::VectorXd> half_joint_torque, double* st0,
+                               const FatigueOutputs& out);
 
 }  // namespace halfjoint
