@@ -15,9 +15,8 @@ from .launch import ROOT, ensure_module, run_in_blender
 from .main import UsageError
 
 CLIP_TYPES = (".bvh", ".fbx", ".blend")
-# The add-on's (analysis.DEFAULT_DYNAMICS_WINDOW, MIN_DYNAMICS_WINDOW): this side runs
-# without Blender, so without the add-on's imports.
-DEFAULT_WINDOW = 9
+# The add-on's analysis.MIN_DYNAMICS_WINDOW: this side runs without Blender, so without
+# the add-on's imports. The default window depends on the clip's frame rate (Blender side).
 MIN_WINDOW = 5
 
 
@@ -51,8 +50,8 @@ def add_parser(sub):
                         "from the body's momentum, split between the feet as in the statics")  # fmt: skip
     p.add_argument("--dynamics-window", type=int, default=None, metavar="N",
                    help="clip frames of the smoothing differentiator with --dynamics: odd, "
-                        f">= {MIN_WINDOW}, at most the analysed range "
-                        f"(default {DEFAULT_WINDOW}: 75 ms at 120 Hz; 5-7 for 30 Hz clips)")  # fmt: skip
+                        f">= {MIN_WINDOW}, at most the analysed range (default: the odd number "
+                        "nearest 0.1 s of clip, 13 at 120 Hz, 5 at 30 Hz)")  # fmt: skip
     p.add_argument("--video", action="store_true",
                    help="also render a short review video with the fatigue arcs (review.mp4)")  # fmt: skip
     p.add_argument("--video-seconds", type=float, default=4.0, metavar="S",
@@ -70,7 +69,7 @@ def check_dynamics_window(args, frames):
     read, before the analysis). Given without --dynamics it is an error, not ignored."""
     w = args.dynamics_window
     if w is None:
-        return DEFAULT_WINDOW
+        return None  # the clip's default, once its frame rate is known
     if not args.dynamics:
         raise UsageError("--dynamics-window needs --dynamics")
     if w < MIN_WINDOW:

@@ -64,7 +64,7 @@ def main():
         f"{info.fps:g} fps, frames {info.frame_start}:{info.frame_end}"
         + (f", unit {info.unit}" if info.unit else ""))  # fmt: skip
     dynamics = bool(job.get("dynamics"))
-    window = job.get("dynamics_window") or analysis.DEFAULT_DYNAMICS_WINDOW
+    window = job.get("dynamics_window") or analysis.default_dynamics_window(info.fps)
     if dynamics and window > b - a + 1:
         fail(f"--dynamics-window {window} is longer than the {b - a + 1} frames analysed ({a}:{b})")
     log(f"analysing frames {a}:{b} every {job['step']} frame(s)"

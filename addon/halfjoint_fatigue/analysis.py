@@ -56,9 +56,19 @@ class AnalysisError(ValueError):
     """Motion that cannot be analysed; the message names the bone, frame or setting."""
 
 
-DEFAULT_DYNAMICS_WINDOW = 9  # clip frames: 75 ms at 120 Hz (DYNAMICS.md 3)
+DEFAULT_DYNAMICS_WINDOW_S = 0.1  # the default window's length in clip time (DYNAMICS.md 5)
 MIN_DYNAMICS_WINDOW = 5
 DYNAMICS_ORDER = 3  # cubic fits
+
+
+def default_dynamics_window(fps: float) -> int:
+    """The odd frame count nearest 0.1 s of clip, at least 5: 13 at 120 Hz, 11 at 100 Hz,
+    5 at 30 Hz. Measured on CMU 01_01's quiet stance (120 Hz): the horizontal floor force,
+    which should be ~0, scatters by 42 N rms with 9 frames, 19 N with 15, 7-18 N with 25,
+    while a jump's push-off peak drops from 3.4 to 2.5 body weights (DYNAMICS.md 5)."""
+    n = int(round(DEFAULT_DYNAMICS_WINDOW_S * fps))
+    n += 1 - n % 2
+    return max(MIN_DYNAMICS_WINDOW, n)
 
 
 def check_dynamics_window(window, n_frames=None) -> int:
@@ -300,7 +310,7 @@ class AnalysisJob:
 
     def __init__(self, scene, obj, frame_start, frame_end, frame_step=1, settings=None,
                  fps=None, time_offset_s=0.0, contact_settings=None, dynamics=False,
-                 dynamics_window=DEFAULT_DYNAMICS_WINDOW):  # fmt: skip
+                 dynamics_window=None):  # fmt: skip
         if obj is None or obj.type != "ARMATURE":
             raise AnalysisError("analysis needs an armature object")
         if obj.animation_data is None or obj.animation_data.action is None:
@@ -322,9 +332,10 @@ class AnalysisJob:
         self.all_frames = list(range(self.frame_start, self.frame_end + 1))
         self.frames = self.all_frames[:: self.frame_step]
         self.dynamics = bool(dynamics)
-        self.dynamics_window = (
-            check_dynamics_window(dynamics_window, len(self.all_frames)) if self.dynamics else None
-        )
+        self.dynamics_window = None
+        if self.dynamics:
+            w = dynamics_window or default_dynamics_window(self.fps)  # None / 0: the default
+            self.dynamics_window = check_dynamics_window(w, len(self.all_frames))
         self.series = None  # (frames, n_half_joints) arrays of every output, from start()
         self.next_index = 0
         self.timings = {}

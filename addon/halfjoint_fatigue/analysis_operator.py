@@ -43,9 +43,10 @@ class HALFJOINT_OT_analyse_animation(bpy.types.Operator):
     )
     dynamics_window: bpy.props.IntProperty(
         name="Dynamics window",
-        default=analysis.DEFAULT_DYNAMICS_WINDOW,
-        min=analysis.MIN_DYNAMICS_WINDOW,
-        description="Frames of the smoothing differentiator (odd)",
+        default=0,
+        min=0,
+        description="Frames of the smoothing differentiator (odd, at least 5); 0: the odd "
+        "number nearest 0.1 s of the clip (13 at 120 fps)",
     )
 
     _job = None
