@@ -31,26 +31,24 @@ def _summary(job, info) -> dict:
 
 
 def write_fatigue_csv(rec, path: str) -> None:
-    """reports.write_csv's file, byte for byte (tested), ~2.5x faster: one %-format per
-    row instead of a csv.writer row of f-strings (a 3,600-frame clip is 670,000 rows)."""
+    """reports.write_csv's file, byte for byte (tested), ~5x faster: one %-format per
+    frame over all its half-joints (a 3,600-frame clip of 186 half-joints is 670,000 rows;
+    one format call per frame moves the loop into C)."""
     labels = []
     for bone, dof, side in rec.half_joints:  # quoted as csv quotes them
         buf = io.StringIO()
         csv.writer(buf).writerow([bone, dof, side])
-        labels.append(buf.getvalue()[:-2] + ",")
+        labels.append(buf.getvalue()[:-2].replace("%", "%%") + ",")
     a = rec.arrays
     stack = np.stack(
         [a["torque"], a["strength"], a["normalized_torque"], a["mht"], a["fatigue"]], axis=2
     )
-    fmt = "%.9g,%.9g,%.9g,%.9g,%.9g\r\n"
+    parts = [lab + "%.9g,%.9g,%.9g,%.9g,%.9g\r\n" for lab in labels]
     with open(path, "w", newline="") as fh:
         fh.write(",".join(reports.CSV_COLUMNS) + "\r\n")
         for i, frame in enumerate(rec.frames):
-            pre = f"{frame},{rec.time_s[i]:.6g},"
-            rows = stack[i].tolist()
-            fh.write(
-                "".join(pre + lab + fmt % tuple(r) for lab, r in zip(labels, rows, strict=True))
-            )
+            pre = f"{frame},{rec.time_s[i]:.6g},"  # digits, '.', 'e', '-': no '%'
+            fh.write((pre + pre.join(parts)) % tuple(stack[i].ravel().tolist()))
 
 
 def write_into(job, info, folder: str) -> list:

@@ -168,8 +168,8 @@ def test_analysis_csv_is_the_bakes_byte_for_byte(tmp_path):
             ("Bone, with comma", "X", "-"),
             ('Q"uote', "Y", "+"),
             ('Q"uote', "Y", "-"),
-            ("plain", "Z", "+"),
-            ("plain", "Z", "-"),
+            ("50% plain", "Z", "+"),
+            ("50% plain", "Z", "-"),
         ],  # fmt: skip
         arrays=arrays,
     )
