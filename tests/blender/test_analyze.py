@@ -175,7 +175,7 @@ def test_every_segment_has_mass(run01):
 
 
 def test_standing_frames_load_the_plantarflexors(run01):
-    # Issue 10: standing loads the plantarflexors (~10 % of their strength), not the
+    # Standing loads the plantarflexors (~10 % of their strength), not the
     # dorsiflexors. The most loaded ankle half-joint at the standing frames must be one.
     _, summary, contacts, fatigue, _ = run01
     standing = {r["frame"] for r in contacts[:120] if r["support"] == "double"}
@@ -231,7 +231,7 @@ def test_analysis_leaves_every_pose_channel_bit_identical():
     before = snapshot()
     job = analysis.AnalysisJob(scene, obj, 1, 240, 1, fps=info.fps)
     job.run(report=None)
-    assert len(job.outputs) == 240
+    assert job.n_done == 240 and job.half_joint_series("fatigue").shape[0] == 240
     assert snapshot() == before
 
 
