@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 import re
 
-from testing import chroots, overlay
+from testing import batch, chroots, overlay
 from testing.runner import (
     Background,
     Context,
@@ -169,6 +169,12 @@ STAGES = [
         "overlay",
         overlay_host,
         "tests/overlay/test_*.py in a real Blender 3.4 window (overlay.py)",
+        needs=("build",),
+    ),
+    Stage(
+        "batch",
+        batch.stage,
+        "tests/batch: batch command, Dask on localhost, Chromium",
         needs=("build",),
     ),
     Stage(
