@@ -30,7 +30,7 @@ from mathutils import Matrix, Quaternion, Vector
 
 from . import compat, native, rig_mapping, scene_inputs, simulation_builder
 from .core import contacts as contact_rules
-from .core import euler, naming
+from .core import anatomical_rotation, euler, naming
 from .core.reports import BakeRecord
 
 SUPPORT_PROP = "halfjoint_support"  # custom property of a pose bone (keyable)
@@ -134,11 +134,27 @@ class PoseSampler:
                     [self.channel(_bone_path(b.name, attr), k, frames, cur[k]) for k in range(4)],
                     axis=1,
                 )
-                xyz = self._quaternion_euler(ch, mode, b.name, frames)
+                if b.dof_frame is None:
+                    xyz = self._quaternion_euler(ch, mode, b.name, frames)
             else:
                 path = _bone_path(b.name, "rotation_euler")
                 cur = pb.rotation_euler
-                xyz = np.stack([self.channel(path, k, frames, cur[k]) for k in range(3)], axis=1)
+                xyz = ch = np.stack(
+                    [self.channel(path, k, frames, cur[k]) for k in range(3)], axis=1
+                )
+            if b.dof_frame is not None:  # anatomical ball joint: rig_mapping.read_pose's rule
+                if mode == "QUATERNION":
+                    n = np.linalg.norm(ch, axis=1)
+                    bad = np.flatnonzero(~np.isfinite(n) | (n == 0.0))
+                    if len(bad):
+                        raise AnalysisError(
+                            f"bone {b.name!r}: rotation quaternion {tuple(ch[bad[0]])} at "
+                            f"frame {frames[bad[0]]:g}"
+                        )
+                rot = anatomical_rotation.channel_matrices(mode, ch)
+                q[:, d : d + 3] = anatomical_rotation.angles_sequence(b.dof_frame, rot)
+                d += 3
+                continue
             for a in b.axis_labels:
                 q[:, d] = xyz[:, euler.AXIS_INDEX[a]]
                 d += 1

@@ -3,13 +3,17 @@
 Returns channel values (for the bake's keyframes). Live evaluation writes none: the solved
 pose is drawn by the overlay, the channels stay the user's input.
 Quaternion signs are kept continuous frame to frame so that interpolation between keys never
-takes the long way round.
+takes the long way round; Euler values continuous with the previous frame's (the nearest
+equivalent triple, as Blender's "compatible Euler"), starting from the bone's current value.
+Anatomical ball joints (``dof_frame``) go through core/anatomical_rotation.py eq. (1), in
+float64: a pose written and read back gives the same angles to 1e-9 (before Blender's
+float32 channels).
 """
 
 import numpy as np
 from mathutils import Euler, Quaternion
 
-from .core import euler, rotation_channels
+from .core import anatomical_rotation, euler, rotation_channels
 
 
 def channel_of(bone) -> tuple:
@@ -31,10 +35,37 @@ class PoseConverter:
         # Locked axes keep the value the bone had (base_values: per bone XYZ or None).
         self.base = base_values or [None] * len(rig.bones)
         self._last_quat = [None] * len(rig.bones)
+        self._last_euler = [None] * len(rig.bones)
+
+    def _anatomical(self, i, rot) -> np.ndarray:
+        """(n, 3, 3) bone-local rotations of consecutive frames -> (n, channels) values in
+        the bone's mode, continuous with the last values written (or the bone's own)."""
+        mode = self.rig.bones[i].rotation_mode
+        if mode in rotation_channels.CHANNELS:
+            quat = anatomical_rotation.matrix_to_quaternion(rot)
+            last = self._last_quat[i]
+            prev = np.vstack([[list(last)] if last is not None else quat[:1], quat[:-1]])
+            flips = np.cumprod(np.where(np.sum(prev * quat, axis=1) < 0.0, -1.0, 1.0))
+            quat = quat * flips[:, None]
+            self._last_quat[i] = Quaternion(quat[-1])
+            if mode == "QUATERNION":
+                return quat
+            return anatomical_rotation.quaternion_to_axis_angle(quat)
+        out = np.empty((len(rot), 3))
+        ref = self._last_euler[i]
+        if ref is None and self.base[i] is not None:
+            ref = np.asarray(self.base[i], dtype=float)
+        for f in range(len(rot)):
+            ref = out[f] = anatomical_rotation.matrix_to_euler(rot[f], mode, ref)
+        self._last_euler[i] = out[-1].copy()
+        return out
 
     def bone_values(self, i, q) -> list:
         b = self.rig.bones[i]
         lo, hi = self.slices[i]
+        if b.dof_frame is not None:
+            rot = anatomical_rotation.local_from_angles(b.dof_frame, q[lo:hi])
+            return [float(v) for v in self._anatomical(i, rot[None])[0]]
         xyz = list(self.base[i] or (0.0, 0.0, 0.0))
         for a, v in zip(b.axis_labels, q[lo:hi], strict=True):
             xyz[euler.AXIS_INDEX[a]] = float(v)
@@ -56,6 +87,11 @@ class PoseConverter:
         angles = np.asarray(angles, dtype=float).reshape(len(angles), -1)
         for i, b in enumerate(self.rig.bones):
             if not b.axis_labels:
+                continue
+            if b.dof_frame is not None:
+                lo, hi = self.slices[i]
+                rot = anatomical_rotation.local_from_angles(b.dof_frame, angles[:, lo:hi])
+                out[i] = self._anatomical(i, rot)
                 continue
             if (
                 b.rotation_mode in rotation_channels.CHANNELS

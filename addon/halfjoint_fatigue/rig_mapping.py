@@ -12,7 +12,7 @@ import numpy as np
 from mathutils import Euler, Matrix, Vector
 
 from . import compat, scene_inputs
-from .core import anthropometry, body_map, euler, joint_actions, rotation_channels
+from .core import anatomical_rotation, anthropometry, body_map, euler, joint_actions, rotation_channels
 from .core.rig_model import LoadSpec, ModelBone, RigModel, TaskSpec
 
 UNLIMITED = (-2.0 * math.pi, 2.0 * math.pi)
@@ -129,16 +129,33 @@ def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigMo
             mass, com, note = props.mass, props.com, "set by user"
         override = _parse_actions(props.strength_actions) if props is not None else {}
         part = body.bones[i]
-        pairs, action_notes = joint_actions.dof_actions(
-            part.part,
-            body.frame,
-            part.side,
-            np.subtract(bi.tail, bi.head),
-            axes,
+        where = dict(
             first_of_segment=_first_of_segment(body, mass_in, i),
             attached=part.attached,
             helper=part.role == "helper",
         )
+        rest_dir = np.subtract(bi.tail, bi.head)
+        limits = _limits(pb, letters)
+        ball = None
+        if len(letters) == 3:
+            cols = [tuple(frame.col[k].normalized()) for k in range(3)]
+            ball = joint_actions.ball_joint_dofs(
+                part.part, body.frame, part.side, rest_dir, cols, **where
+            )
+        if ball is not None:
+            # Anatomical dofs: each takes the limit of its nearest channel when within
+            # ~25 deg of it (docs/STRENGTH.md, "Anatomical dofs"), else none.
+            letters, axes, pairs = ball["letters"], ball["axes"], ball["actions"]
+            limits = _limits(pb, letters)
+            limits = [
+                lim if c >= joint_actions.CONFIDENT else UNLIMITED
+                for lim, c in zip(limits, ball["cos"], strict=True)
+            ]
+            action_notes = list(ball["notes"])
+        else:
+            pairs, action_notes = joint_actions.dof_actions(
+                part.part, body.frame, part.side, rest_dir, axes, **where
+            )
         actions = [
             (override.get((a, "+"), plus), override.get((a, "-"), minus))
             for a, (plus, minus) in zip(letters, pairs, strict=True)
@@ -152,7 +169,7 @@ def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigMo
                 rotation_mode=pb.rotation_mode,
                 axis_labels=letters,
                 axes=axes,
-                limits=_limits(pb, letters),
+                limits=limits,
                 mass=mass,
                 com=com,
                 segment=bm.segment,
@@ -163,6 +180,7 @@ def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigMo
                 part=part.part,
                 side=part.side,
                 action_notes=action_notes,
+                dof_frame=ball["frame"] if ball is not None else None,
             )
         )
     rig = RigModel(
@@ -391,14 +409,33 @@ def read_targets(obj, scene, rig: RigModel) -> list:
     return out
 
 
+def channel_values(pb, mode) -> tuple:
+    """The values of a pose bone's rotation channel in ``mode`` (3 or 4 floats)."""
+    return tuple(getattr(pb, rotation_channels.attribute(mode)))
+
+
 def read_pose(obj, rig: RigModel, previous=None) -> np.ndarray:
-    """Current pose bone rotations as model angles (n_dofs,), radians."""
+    """Current pose bone rotations as model angles (n_dofs,), radians.
+
+    Anatomical ball joints (``dof_frame``): core/anatomical_rotation.py eq. (2), all such
+    bones in one vectorised call, each continuous with ``previous`` (the last frame's
+    angles) when given. Other bones: their Euler channels by letter (quaternion and
+    axis-angle bones through Euler XYZ, continuous with ``previous``).
+    """
     q = np.zeros(rig.n_dofs)
     d = 0
+    anat = {}  # rotation mode -> [(first dof, frame, channel values)]
     for i, b in enumerate(rig.bones):
-        if not b.axis_labels:
+        n = len(b.axis_labels)
+        if not n:
             continue
         pb = obj.pose.bones[b.name]
+        if b.dof_frame is not None:
+            anat.setdefault(b.rotation_mode, []).append(
+                (d, b.dof_frame, channel_values(pb, b.rotation_mode))
+            )
+            d += n
+            continue
         if b.rotation_mode in ("QUATERNION", "AXIS_ANGLE"):
             if b.rotation_mode == "QUATERNION":
                 quat = pb.rotation_quaternion.normalized()
@@ -416,6 +453,12 @@ def read_pose(obj, rig: RigModel, previous=None) -> np.ndarray:
         for a in b.axis_labels:
             q[d] = e[euler.AXIS_INDEX[a]]
             d += 1
+    for mode, items in anat.items():
+        first = np.array([it[0] for it in items])
+        cols = first[:, None] + np.arange(3)
+        r = anatomical_rotation.channel_matrices(mode, [it[2] for it in items])
+        ref = None if previous is None else np.asarray(previous, dtype=float)[cols]
+        q[cols] = anatomical_rotation.angles_from_local([it[1] for it in items], r, ref)
     return q
 
 

@@ -189,3 +189,86 @@ def dof_actions(
             deg = float(np.degrees(np.arccos(min(1.0, abs(cos[k, j])))))
             notes.append(f"dof {k} is {deg:.0f} deg off its anatomical axis ({out[-1][0]})")
     return out, notes
+
+
+# Parts whose three rotation dofs become the anatomical axes (ball_joint_dofs): the joints
+# with strength rows. Toes, fingers, face and passive parts keep the rig's own channels.
+ANATOMICAL_PARTS = (
+    "upper_arm",
+    "forearm",
+    "hand",
+    "thigh",
+    "shank",
+    "foot",
+    "spine",
+    "neck",
+    "head",
+)
+LETTERS = ("X", "Y", "Z")
+
+
+def ball_joint_dofs(
+    part,
+    frame,
+    side,
+    rest_direction,
+    bone_axes,
+    first_of_segment=True,
+    attached=False,
+    helper=False,
+):
+    """Anatomical dofs of a bone with three rotation dofs, or None (it keeps its channels).
+
+    ``bone_axes``: the bone's local X, Y, Z in armature rest space. Returns a dict:
+    ``axes`` (3 unit vectors, armature rest space, outermost first: sagittal, frontal,
+    axial; core/anatomical_rotation.py eq. 1), ``frame`` (the same axes in the bone's rest
+    frame, 3x3, columns), ``letters`` (the bone channel nearest each axis, one each: the
+    name the dof is shown and overridden by), ``cos`` (|cos| to that channel), ``actions``
+    [(action d+, action d-)] and ``notes``. Each axis is turned to point along its letter's
+    axis (a dof named X turns about +X up to a small angle) and its actions follow the sign.
+    """
+    if helper or attached or not first_of_segment or part not in ANATOMICAL_PARTS:
+        return None
+    rows = anatomical_axes(part, frame, side, rest_direction)
+    if rows is None:
+        return None
+    sag, fro, axi = (np.asarray(v, dtype=float) for v, _, _ in rows)
+    e3 = axi / np.linalg.norm(axi)
+    e1 = sag - e3 * float(e3 @ sag)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(e3, e1)
+    if float(e2 @ fro) < 0.0:  # the table's frontal sign (the foot's is generic: either)
+        e2 = -e2
+    anat = [e1, e2, e3]
+    bx = [np.asarray(a, dtype=float) / np.linalg.norm(a) for a in bone_axes]
+    cos = np.array([[float(e @ b) for b in bx] for e in anat])
+    letter_of, used = {}, set()
+    for k, j in sorted(((k, j) for k in range(3) for j in range(3)), key=lambda kj: -abs(cos[kj])):
+        if k in letter_of or j in used:
+            continue
+        letter_of[k] = j
+        used.add(j)
+    axes, letters, actions, cosines, notes = [], [], [], [], []
+    for k, (_, plus, minus) in enumerate(rows):
+        j = letter_of[k]
+        sign = 1.0 if cos[k, j] >= 0.0 else -1.0
+        axes.append(sign * anat[k])
+        letters.append(LETTERS[j])
+        actions.append((plus, minus) if sign > 0 else (minus, plus))
+        cosines.append(abs(float(cos[k, j])))
+        if cosines[-1] < CONFIDENT:
+            deg = float(np.degrees(np.arccos(min(1.0, cosines[-1]))))
+            notes.append(
+                f"dof {LETTERS[j]} turns about the anatomical {('sagittal', 'frontal', 'axial')[k]}"
+                f" axis, {deg:.0f} deg off the bone's {LETTERS[j]} (its limit is not used)"
+            )
+    b = np.column_stack(bx)  # bone frame: local -> armature
+    local = b.T @ np.column_stack(axes)
+    return {
+        "axes": [tuple(float(x) for x in a) for a in axes],
+        "frame": tuple(tuple(float(x) for x in row) for row in local),
+        "letters": letters,
+        "cos": cosines,
+        "actions": actions,
+        "notes": notes,
+    }

@@ -1,0 +1,222 @@
+"""Blender rotation channels <-> anatomical angles of a ball joint, in float64 (no bpy).
+
+A ball joint with anatomical dofs (core/joint_actions.py ``ball_joint_dofs``) turns about
+three orthonormal axes m1, m2, m3 (the columns of M, in the bone's rest frame: the frame
+Blender applies the bone's rotation in), outermost first: sagittal (flexion), frontal
+(ab/adduction, the floating axis), axial (rotation about the segment), the joint
+coordinate system of Grood & Suntay (1983) that the ISB recommendations use:
+
+    R_local = Rot(m1, q1) . Rot(m2, q2) . Rot(m3, q3)                      (1)
+
+so with M~ = [m1, m2, det(M) m3] (a proper rotation) the generalized Euler decomposition is
+
+    M~^T . R_local . M~ = Rx(q1) . Ry(q2) . Rz(det(M) q3)                   (2)
+
+Rx outermost (Blender's Euler order "ZYX"). Blender's float32 ``mathutils`` is not used:
+a pose read, written back and read again must give the same angles to 1e-9. Every
+function takes stacked inputs (leading axes) so that a bake or a clip converts in one call.
+
+Blender conventions (its BKE_pchan_to_mat4): a quaternion (w, x, y, z) is normalized before
+use; an axis-angle with a zero axis is no rotation; Euler order "XYZ" applies X first,
+R = Rz . Ry . Rx.
+"""
+
+import numpy as np
+
+AXIS = {"X": 0, "Y": 1, "Z": 2}
+# Eq. (2): X outermost is Blender's order "ZYX" (it applies Z first).
+ANATOMICAL_ORDER = "ZYX"
+
+
+def _rot(axis: int, angle) -> np.ndarray:
+    """(..., 3, 3) rotations about coordinate axis ``axis`` by ``angle`` (...)."""
+    angle = np.asarray(angle, dtype=float)
+    c, s = np.cos(angle), np.sin(angle)
+    out = np.zeros(angle.shape + (3, 3))
+    i, j = (axis + 1) % 3, (axis + 2) % 3
+    out[..., axis, axis] = 1.0
+    out[..., i, i] = c
+    out[..., j, j] = c
+    out[..., j, i] = s
+    out[..., i, j] = -s
+    return out
+
+
+def quaternion_matrices(q) -> np.ndarray:
+    """(..., 4) quaternions (w, x, y, z), normalized here as Blender does -> (..., 3, 3)."""
+    q = np.asarray(q, dtype=float)
+    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    q = np.where(n > 0.0, q / np.where(n > 0.0, n, 1.0), np.array([1.0, 0.0, 0.0, 0.0]))
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    out = np.empty(q.shape[:-1] + (3, 3))
+    out[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    out[..., 0, 1] = 2 * (x * y - w * z)
+    out[..., 0, 2] = 2 * (x * z + w * y)
+    out[..., 1, 0] = 2 * (x * y + w * z)
+    out[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    out[..., 1, 2] = 2 * (y * z - w * x)
+    out[..., 2, 0] = 2 * (x * z - w * y)
+    out[..., 2, 1] = 2 * (y * z + w * x)
+    out[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return out
+
+
+def axis_angle_matrices(aa) -> np.ndarray:
+    """(..., 4) (angle, x, y, z) -> (..., 3, 3); a zero axis is no rotation (Blender)."""
+    aa = np.asarray(aa, dtype=float)
+    angle, axis = aa[..., 0], aa[..., 1:]
+    n = np.linalg.norm(axis, axis=-1, keepdims=True)
+    unit = np.where(n > 0.0, axis / np.where(n > 0.0, n, 1.0), 0.0)
+    half = np.where(n[..., 0] > 0.0, 0.5 * angle, 0.0)
+    q = np.concatenate([np.cos(half)[..., None], np.sin(half)[..., None] * unit], axis=-1)
+    return quaternion_matrices(q)
+
+
+def euler_matrices(e, order: str) -> np.ndarray:
+    """(..., 3) Euler angles (x, y, z) in Blender order ``order`` -> (..., 3, 3)."""
+    e = np.asarray(e, dtype=float)
+    out = np.broadcast_to(np.eye(3), e.shape[:-1] + (3, 3)).copy()
+    for letter in order:  # applied first = innermost: left-multiply each next one
+        k = AXIS[letter]
+        out = _rot(k, e[..., k]) @ out
+    return out
+
+
+def channel_matrices(mode: str, channels) -> np.ndarray:
+    """A pose bone's rotation channel values (..., 3 or 4) in ``mode`` -> (..., 3, 3)."""
+    if mode == "QUATERNION":
+        return quaternion_matrices(channels)
+    if mode == "AXIS_ANGLE":
+        return axis_angle_matrices(channels)
+    return euler_matrices(channels, mode)
+
+
+def _wrap_near(a, ref):
+    """a + 2 pi k closest to ref."""
+    return a + 2.0 * np.pi * np.round((ref - a) / (2.0 * np.pi))
+
+
+def matrix_to_euler(r, order: str, ref=None) -> np.ndarray:
+    """(..., 3, 3) rotations -> (..., 3) Euler angles (x, y, z) in Blender order ``order``.
+
+    Of the two Euler triples of a rotation (and their 2 pi shifts) the one nearest ``ref``
+    (same shape as the result; None: the principal one, middle angle in [-90, 90] deg) is
+    returned, as Blender's "compatible Euler". At gimbal lock (middle angle +-90 deg) only
+    the sum or difference of the outer two is defined: the outer one keeps ``ref``'s value.
+    """
+    r = np.asarray(r, dtype=float)
+    i, j, k = (AXIS[c] for c in reversed(order))  # outermost first: R = Ri(a) Rj(b) Rk(c)
+    p = 1.0 if (i, j, k) in ((0, 1, 2), (1, 2, 0), (2, 0, 1)) else -1.0
+    sb = np.clip(p * r[..., i, k], -1.0, 1.0)
+    cb = np.hypot(r[..., i, i], r[..., i, j])
+    b = np.arctan2(sb, cb)
+    a = np.arctan2(-p * r[..., j, k], r[..., k, k])
+    c = np.arctan2(-p * r[..., i, j], r[..., i, i])
+    locked = cb < 1e-9
+    if np.any(locked):
+        # R = Ri(a) Rj(+-90 deg) Rk(c) fixes only a combination of a and c: a keeps ref's
+        # value (0 without one) and c is what is left, Rk(c) = Rj(b)^T Ri(a)^T R.
+        a0 = (
+            np.zeros_like(a)
+            if ref is None
+            else np.broadcast_to(np.asarray(ref, float)[..., i], a.shape)
+        )
+        t = np.swapaxes(_rot(j, b), -1, -2) @ np.swapaxes(_rot(i, a0), -1, -2) @ r
+        u, v = (k + 1) % 3, (k + 2) % 3
+        a = np.where(locked, a0, a)
+        c = np.where(locked, np.arctan2(t[..., v, u], t[..., u, u]), c)
+    out = np.empty(r.shape[:-2] + (3,))
+    out[..., i], out[..., j], out[..., k] = a, b, c
+    if ref is None:
+        return out
+    ref = np.asarray(ref, dtype=float)
+    # The other triple: (a + pi, pi - b, c + pi).
+    alt = np.empty_like(out)
+    alt[..., i], alt[..., j], alt[..., k] = a + np.pi, np.pi - b, c + np.pi
+    out = _wrap_near(out, ref)
+    alt = _wrap_near(alt, ref)
+    use_alt = np.sum((alt - ref) ** 2, axis=-1) < np.sum((out - ref) ** 2, axis=-1)
+    return np.where(use_alt[..., None], alt, out)
+
+
+def matrix_to_quaternion(r) -> np.ndarray:
+    """(..., 3, 3) rotations -> (..., 4) unit quaternions (w, x, y, z), w >= 0."""
+    r = np.asarray(r, dtype=float)
+    r00, r11, r22 = r[..., 0, 0], r[..., 1, 1], r[..., 2, 2]
+    d21, d02, d10 = (
+        r[..., 2, 1] - r[..., 1, 2],
+        r[..., 0, 2] - r[..., 2, 0],
+        r[..., 1, 0] - r[..., 0, 1],
+    )
+    s01, s02, s12 = (
+        r[..., 0, 1] + r[..., 1, 0],
+        r[..., 0, 2] + r[..., 2, 0],
+        r[..., 1, 2] + r[..., 2, 1],
+    )
+    # Shepperd's method: divide by the largest of 4w^2, 4x^2, 4y^2, 4z^2 (never small).
+    big = np.stack(
+        [1 + r00 + r11 + r22, 1 + r00 - r11 - r22, 1 - r00 + r11 - r22, 1 - r00 - r11 + r22], -1
+    )
+    s = 2.0 * np.sqrt(np.maximum(big, 1e-300))
+    cands = np.stack(
+        [
+            np.stack([s[..., 0] / 4, d21 / s[..., 0], d02 / s[..., 0], d10 / s[..., 0]], -1),
+            np.stack([d21 / s[..., 1], s[..., 1] / 4, s01 / s[..., 1], s02 / s[..., 1]], -1),
+            np.stack([d02 / s[..., 2], s01 / s[..., 2], s[..., 2] / 4, s12 / s[..., 2]], -1),
+            np.stack([d10 / s[..., 3], s02 / s[..., 3], s12 / s[..., 3], s[..., 3] / 4], -1),
+        ],
+        -2,
+    )
+    k = np.argmax(big, axis=-1)
+    q = np.take_along_axis(cands, k[..., None, None], -2)[..., 0, :]
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(q[..., :1] < 0.0, -q, q)
+
+
+def quaternion_to_axis_angle(q) -> np.ndarray:
+    """(..., 4) unit quaternions -> (..., 4) (angle, x, y, z); no rotation: (0, 0, 1, 0)."""
+    q = np.asarray(q, dtype=float)
+    v = q[..., 1:]
+    n = np.linalg.norm(v, axis=-1)
+    angle = 2.0 * np.arctan2(n, q[..., 0])
+    axis = np.where(n[..., None] > 1e-300, v / np.where(n > 1e-300, n, 1.0)[..., None], [0, 1, 0])
+    return np.concatenate([angle[..., None], axis], axis=-1)
+
+
+def proper(m) -> tuple:
+    """(M~, (1, 1, det M)): dof frames (..., 3, 3) with the third column turned so that
+    each is a rotation, and the sign that turns the third angle with it."""
+    m = np.asarray(m, dtype=float)
+    det = np.where(np.linalg.det(m) > 0.0, 1.0, -1.0)
+    sign = np.stack([np.ones_like(det), np.ones_like(det), det], axis=-1)
+    return m * sign[..., None, :], sign
+
+
+def angles_from_local(m, r_local, ref=None) -> np.ndarray:
+    """Eq. (2): (..., 3, 3) bone-local rotations -> (..., 3) anatomical angles (q1, q2, q3).
+
+    ``m``: (..., 3, 3), columns the dof axes in the bone's rest frame, outermost first.
+    ``ref``: the previous angles (continuity: the nearest equivalent triple), or None.
+    """
+    mt, sign = proper(m)
+    rp = np.swapaxes(mt, -1, -2) @ np.asarray(r_local, dtype=float) @ mt
+    e = matrix_to_euler(rp, ANATOMICAL_ORDER, None if ref is None else np.asarray(ref) * sign)
+    return e * sign
+
+
+def local_from_angles(m, q) -> np.ndarray:
+    """Eq. (1): (..., 3) anatomical angles -> (..., 3, 3) bone-local rotations."""
+    mt, sign = proper(m)
+    q = np.asarray(q, dtype=float) * sign
+    return mt @ euler_matrices(q, ANATOMICAL_ORDER) @ np.swapaxes(mt, -1, -2)
+
+
+def angles_sequence(m, r_local, ref=None) -> np.ndarray:
+    """(n, 3, 3) rotations of consecutive frames -> (n, 3) angles, each frame continuous
+    with the one before (the first with ``ref``)."""
+    r_local = np.asarray(r_local, dtype=float)
+    out = np.empty(r_local.shape[:-2] + (3,))
+    prev = ref
+    for f in range(len(r_local)):
+        prev = out[f] = angles_from_local(m, r_local[f], prev)
+    return out

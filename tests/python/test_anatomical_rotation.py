@@ -1,0 +1,152 @@
+"""Blender channels <-> anatomical ball-joint angles (core/anatomical_rotation.py), bpy-free.
+
+The references are independent of the code under test: rotation matrices built by
+Rodrigues' formula about the dof axes (eq. 1 of the module), the quaternion product, and
+the definition of Blender's Euler orders (order "XYZ" applies X first).
+"""
+
+import os
+import sys
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "addon"))
+
+from halfjoint_fatigue.core import anatomical_rotation as ar  # noqa: E402
+from halfjoint_fatigue.core import joint_actions  # noqa: E402
+from halfjoint_fatigue.core.body_map import BodyFrame  # noqa: E402
+
+ORDERS = ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
+MODES = ["QUATERNION", "AXIS_ANGLE", *ORDERS]
+
+
+def _rodrigues(axis, angle):
+    a = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    k = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
+
+
+def _frame(rng, proper):
+    m, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    if (np.linalg.det(m) > 0) != proper:
+        m[:, 0] *= -1.0
+    return m
+
+
+def _to_channels(mode, r, rng):
+    """A rotation as a Blender channel value of ``mode`` (any of its equivalent values)."""
+    q = ar.matrix_to_quaternion(r)
+    if mode == "QUATERNION":
+        return q * rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 2.0)  # Blender normalizes
+    if mode == "AXIS_ANGLE":
+        return ar.quaternion_to_axis_angle(q) * np.array([1.0, *([rng.uniform(0.5, 2)] * 3)])
+    return ar.matrix_to_euler(r, mode)
+
+
+def test_euler_matrices_follow_blenders_order():
+    e = np.array([0.3, -0.7, 1.1])
+    rx, ry, rz = (_rodrigues(np.eye(3)[k], e[k]) for k in range(3))
+    assert np.allclose(ar.euler_matrices(e, "XYZ"), rz @ ry @ rx, atol=1e-15)
+    assert np.allclose(ar.euler_matrices(e, "ZXY"), ry @ rx @ rz, atol=1e-15)
+
+
+def test_quaternion_matrix_rotates_as_the_quaternion_product():
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        v = rng.normal(size=3)
+        w, x, y, z = q
+
+        def mul(a, b):
+            return np.array(
+                [
+                    a[0] * b[0] - a[1:] @ b[1:],
+                    *(a[0] * b[1:] + b[0] * a[1:] + np.cross(a[1:], b[1:])),
+                ]
+            )
+
+        rotated = mul(mul(q, np.array([0.0, *v])), np.array([w, -x, -y, -z]))[1:]
+        assert np.allclose(ar.quaternion_matrices(q) @ v, rotated, atol=1e-14)
+
+
+@pytest.mark.parametrize("proper", [True, False])
+def test_angles_are_the_rotations_about_the_dof_axes(proper):
+    """Eq. (1) against Rodrigues: R = Rot(m1, q1) Rot(m2, q2) Rot(m3, q3), and back."""
+    rng = np.random.default_rng(5 if proper else 6)
+    for _ in range(200):
+        m = _frame(rng, proper)
+        q = rng.uniform([-np.pi, -1.5, -np.pi], [np.pi, 1.5, np.pi])
+        want = _rodrigues(m[:, 0], q[0]) @ _rodrigues(m[:, 1], q[1]) @ _rodrigues(m[:, 2], q[2])
+        assert np.allclose(ar.local_from_angles(m, q), want, atol=1e-13)
+        assert np.allclose(ar.angles_from_local(m, want), q, atol=1e-12)
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_read_write_read_round_trip_is_exact(mode):
+    """Channels -> angles -> the bone's own channels -> angles: the same angles (1e-9) and
+    the same rotation, for random rotations, frames (proper and not) and every mode."""
+    rng = np.random.default_rng(abs(hash(mode)) % 2**32)
+    for k in range(100):
+        m = _frame(rng, k % 2 == 0)
+        r = _rodrigues(rng.normal(size=3), rng.uniform(0.0, np.pi))
+        ch = _to_channels(mode, r, rng)
+        q = ar.angles_from_local(m, ar.channel_matrices(mode, ch))
+        r2 = ar.local_from_angles(m, q)
+        assert np.allclose(r2, r, atol=1e-12)
+        back = {
+            "QUATERNION": lambda: ar.matrix_to_quaternion(r2),
+            "AXIS_ANGLE": lambda: ar.quaternion_to_axis_angle(ar.matrix_to_quaternion(r2)),
+        }.get(mode, lambda: ar.matrix_to_euler(r2, mode, ch))()
+        q2 = ar.angles_from_local(m, ar.channel_matrices(mode, back), q)
+        assert np.max(np.abs(q2 - q)) < 1e-9, (mode, k, q, q2)
+        if mode in ORDERS:  # Euler written back continuous with the value it replaces
+            assert np.max(np.abs(back - ch)) < 1e-9
+
+
+def test_continuity_with_the_previous_frame():
+    """A slow turn through 180 deg and through gimbal lock: the angles never jump."""
+    m = _frame(np.random.default_rng(9), True)
+    t = np.linspace(0.0, 1.0, 400)
+    q_true = np.stack([4.0 * t, np.pi / 2 * np.sin(np.pi * t), -3.0 * t], axis=1)
+    rot = ar.local_from_angles(m, q_true)
+    q = ar.angles_sequence(m, rot, q_true[0])
+    assert np.max(np.abs(np.diff(q, axis=0))) < 0.1
+    assert np.allclose(ar.local_from_angles(m, q), rot, atol=1e-9)
+
+
+def _body(forward=(0.0, -1.0, 0.0)):
+    up = np.array([0.0, 0.0, 1.0])
+    fwd = np.asarray(forward, dtype=float)
+    return BodyFrame(up=up, forward=fwd, left=np.cross(up, fwd))
+
+
+@pytest.mark.parametrize("forward", [(0, -1, 0), (1, 0, 0), (0, 1, 0)])
+def test_ball_joint_dofs_do_not_depend_on_roll_or_facing(forward):
+    """The same thigh with random bone rolls: the same three anatomical axes (up to the sign
+    that follows the nearest channel) and the same action on each physical direction."""
+    body = _body(forward)
+    rng = np.random.default_rng(11)
+    down = -body.up
+    seen = None
+    for _ in range(20):
+        y = down
+        x = np.cross(y, rng.normal(size=3))
+        x /= np.linalg.norm(x)
+        z = np.cross(x, y)
+        dofs = joint_actions.ball_joint_dofs("thigh", body, "L", down, [x, y, z])
+        by_action = {}
+        for axis, (plus, minus) in zip(dofs["axes"], dofs["actions"], strict=True):
+            by_action[plus] = np.asarray(axis)
+            by_action[minus] = -np.asarray(axis)
+        # Flexion raises the knee forward: a positive turn about the flexion axis takes the
+        # thigh's direction (down) towards the front.
+        flex = by_action["hip_flexion"]
+        assert np.cross(flex, down) @ body.forward > 0.99
+        abd = by_action["hip_abduction"]  # the left knee moves out to the left
+        assert np.cross(abd, down) @ body.left > 0.99
+        if seen is not None:
+            for a, v in by_action.items():
+                assert np.allclose(v, seen[a], atol=1e-12), a
+        seen = by_action
