@@ -29,12 +29,14 @@ def test_rigify_like_dofs_limits_masses():
     con.use_limit_x, con.min_x, con.max_x = True, -0.1, 2.5
     rig = _read(obj)
     by = {b.name: b for b in rig.bones}
-    assert by["upper_arm.L"].axis_labels == ["Z", "Y", "X"]  # quaternion: XYZ, outermost Z
+    # Ball joints of anatomical joints: anatomical dofs (sagittal, frontal, axial), each
+    # named after its nearest channel (docs/STRENGTH.md 4.1), whatever the rotation mode.
+    assert by["upper_arm.L"].axis_labels == ["X", "Z", "Y"]
     assert by["forearm.L"].axis_labels == ["X"]
     assert by["forearm.L"].limits == [pytest.approx((0.0, math.radians(150)))]
-    assert by["shin.L"].axis_labels == ["Y", "X", "Z"]
-    assert by["shin.L"].limits[1] == pytest.approx((-0.1, 2.5))
-    assert by["shin.L"].limits[0] == rig_mapping.UNLIMITED
+    assert by["shin.L"].axis_labels == ["X", "Z", "Y"]
+    assert by["shin.L"].limits[0] == pytest.approx((-0.1, 2.5))  # X's limit on X's dof
+    assert by["shin.L"].limits[1] == rig_mapping.UNLIMITED
     # Axes are the bone's rest frame columns in armature space.
     frame = obj.data.bones["forearm.L"].matrix_local.to_3x3()
     assert np.allclose(by["forearm.L"].axes[0], tuple(frame.col[0]))

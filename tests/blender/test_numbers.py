@@ -141,3 +141,40 @@ def test_hip_reads_zero_at_rest_and_the_knee_moving_forward_as_flexion():
         st0 = sm.evaluate(sk)["st0"]
         assert st0[hp] == pytest.approx(_anderson(0.113, 0.738, -12.2613, theta), rel=1e-6)
         assert st0[hm] == pytest.approx(_anderson(0.161, 0.958, 53.3997, theta), rel=1e-6)
+
+
+ALL_MODES = ["QUATERNION", "AXIS_ANGLE", "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
+
+
+@pytest.mark.parametrize("mode", ALL_MODES)
+def test_angles_written_to_the_bones_are_blenders_pose(mode):
+    """Anatomical ball joints (random rolls, every rotation mode): angles written through
+    pose_writer into Blender's own channels give Blender's evaluated pose, the native
+    skeleton's at those angles (every bone tail to 1e-5 m), and read back as the same
+    angles (Blender stores float32 channels)."""
+    import zoo
+    from halfjoint_fatigue import pose_writer
+
+    obj, _ = zoo.build("unreal", "T", "rolls")
+    for pb in obj.pose.bones:
+        pb.rotation_mode = mode
+    scene = bpy.context.scene
+    rig = rig_mapping.read_rig(obj, scene, 75.0, "male")
+    anatomical = [b for b in rig.bones if b.dof_frame is not None]
+    assert {b.part for b in anatomical} >= {"upper_arm", "forearm", "thigh", "shank", "foot"}
+    rng = np.random.default_rng(len(mode))
+    q = rng.uniform(-0.7, 0.7, rig.n_dofs)
+    conv = pose_writer.PoseConverter(rig, pose_writer.base_values(obj, rig))
+    for i, b in enumerate(rig.bones):
+        if b.axis_labels:
+            attr, _ = pose_writer.channel_of(b)
+            setattr(obj.pose.bones[b.name], attr, conv.bone_values(i, q))
+    bpy.context.view_layer.update()
+    sk = simulation_builder.build_skeleton(native.require(), rig)
+    sk.set_angles(q)
+    tails = np.asarray(sk.tails())
+    for k, b in enumerate(rig.bones):
+        got = rig.scale * np.array(obj.pose.bones[b.name].tail)
+        assert np.allclose(got, tails[k], atol=1e-5), (b.name, got, tails[k])
+    back = rig_mapping.read_pose(obj, rig, previous=q)
+    assert np.max(np.abs(back - q)) < 1e-5

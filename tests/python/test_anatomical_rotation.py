@@ -27,11 +27,13 @@ def _rodrigues(axis, angle):
     return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
 
 
-def _frame(rng, proper):
+def _frame(rng, flipped):
+    """A random joint coordinate system: a rotation M, a rest abduction, dof signs."""
     m, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-    if (np.linalg.det(m) > 0) != proper:
+    if np.linalg.det(m) < 0:
         m[:, 0] *= -1.0
-    return m
+    sign = tuple(rng.choice([-1.0, 1.0], 3)) if flipped else (1.0, 1.0, 1.0)
+    return ar.DofFrame(m=tuple(map(tuple, m)), theta=rng.uniform(-1.5, 1.5), sign=sign)
 
 
 def _to_channels(mode, r, rng):
@@ -71,16 +73,25 @@ def test_quaternion_matrix_rotates_as_the_quaternion_product():
         assert np.allclose(ar.quaternion_matrices(q) @ v, rotated, atol=1e-14)
 
 
-@pytest.mark.parametrize("proper", [True, False])
-def test_angles_are_the_rotations_about_the_dof_axes(proper):
-    """Eq. (1) against Rodrigues: R = Rot(m1, q1) Rot(m2, q2) Rot(m3, q3), and back."""
-    rng = np.random.default_rng(5 if proper else 6)
+@pytest.mark.parametrize("flipped", [False, True])
+def test_angles_are_the_rotations_about_the_dof_axes(flipped):
+    """Eq. (1) against Rodrigues: R = Rot(a1, q1) Rot(a2, q2) Rot(a3, q3) about the dof
+    axes as they point, a1 normal to a2, a2 normal to a3, a3 at the rest abduction."""
+    rng = np.random.default_rng(6 if flipped else 5)
     for _ in range(200):
-        m = _frame(rng, proper)
-        q = rng.uniform([-np.pi, -1.5, -np.pi], [np.pi, 1.5, np.pi])
-        want = _rodrigues(m[:, 0], q[0]) @ _rodrigues(m[:, 1], q[1]) @ _rodrigues(m[:, 2], q[2])
-        assert np.allclose(ar.local_from_angles(m, q), want, atol=1e-13)
-        assert np.allclose(ar.angles_from_local(m, want), q, atol=1e-12)
+        f = _frame(rng, flipped)
+        a1, a2, a3 = f.axes_local()
+        m = np.asarray(f.m)
+        assert abs(a1 @ a2) < 1e-12 and abs(a2 @ a3) < 1e-12
+        rest_long = np.cos(f.theta) * m[:, 2] + np.sin(f.theta) * m[:, 0]  # Rot(m2, theta) m3
+        assert f.sign[2] * a3 @ rest_long > 1 - 1e-12
+        q = rng.uniform(-np.pi, np.pi, 3)
+        q[1] = rng.uniform(-1.4, 1.4) - f.sign[1] * f.theta  # away from gimbal lock
+        want = _rodrigues(a1, q[0]) @ _rodrigues(a2, q[1]) @ _rodrigues(a3, q[2])
+        assert np.allclose(ar.local_from_angles(f, q), want, atol=1e-13)
+        assert np.allclose(ar.angles_from_local(f, want, q), q, atol=1e-12)
+        # without a previous frame: an equivalent triple, the same rotation
+        assert np.allclose(ar.local_from_angles(f, ar.angles_from_local(f, want)), want, atol=1e-12)
 
 
 @pytest.mark.parametrize("mode", MODES)
@@ -107,9 +118,9 @@ def test_read_write_read_round_trip_is_exact(mode):
 
 def test_continuity_with_the_previous_frame():
     """A slow turn through 180 deg and through gimbal lock: the angles never jump."""
-    m = _frame(np.random.default_rng(9), True)
+    m = ar.DofFrame(m=tuple(map(tuple, np.eye(3))), theta=0.3)
     t = np.linspace(0.0, 1.0, 400)
-    q_true = np.stack([4.0 * t, np.pi / 2 * np.sin(np.pi * t), -3.0 * t], axis=1)
+    q_true = np.stack([4.0 * t, np.pi / 2 * np.sin(np.pi * t) - 0.3, -3.0 * t], axis=1)
     rot = ar.local_from_angles(m, q_true)
     q = ar.angles_sequence(m, rot, q_true[0])
     assert np.max(np.abs(np.diff(q, axis=0))) < 0.1
@@ -150,3 +161,56 @@ def test_ball_joint_dofs_do_not_depend_on_roll_or_facing(forward):
             for a, v in by_action.items():
                 assert np.allclose(v, seen[a], atol=1e-12), a
         seen = by_action
+
+
+def _muscle_actions(body, rest_dir, bone_axes, r_arm, moment):
+    """{action: torque} of an upper arm's anatomical dofs holding ``moment`` (the muscle
+    moment, armature space) in the pose turned by ``r_arm`` (armature space) from rest."""
+    dofs = joint_actions.ball_joint_dofs("upper_arm", body, "L", rest_dir, bone_axes)
+    b = np.column_stack(bone_axes)
+    q = ar.angles_from_local(dofs["frame"], b.T @ r_arm @ b)
+    assert np.allclose(b @ ar.local_from_angles(dofs["frame"], q) @ b.T, r_arm, atol=1e-12)
+    turn, out = np.eye(3), {}
+    for axis, qk, (plus, minus) in zip(dofs["axes"], q, dofs["actions"], strict=True):
+        tau = float((turn @ np.asarray(axis)) @ moment)
+        out[plus if tau > 0 else minus] = out.get(plus if tau > 0 else minus, 0.0) + abs(tau)
+        turn = turn @ _rodrigues(axis, qk)
+    return out
+
+
+def _rolled(rng, long_axis):
+    y = _unit(long_axis)
+    x = _unit(np.cross(y, rng.normal(size=3)))
+    return [x, y, np.cross(x, y)]
+
+
+def _unit(v):
+    return np.asarray(v, dtype=float) / np.linalg.norm(v)
+
+
+def test_arm_held_forward_loads_the_shoulder_flexors_from_a_t_pose_and_from_arms_down():
+    """The arm straight out in front holding its weight: the muscle moment is about the
+    body's right (-left) axis, i.e. flexion, whether the rig's rest is a T-pose or arms
+    down, whatever the bone roll; and the arm out sideways loads the abductors."""
+    body = _body()
+    left, fwd, up = body.left, body.forward, body.up
+    rng = np.random.default_rng(21)
+    forward_from = {"T": _rodrigues(up, -np.pi / 2), "down": _rodrigues(left, -np.pi / 2)}
+    sideways_from = {"T": np.eye(3), "down": _rodrigues(fwd, np.pi / 2)}
+    rest = {"T": left, "down": -up}
+    weight_moment_forward = np.cross(fwd, -up)  # arm along F, its weight down
+    weight_moment_side = np.cross(left, -up)
+    for arms in ("T", "down"):
+        for _ in range(5):
+            axes = _rolled(rng, rest[arms])
+            # a twist about the long axis at the end changes no muscle group's load
+            twist = _rodrigues(rest[arms], rng.uniform(-1, 1))
+            got = _muscle_actions(
+                body, rest[arms], axes, forward_from[arms] @ twist, -weight_moment_forward
+            )
+            assert got.get("shoulder_flexion", 0.0) == pytest.approx(1.0, abs=1e-9), (arms, got)
+            assert sum(got.values()) == pytest.approx(1.0, abs=1e-9), (arms, got)
+            got = _muscle_actions(
+                body, rest[arms], axes, sideways_from[arms] @ twist, -weight_moment_side
+            )
+            assert got.get("shoulder_abduction", 0.0) == pytest.approx(1.0, abs=1e-9), (arms, got)

@@ -1,29 +1,61 @@
-"""Blender rotation channels <-> anatomical angles of a ball joint, in float64 (no bpy).
+"""Blender rotation channels <-> the dof angles of an anatomical ball joint, float64 (no bpy).
 
 A ball joint with anatomical dofs (core/joint_actions.py ``ball_joint_dofs``) turns about
-three orthonormal axes m1, m2, m3 (the columns of M, in the bone's rest frame: the frame
-Blender applies the bone's rotation in), outermost first: sagittal (flexion), frontal
-(ab/adduction, the floating axis), axial (rotation about the segment), the joint
-coordinate system of Grood & Suntay (1983) that the ISB recommendations use:
+Grood & Suntay's joint coordinate system (the one the ISB recommendations use): a1 the
+sagittal (flexion) axis, outermost, fixed in the parent; a3 the bone's own long axis,
+innermost; a2 the floating axis normal to both (ab/adduction). With R_local the bone's
+rotation in its rest frame (the frame Blender applies it in),
 
-    R_local = Rot(m1, q1) . Rot(m2, q2) . Rot(m3, q3)                      (1)
+    R_local = Rot(a1, q1) . Rot(a2, q2) . Rot(a3, q3)                         (1)
 
-so with M~ = [m1, m2, det(M) m3] (a proper rotation) the generalized Euler decomposition is
+At rest a1 and a3 need not be normal (an arm held out at 45 deg): with M = [m1, m2, m3]
+a rotation (m1 = a1, m2 = a2, m3 = m1 x m2 the bone's direction at zero abduction) and
+theta the rest abduction, a3 = Rot(m2, theta) m3, and (1) is a Cardan decomposition
 
-    M~^T . R_local . M~ = Rx(q1) . Ry(q2) . Rz(det(M) q3)                   (2)
+    M^T . R_local . M . Ry(theta) = Rx(q1) . Ry(q2 + theta) . Rz(q3)           (2)
 
-Rx outermost (Blender's Euler order "ZYX"). Blender's float32 ``mathutils`` is not used:
-a pose read, written back and read again must give the same angles to 1e-9. Every
-function takes stacked inputs (leading axes) so that a bake or a clip converts in one call.
+(Rx outermost: Blender's Euler order "ZYX"). Each dof may point either way along its axis
+(``sign``, so that a dof points like the bone channel it is named after): the angle turns
+with it. Eq. (2) read back:
+
+    R_local = M . Rx(q1) . Ry(q2 + theta) . Rz(q3) . Ry(-theta) . M^T          (3)
+
+and its inverse                                                                (4)
+
+The posed axes of (1) are the same physical axes on every rig in the same pose (a1 moves
+with the parent, a3 with the bone, a2 is normal to both), whatever the rest pose, roll or
+Euler order. Blender's float32 ``mathutils`` is not used: a pose read, written back and
+read again gives the same angles to 1e-9. Every function takes stacked inputs.
 
 Blender conventions (its BKE_pchan_to_mat4): a quaternion (w, x, y, z) is normalized before
 use; an axis-angle with a zero axis is no rotation; Euler order "XYZ" applies X first,
 R = Rz . Ry . Rx.
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 
 AXIS = {"X": 0, "Y": 1, "Z": 2}
+
+
+@dataclass(frozen=True)
+class DofFrame:
+    """Eq. (2)'s constants of one bone: ``m`` 3x3 rows (a rotation, bone rest frame),
+    ``theta`` the rest abduction (radians), ``sign`` (+-1 per dof)."""
+
+    m: tuple
+    theta: float = 0.0
+    sign: tuple = (1.0, 1.0, 1.0)
+
+    def axes_local(self) -> list:
+        """The three dof axes, bone rest frame, as the dofs point."""
+        m = np.asarray(self.m, dtype=float)
+        c, s = np.cos(self.theta), np.sin(self.theta)
+        a3 = c * m[:, 2] + s * np.cross(m[:, 1], m[:, 2])
+        return [self.sign[0] * m[:, 0], self.sign[1] * m[:, 1], self.sign[2] * a3]
+
+
 # Eq. (2): X outermost is Blender's order "ZYX" (it applies Z first).
 ANATOMICAL_ORDER = "ZYX"
 
@@ -183,40 +215,51 @@ def quaternion_to_axis_angle(q) -> np.ndarray:
     return np.concatenate([angle[..., None], axis], axis=-1)
 
 
-def proper(m) -> tuple:
-    """(M~, (1, 1, det M)): dof frames (..., 3, 3) with the third column turned so that
-    each is a rotation, and the sign that turns the third angle with it."""
-    m = np.asarray(m, dtype=float)
-    det = np.where(np.linalg.det(m) > 0.0, 1.0, -1.0)
-    sign = np.stack([np.ones_like(det), np.ones_like(det), det], axis=-1)
-    return m * sign[..., None, :], sign
+def _frame_parts(frame):
+    """(M (..., 3, 3), theta (...), sign (..., 3)) of one frame or of a list of frames."""
+    if isinstance(frame, DofFrame):
+        return (
+            np.asarray(frame.m, float),
+            np.asarray(frame.theta, float),
+            np.asarray(frame.sign, float),
+        )
+    m = np.asarray([f.m for f in frame], dtype=float)
+    theta = np.asarray([f.theta for f in frame], dtype=float)
+    sign = np.asarray([f.sign for f in frame], dtype=float)
+    return m, theta, sign
 
 
-def angles_from_local(m, r_local, ref=None) -> np.ndarray:
-    """Eq. (2): (..., 3, 3) bone-local rotations -> (..., 3) anatomical angles (q1, q2, q3).
+def angles_from_local(frame, r_local, ref=None) -> np.ndarray:
+    """Eq. (4): (..., 3, 3) bone-local rotations -> (..., 3) dof angles (q1, q2, q3).
 
-    ``m``: (..., 3, 3), columns the dof axes in the bone's rest frame, outermost first.
-    ``ref``: the previous angles (continuity: the nearest equivalent triple), or None.
+    ``frame``: a DofFrame, or a list of them matching ``r_local``'s leading axis. ``ref``:
+    the previous angles (continuity: the nearest equivalent triple), or None.
     """
-    mt, sign = proper(m)
-    rp = np.swapaxes(mt, -1, -2) @ np.asarray(r_local, dtype=float) @ mt
-    e = matrix_to_euler(rp, ANATOMICAL_ORDER, None if ref is None else np.asarray(ref) * sign)
+    m, theta, sign = _frame_parts(frame)
+    mt = np.swapaxes(m, -1, -2)
+    r = mt @ np.asarray(r_local, dtype=float) @ m @ _rot(1, theta)
+    if ref is not None:
+        ref = np.asarray(ref, dtype=float) * sign
+        ref = ref + np.stack([np.zeros_like(theta), theta, np.zeros_like(theta)], axis=-1)
+    e = matrix_to_euler(r, ANATOMICAL_ORDER, ref)
+    e[..., 1] -= theta
     return e * sign
 
 
-def local_from_angles(m, q) -> np.ndarray:
-    """Eq. (1): (..., 3) anatomical angles -> (..., 3, 3) bone-local rotations."""
-    mt, sign = proper(m)
-    q = np.asarray(q, dtype=float) * sign
-    return mt @ euler_matrices(q, ANATOMICAL_ORDER) @ np.swapaxes(mt, -1, -2)
+def local_from_angles(frame, q) -> np.ndarray:
+    """Eq. (3): (..., 3) dof angles -> (..., 3, 3) bone-local rotations."""
+    m, theta, sign = _frame_parts(frame)
+    c = np.asarray(q, dtype=float) * sign
+    c = c + np.stack([np.zeros_like(theta), theta, np.zeros_like(theta)], axis=-1)
+    return m @ euler_matrices(c, ANATOMICAL_ORDER) @ _rot(1, -theta) @ np.swapaxes(m, -1, -2)
 
 
-def angles_sequence(m, r_local, ref=None) -> np.ndarray:
+def angles_sequence(frame, r_local, ref=None) -> np.ndarray:
     """(n, 3, 3) rotations of consecutive frames -> (n, 3) angles, each frame continuous
     with the one before (the first with ``ref``)."""
     r_local = np.asarray(r_local, dtype=float)
     out = np.empty(r_local.shape[:-2] + (3,))
     prev = ref
     for f in range(len(r_local)):
-        prev = out[f] = angles_from_local(m, r_local[f], prev)
+        prev = out[f] = angles_from_local(frame, r_local[f], prev)
     return out

@@ -29,6 +29,8 @@ Toes and fingers are their own joints (generic), never the ankle or the wrist.
 
 import numpy as np
 
+from . import anatomical_rotation
+
 PASSIVE = "passive"
 GENERIC = "generic"
 CONFIDENT = 0.9  # |cos| between a dof and its anatomical axis below which a note is made
@@ -204,7 +206,19 @@ ANATOMICAL_PARTS = (
     "neck",
     "head",
 )
+# Joints whose parent is the trunk or the pelvis (upright in the body frame): their sagittal
+# axis is the body's own. The others carry it with their segment from the anatomical
+# position (an elbow of a T-pose rig, palms forward, flexes about the vertical).
+PROXIMAL_PARTS = ("upper_arm", "thigh", "spine", "neck", "head")
 LETTERS = ("X", "Y", "Z")
+# |a3 x a1| below which the bone lies along its sagittal axis at rest (a T-pose arm): the
+# floating axis is then the joint's frontal axis (sin 5.7 deg).
+PARALLEL = 0.1
+
+
+def _unit(v):
+    v = np.asarray(v, dtype=float)
+    return v / np.linalg.norm(v)
 
 
 def ball_joint_dofs(
@@ -219,54 +233,84 @@ def ball_joint_dofs(
 ):
     """Anatomical dofs of a bone with three rotation dofs, or None (it keeps its channels).
 
+    The joint coordinate system of core/anatomical_rotation.py: a1 the sagittal axis
+    (table's first row; the body's for PROXIMAL_PARTS, carried with the segment for the
+    others), a3 the bone's rest direction (the table's axial sense), a2 normal to both
+    (the table's frontal sense; the frontal axis itself when the bone lies along a1).
     ``bone_axes``: the bone's local X, Y, Z in armature rest space. Returns a dict:
-    ``axes`` (3 unit vectors, armature rest space, outermost first: sagittal, frontal,
-    axial; core/anatomical_rotation.py eq. 1), ``frame`` (the same axes in the bone's rest
-    frame, 3x3, columns), ``letters`` (the bone channel nearest each axis, one each: the
-    name the dof is shown and overridden by), ``cos`` (|cos| to that channel), ``actions``
-    [(action d+, action d-)] and ``notes``. Each axis is turned to point along its letter's
-    axis (a dof named X turns about +X up to a small angle) and its actions follow the sign.
+    ``axes`` (3 unit vectors, armature rest space, outermost first), ``frame`` (a
+    DofFrame, bone rest frame), ``letters`` (the bone channel nearest each axis, one each:
+    the name the dof is shown and overridden by; each dof points along its channel),
+    ``cos`` (|cos| to that channel), ``actions`` [(action d+, action d-)] and ``notes``.
     """
     if helper or attached or not first_of_segment or part not in ANATOMICAL_PARTS:
         return None
-    rows = anatomical_axes(part, frame, side, rest_direction)
-    if rows is None:
+    rows = _TABLE.get(part)
+    d = np.asarray(rest_direction, dtype=float)
+    if rows is None or np.linalg.norm(d) < 1e-12:
         return None
-    sag, fro, axi = (np.asarray(v, dtype=float) for v, _, _ in rows)
-    e3 = axi / np.linalg.norm(axi)
-    e1 = sag - e3 * float(e3 @ sag)
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(e3, e1)
-    if float(e2 @ fro) < 0.0:  # the table's frontal sign (the foot's is generic: either)
-        e2 = -e2
-    anat = [e1, e2, e3]
-    bx = [np.asarray(a, dtype=float) / np.linalg.norm(a) for a in bone_axes]
-    cos = np.array([[float(e @ b) for b in bx] for e in anat])
+    s = 1.0 if side != "R" else -1.0
+    a0 = anatomical_direction(part, frame, side)
+    vec = {"-L": -frame.left, "+L": frame.left, "sF": s * frame.forward, "F": frame.forward}
+    vec["sA"], vec["A"] = s * a0, a0
+    d = d / np.linalg.norm(d)
+    r0 = _rotation_between(a0, d)
+    sag = vec[rows[0][0]] if part in PROXIMAL_PARTS else r0 @ vec[rows[0][0]]
+    fro = r0 @ vec[rows[1][0]]
+    ax = (s if rows[2][0] == "sA" else 1.0) * d  # r0 carries a0 onto d exactly
+    a1 = _unit(sag)
+    n = np.cross(ax, a1)
+    notes = []
+    if np.linalg.norm(n) > PARALLEL:
+        a2 = _unit(n)
+        if float(a2 @ fro) < 0.0:
+            a2 = -a2
+    else:
+        a2 = _unit(fro - a1 * float(a1 @ fro))
+        if abs(float(a2 @ ax)) > 1e-6:
+            off = float(np.degrees(np.arcsin(min(1.0, abs(float(a2 @ ax))))))
+            notes.append(f"axial dof {off:.1f} deg off the bone (it lies along its sagittal axis)")
+    m3 = np.cross(a1, a2)
+    t2 = 1.0
+    if float(m3 @ ax) < 0.0:  # keep M a rotation and the rest abduction within +-90 deg
+        a2, m3, t2 = -a2, -m3, -1.0
+    theta = float(np.arctan2(float(np.cross(m3, ax) @ a2), float(m3 @ ax)))
+    a3 = np.cos(theta) * m3 + np.sin(theta) * np.cross(a2, m3)
+    canonical, table_sense = [a1, a2, a3], [1.0, t2, 1.0]
+    bx = [_unit(a) for a in bone_axes]
+    cos = np.array([[float(e @ b) for b in bx] for e in canonical])
     letter_of, used = {}, set()
     for k, j in sorted(((k, j) for k in range(3) for j in range(3)), key=lambda kj: -abs(cos[kj])):
         if k in letter_of or j in used:
             continue
         letter_of[k] = j
         used.add(j)
-    axes, letters, actions, cosines, notes = [], [], [], [], []
+    axes, letters, actions, cosines, signs = [], [], [], [], []
     for k, (_, plus, minus) in enumerate(rows):
         j = letter_of[k]
         sign = 1.0 if cos[k, j] >= 0.0 else -1.0
-        axes.append(sign * anat[k])
+        signs.append(sign)
+        axes.append(sign * canonical[k])
         letters.append(LETTERS[j])
-        actions.append((plus, minus) if sign > 0 else (minus, plus))
+        actions.append((plus, minus) if sign * table_sense[k] > 0 else (minus, plus))
         cosines.append(abs(float(cos[k, j])))
         if cosines[-1] < CONFIDENT:
             deg = float(np.degrees(np.arccos(min(1.0, cosines[-1]))))
+            what = ("sagittal", "frontal", "axial")[k]
             notes.append(
-                f"dof {LETTERS[j]} turns about the anatomical {('sagittal', 'frontal', 'axial')[k]}"
-                f" axis, {deg:.0f} deg off the bone's {LETTERS[j]} (its limit is not used)"
+                f"dof {LETTERS[j]} turns about the {what} axis, {deg:.0f} deg off the bone's "
+                f"{LETTERS[j]} (its limit is not used)"
             )
-    b = np.column_stack(bx)  # bone frame: local -> armature
-    local = b.T @ np.column_stack(axes)
+    b = np.column_stack(bx)  # bone rest frame -> armature
+    m_local = b.T @ np.column_stack([a1, a2, m3])
+    dof_frame = anatomical_rotation.DofFrame(
+        m=tuple(tuple(float(x) for x in row) for row in m_local),
+        theta=theta,
+        sign=tuple(signs),
+    )
     return {
         "axes": [tuple(float(x) for x in a) for a in axes],
-        "frame": tuple(tuple(float(x) for x in row) for row in local),
+        "frame": dof_frame,
         "letters": letters,
         "cos": cosines,
         "actions": actions,

@@ -28,9 +28,9 @@ class ModelBone:
     part: str | None = None  # body part (core/body_map.py PARTS), None: not the body
     side: str | None = None  # "L", "R", None (from geometry)
     action_notes: list = field(default_factory=list)  # why a dof is passive or uncertain
-    # Anatomical ball joint: 3x3 (rows), columns the dof axes in the bone's rest frame
+    # Anatomical ball joint: its joint coordinate system in the bone's rest frame
     # (core/anatomical_rotation.py); None: the dofs are the bone's own rotation channels.
-    dof_frame: tuple | None = None
+    dof_frame: object | None = None  # core.anatomical_rotation.DofFrame
 
 
 @dataclass
