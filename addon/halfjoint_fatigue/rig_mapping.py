@@ -12,7 +12,14 @@ import numpy as np
 from mathutils import Euler, Matrix, Vector
 
 from . import compat, scene_inputs
-from .core import anatomical_rotation, anthropometry, body_map, euler, joint_actions, rotation_channels
+from .core import (
+    anatomical_rotation,
+    anthropometry,
+    body_map,
+    euler,
+    joint_actions,
+    rotation_channels,
+)
 from .core.rig_model import LoadSpec, ModelBone, RigModel, TaskSpec
 
 UNLIMITED = (-2.0 * math.pi, 2.0 * math.pi)
@@ -139,8 +146,18 @@ def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigMo
         ball = None
         if len(letters) == 3:
             cols = [tuple(frame.col[k].normalized()) for k in range(3)]
+            parent_dir = None
+            if bi.parent >= 0:
+                pa = mass_in[bi.parent]
+                parent_dir = np.subtract(pa.tail, pa.head)
             ball = joint_actions.ball_joint_dofs(
-                part.part, body.frame, part.side, rest_dir, cols, **where
+                part.part,
+                body.frame,
+                part.side,
+                rest_dir,
+                cols,
+                parent_direction=parent_dir,
+                **where,
             )
         if ball is not None:
             # Anatomical dofs: each takes the limit of its nearest channel when within

@@ -31,7 +31,8 @@ def test_rigify_like_dofs_limits_masses():
     by = {b.name: b for b in rig.bones}
     # Ball joints of anatomical joints: anatomical dofs (sagittal, frontal, axial), each
     # named after its nearest channel (docs/STRENGTH.md 4.1), whatever the rotation mode.
-    assert by["upper_arm.L"].axis_labels == ["X", "Z", "Y"]
+    # (a T-pose arm: its long axis Y is the axial dof; X points forward, the frontal one)
+    assert by["upper_arm.L"].axis_labels == ["Z", "X", "Y"]
     assert by["forearm.L"].axis_labels == ["X"]
     assert by["forearm.L"].limits == [pytest.approx((0.0, math.radians(150)))]
     assert by["shin.L"].axis_labels == ["X", "Z", "Y"]

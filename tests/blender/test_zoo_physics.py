@@ -291,7 +291,10 @@ def _check_moment(p, what, got, want, tol=MOMENT_TOL):
     )
 
 
-def _check_action(p, what, j, action, magnitude=None, tol=MOMENT_TOL):
+def _check_action(p, what, j, action, magnitude=None, tol=MOMENT_TOL, off_axis=0.0):
+    """``action`` carries the load (``magnitude``, from the statics); the other actions
+    carry at most the statics' own moment off that action's axis (``off_axis``, N m: a load
+    held a little outside the shoulder needs a little abduction too) plus the tolerance."""
     carried = j.actions.get(action, 0.0)
     p.check(
         j.top() == action,
@@ -304,7 +307,7 @@ def _check_action(p, what, j, action, magnitude=None, tol=MOMENT_TOL):
         )
     others = j.total() - carried
     p.check(
-        others <= 0.05 * max(carried, magnitude or 0.0) + 0.3,
+        others <= 0.05 * max(carried, magnitude or 0.0) + 0.3 + (1.0 + tol) * off_axis,
         f"{what} ({j.bone}): {others:.1f} N m on other actions than {action}: {_acts(j)}",
     )
 
@@ -473,7 +476,9 @@ def test_load_in_front_loads_shoulder_and_elbow_flexors(rig, pose):
     for s in zoo.SIDES:
         for joint, action in (("shoulder", "shoulder_flexion"), ("elbow", "elbow_flexion")):
             # both flexions turn the limb about the figure's right (-left) axis
-            _check_action(p, f"{pose} {joint}.{s}", got[(joint, s)], action, -want[(joint, s)][0])
+            w = want[(joint, s)]
+            off = abs(w[1]) + abs(w[2])  # the statics' moment about forward and up
+            _check_action(p, f"{pose} {joint}.{s}", got[(joint, s)], action, -w[0], off_axis=off)
     p.done()
 
 

@@ -1,7 +1,9 @@
 """Reads a zoo rig through the add-on's public path and aggregates per (joint, side).
 
 rig_mapping.read_rig -> simulation_builder.build -> Simulation.set_loads (the rig's loads and
-supports, as evaluation.py hands them) -> set_angles(read_pose) -> evaluate(). Torques are
+supports, as evaluation.py hands them) -> set_angles(read_pose) -> evaluate() (then, for
+fatigue, steps with the fatigue guards off, so that the pose stays the one the statics are
+for; a pose that moves anyway is an error). Torques are
 muscle torques per half-joint (h = 2d is d+, 2d+1 is d-; MODEL.md section 2). For a joint
 (the dofs of the first bone of a segment, zoo.Truth.first_bone) this gives
 
@@ -39,11 +41,24 @@ class JointReading:
         return float(sum(self.actions.values()))
 
 
+class _Held:
+    """The scene's settings with the fatigue guards off: the zoo holds each pose while the
+    half-joints fatigue (a guard would move it away from the pose the statics are for)."""
+
+    def __init__(self, settings):
+        self._settings = settings
+
+    def __getattr__(self, name):
+        if name == "guards":
+            return False
+        return getattr(self._settings, name)
+
+
 class Reading:
     def __init__(self, obj, truth, scene=None, steps=0, dt_sim=5.0):
         scene = scene or bpy.context.scene
         self.obj, self.truth = obj, truth
-        settings = scene.halfjoint
+        settings = _Held(scene.halfjoint)
         self.rig = rig_mapping.read_rig(obj, scene, body_mass=zoo.BODY_MASS, sex="male")
         g = rig_mapping.gravity(obj)
         self.sk, self.sim, _ = simulation_builder.build(self.rig, settings, gravity=g)
@@ -53,8 +68,11 @@ class Reading:
         q = rig_mapping.read_pose(obj, self.rig)
         self.sim.set_angles(q)
         self.out = self.sim.evaluate()
-        for _ in range(steps):  # fatigue under a held pose (no goals: the pose stays)
+        for _ in range(steps):  # fatigue under a held pose (no goals, no guards)
             self.out = self.sim.step(1.0 / 24.0, dt_sim)
+        moved = float(np.max(np.abs(np.asarray(self.out.get("angles", q)) - q), initial=0.0))
+        if moved > 1e-9:
+            raise AssertionError(f"the held pose moved by {moved:.3g} rad during the steps")
         self.sk.set_angles(q)
         rot = np.array(obj.matrix_world)[:3, :3]
         rot = rot / np.linalg.norm(rot[:, 0])

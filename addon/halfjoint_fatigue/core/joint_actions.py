@@ -211,9 +211,16 @@ ANATOMICAL_PARTS = (
 # position (an elbow of a T-pose rig, palms forward, flexes about the vertical).
 PROXIMAL_PARTS = ("upper_arm", "thigh", "spine", "neck", "head")
 LETTERS = ("X", "Y", "Z")
-# |a3 x a1| below which the bone lies along its sagittal axis at rest (a T-pose arm): the
-# floating axis is then the joint's frontal axis (sin 5.7 deg).
-PARALLEL = 0.1
+# |a3 x a1| below which the bone lies along its sagittal axis at rest (a T-pose arm, within
+# 30 deg): the floating axis is then the joint's frontal axis, the axial one normal to it.
+# (Taking the floating axis normal to a bone that nearly lies along a1 would turn it with
+# the bone's slightest forward lean: a T-pose arm 10 deg forward would have a vertical one
+# and carry its weight on no dof.)
+PARALLEL = 0.5
+# Elbows and knees are hinges: the plane of their rest bend (real rigs bend them a few
+# degrees) gives the flexion axis when the bend is at least this (radians, 2 deg).
+HINGE_PARTS = ("forearm", "shank")
+MIN_BEND = 0.035
 
 
 def _unit(v):
@@ -230,6 +237,7 @@ def ball_joint_dofs(
     first_of_segment=True,
     attached=False,
     helper=False,
+    parent_direction=None,
 ):
     """Anatomical dofs of a bone with three rotation dofs, or None (it keeps its channels).
 
@@ -242,6 +250,8 @@ def ball_joint_dofs(
     DofFrame, bone rest frame), ``letters`` (the bone channel nearest each axis, one each:
     the name the dof is shown and overridden by; each dof points along its channel),
     ``cos`` (|cos| to that channel), ``actions`` [(action d+, action d-)] and ``notes``.
+    ``parent_direction``: the parent bone's rest direction; an elbow or knee bent at rest
+    flexes about the normal of that bend (HINGE_PARTS).
     """
     if helper or attached or not first_of_segment or part not in ANATOMICAL_PARTS:
         return None
@@ -259,8 +269,13 @@ def ball_joint_dofs(
     fro = r0 @ vec[rows[1][0]]
     ax = (s if rows[2][0] == "sA" else 1.0) * d  # r0 carries a0 onto d exactly
     a1 = _unit(sag)
-    n = np.cross(ax, a1)
     notes = []
+    if part in HINGE_PARTS and parent_direction is not None:
+        hinge = np.cross(_unit(parent_direction), d)
+        if np.linalg.norm(hinge) > np.sin(MIN_BEND):
+            hinge = _unit(hinge)
+            a1 = hinge if float(hinge @ a1) >= 0.0 else -hinge
+    n = np.cross(ax, a1)
     if np.linalg.norm(n) > PARALLEL:
         a2 = _unit(n)
         if float(a2 @ fro) < 0.0:
@@ -269,7 +284,10 @@ def ball_joint_dofs(
         a2 = _unit(fro - a1 * float(a1 @ fro))
         if abs(float(a2 @ ax)) > 1e-6:
             off = float(np.degrees(np.arcsin(min(1.0, abs(float(a2 @ ax))))))
-            notes.append(f"axial dof {off:.1f} deg off the bone (it lies along its sagittal axis)")
+            notes.append(
+                f"axial dof {off:.1f} deg off the bone (the bone lies within 30 deg of its "
+                f"sagittal axis at rest)"
+            )
     m3 = np.cross(a1, a2)
     t2 = 1.0
     if float(m3 @ ax) < 0.0:  # keep M a rotation and the rest abduction within +-90 deg
@@ -279,8 +297,11 @@ def ball_joint_dofs(
     canonical, table_sense = [a1, a2, a3], [1.0, t2, 1.0]
     bx = [_unit(a) for a in bone_axes]
     cos = np.array([[float(e @ b) for b in bx] for e in canonical])
+    # Best-aligned pairs first; on a tie (a T-pose arm lies along its sagittal axis) the
+    # bone's own long axis names the axial dof.
     letter_of, used = {}, set()
-    for k, j in sorted(((k, j) for k in range(3) for j in range(3)), key=lambda kj: -abs(cos[kj])):
+    pairs = ((k, j) for k in range(3) for j in range(3))
+    for k, j in sorted(pairs, key=lambda kj: (-round(abs(cos[kj]), 9), -kj[0])):
         if k in letter_of or j in used:
             continue
         letter_of[k] = j
