@@ -51,12 +51,10 @@ class PoseConverter:
             if mode == "QUATERNION":
                 return quat
             return anatomical_rotation.quaternion_to_axis_angle(quat)
-        out = np.empty((len(rot), 3))
         ref = self._last_euler[i]
         if ref is None and self.base[i] is not None:
             ref = np.asarray(self.base[i], dtype=float)
-        for f in range(len(rot)):
-            ref = out[f] = anatomical_rotation.matrix_to_euler(rot[f], mode, ref)
+        out = anatomical_rotation.euler_sequence(rot, mode, ref)
         self._last_euler[i] = out[-1].copy()
         return out
 

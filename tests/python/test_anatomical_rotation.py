@@ -214,3 +214,20 @@ def test_arm_held_forward_loads_the_shoulder_flexors_from_a_t_pose_and_from_arms
                 body, rest[arms], axes, sideways_from[arms] @ twist, -weight_moment_side
             )
             assert got.get("shoulder_abduction", 0.0) == pytest.approx(1.0, abs=1e-9), (arms, got)
+
+
+@pytest.mark.parametrize("order", ORDERS)
+def test_euler_sequence_is_frame_by_frame_compatible_euler(order):
+    """The vectorised sequence equals matrix_to_euler frame by frame with the previous
+    value as reference, through a turn of several revolutions and through gimbal lock."""
+    t = np.linspace(0.0, 1.0, 300)
+    e = np.stack([5.0 * t, np.pi / 2 * np.sin(3 * np.pi * t), -7.0 * t], axis=1)
+    r = ar.euler_matrices(e, order)
+    got = ar.euler_sequence(r, order, e[0])
+    prev, want = e[0], []
+    for f in range(len(r)):
+        prev = ar.matrix_to_euler(r[f], order, prev)
+        want.append(prev)
+    assert np.allclose(got, want, atol=1e-12)
+    assert np.allclose(ar.euler_matrices(got, order), r, atol=1e-12)
+    assert np.max(np.abs(np.diff(got, axis=0))) < 0.3

@@ -254,12 +254,40 @@ def local_from_angles(frame, q) -> np.ndarray:
     return m @ euler_matrices(c, ANATOMICAL_ORDER) @ _rot(1, -theta) @ np.swapaxes(m, -1, -2)
 
 
+def euler_sequence(r, order: str, ref=None) -> np.ndarray:
+    """(n, 3, 3) rotations of consecutive frames -> (n, 3) Euler angles in ``order``, each
+    frame the triple nearest the one before (the first: nearest ``ref``), as frame-by-frame
+    ``matrix_to_euler`` calls would give, with one vectorised decomposition."""
+    r = np.asarray(r, dtype=float)
+    i, j, k = (AXIS[c] for c in reversed(order))
+    base = matrix_to_euler(r, order)
+    alt = base.copy()
+    alt[:, i] += np.pi
+    alt[:, j] = np.pi - base[:, j]
+    alt[:, k] += np.pi
+    locked = np.hypot(r[:, i, i], r[:, i, j]) < 1e-9
+    out = np.empty_like(base)
+    prev = None if ref is None else np.asarray(ref, dtype=float)
+    two_pi = 2.0 * np.pi
+    for f in range(len(r)):
+        if prev is None:
+            out[f] = base[f]
+        elif locked[f]:
+            out[f] = matrix_to_euler(r[f], order, prev)
+        else:
+            c0 = base[f] + two_pi * np.round((prev - base[f]) / two_pi)
+            c1 = alt[f] + two_pi * np.round((prev - alt[f]) / two_pi)
+            out[f] = c1 if np.sum((c1 - prev) ** 2) < np.sum((c0 - prev) ** 2) else c0
+        prev = out[f]
+    return out
+
+
 def angles_sequence(frame, r_local, ref=None) -> np.ndarray:
     """(n, 3, 3) rotations of consecutive frames -> (n, 3) angles, each frame continuous
-    with the one before (the first with ``ref``)."""
-    r_local = np.asarray(r_local, dtype=float)
-    out = np.empty(r_local.shape[:-2] + (3,))
-    prev = ref
-    for f in range(len(r_local)):
-        prev = out[f] = angles_from_local(frame, r_local[f], prev)
-    return out
+    with the one before (the first with ``ref``), eq. (4) with one decomposition."""
+    m, theta, sign = _frame_parts(frame)
+    r = np.swapaxes(m, -1, -2) @ np.asarray(r_local, dtype=float) @ m @ _rot(1, theta)
+    offset = np.array([0.0, float(theta), 0.0])
+    if ref is not None:
+        ref = np.asarray(ref, dtype=float) * sign + offset
+    return (euler_sequence(r, ANATOMICAL_ORDER, ref) - offset) * sign
