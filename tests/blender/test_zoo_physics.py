@@ -547,7 +547,12 @@ def test_two_feet_share_a_side_load_without_free_moments(rig):
     """MODEL.md section 2: t from where the resultant of all vertical forces meets the
     floor; each foot's reaction then sits under its ankle in the frontal plane, so neither
     ankle needs an ab/adduction (inversion/eversion) moment; the old segment-only split gave
-    29 N m free moments on every frontal dof."""
+    29 N m free moments on every frontal dof. By hand: the support point (the foot bone's
+    middle), the foot's and toes' centres of mass and the ankle all lie on the line
+    x = +-0.09 m, and the balancing couple (the resultant's offset from the support segment,
+    forward only: the feet stand side by side) turns about the left axis, so the frontal
+    moment at each ankle is 0 N m (tolerance 2). A 40 N m residual seen here came from the
+    fatigue guards moving the held pose during the steps (zoo_readout holds it now)."""
     res = _get(rig)
     p = Problems(rig)
     for s in zoo.SIDES:
