@@ -12,7 +12,7 @@ import importlib.util
 import os
 import re
 
-from testing import chroots, coverage, overlay
+from testing import batch, chroots, coverage, overlay
 from testing.lint import lint
 from testing.runner import (
     Background,
@@ -194,6 +194,12 @@ STAGES = [
         "overlay",
         overlay_host,
         "tests/overlay/test_*.py in a real Blender 3.4 window (overlay.py)",
+        needs=("build",),
+    ),
+    Stage(
+        "batch",
+        batch.stage,
+        "tests/batch: batch command, Dask on localhost, Chromium",
         needs=("build",),
     ),
     Stage(
