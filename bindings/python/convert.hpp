@@ -35,8 +35,10 @@ using RowMatrix3X = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
 // n 3-vectors as an (n, 3) array.
 inline RowMatrix3X stack(const std::vector<Vec3>& vectors) {
-  RowMatrix3X out(vectors.size(), 3);
-  for (size_t i = 0; i < vectors.size(); ++i) out.row(i) = vectors[i].transpose();
+  RowMatrix3X out(static_cast<Eigen::Index>(vectors.size()), 3);
+  for (size_t i = 0; i < vectors.size(); ++i) {
+    out.row(static_cast<Eigen::Index>(i)) = vectors[i].transpose();
+  }
   return out;
 }
 
