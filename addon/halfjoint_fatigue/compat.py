@@ -230,3 +230,12 @@ def ensure_node_tree(material) -> "bpy.types.NodeTree":
     if bpy.app.version < (5, 0, 0) or material.node_tree is None:
         material.use_nodes = True
     return material.node_tree
+
+
+def cast_no_shadow(material=None, obj=None) -> None:
+    """No shadow from this material / object: Eevee Legacy (< 4.2) sets it per material
+    (``shadow_method``), Cycles and Eevee Next per object (``visible_shadow``)."""
+    if material is not None and hasattr(material, "shadow_method"):
+        material.shadow_method = "NONE"
+    if obj is not None and hasattr(obj, "visible_shadow"):
+        obj.visible_shadow = False

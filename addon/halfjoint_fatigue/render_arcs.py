@@ -37,7 +37,15 @@ _PATH = re.compile(
 )
 AXES = {"X": Vector((1, 0, 0)), "Y": Vector((0, 1, 0)), "Z": Vector((0, 0, 1))}
 GUIDE_RGB = (0.22, 0.22, 0.22)
+OUTLINE_RGB = (0.01, 0.01, 0.012)
+OUTLINE_MATERIAL = "ArcOutline"
+OUTLINE_PROFILE = "ArcOutlineProfile"
+OUTLINE_SCALE = 1.45  # outline tube radius / arc tube radius: a rim of ~20 % each side
+EMISSION = 0.8  # emission strength of the arcs in Eevee and Cycles (diffuse adds light)
 N_POINTS = 33  # poly points on a semicircle: smooth at review resolutions
+RADIUS_OF_LENGTH = 0.6  # arc radius / segment length
+RADIUS_MIN, RADIUS_MAX = 0.12, 0.24  # metres (Blender units of a metre-scaled rig)
+THICKNESS_OF_RADIUS = 0.16  # tube radius / arc radius when no thickness is given
 LINEAR = 1  # index of 'LINEAR' in Keyframe.interpolation's items
 
 
@@ -164,18 +172,55 @@ def _curve(name, pts, depth, cyclic=False):
     return cu
 
 
-def _material(name, rgb):
+def _material(name, rgb, emission=EMISSION):
+    """Shaded and emissive: lit by the scene (a tube reads as round) and glowing enough to
+    keep its keyed colour in a dark corner. Workbench uses ``diffuse_color`` (MATERIAL
+    colour mode); Eevee and Cycles the node tree: Diffuse + Emission of the same colour."""
     mat = bpy.data.materials.new(name)
     mat[ARC_TAG] = 1
-    mat.diffuse_color = (*rgb, 1.0)  # Workbench (MATERIAL colour mode)
+    mat.diffuse_color = (*rgb, 1.0)
     nt = compat.ensure_node_tree(mat)
     nt.nodes.clear()
     out = nt.nodes.new("ShaderNodeOutputMaterial")
     em = nt.nodes.new("ShaderNodeEmission")
     em.name = "Emission"
-    em.inputs["Color"].default_value = (*rgb, 1.0)  # Eevee and Cycles: flat, light-free
-    em.inputs["Strength"].default_value = 1.0
-    nt.links.new(em.outputs["Emission"], out.inputs["Surface"])
+    em.inputs["Color"].default_value = (*rgb, 1.0)
+    em.inputs["Strength"].default_value = emission
+    shade = nt.nodes.new("ShaderNodeBsdfDiffuse")
+    shade.name = "Shade"
+    shade.inputs["Color"].default_value = (*rgb, 1.0)
+    add = nt.nodes.new("ShaderNodeAddShader")
+    nt.links.new(shade.outputs["BSDF"], add.inputs[0])
+    nt.links.new(em.outputs["Emission"], add.inputs[1])
+    nt.links.new(add.outputs["Shader"], out.inputs["Surface"])
+    compat.cast_no_shadow(mat)
+    return mat
+
+
+def _outline_material():
+    """The dark hull around every arc: its faces point inwards (the spline runs backwards)
+    and front faces are culled (Workbench, Eevee; Cycles by the Backfacing mix), so only
+    the far wall shows, as a dark rim around the coloured tube, on any background."""
+    mat = bpy.data.materials.get(OUTLINE_MATERIAL)
+    if mat is not None and mat.get(ARC_TAG):
+        return mat
+    mat = bpy.data.materials.new(OUTLINE_MATERIAL)
+    mat[ARC_TAG] = 1
+    mat.diffuse_color = (*OUTLINE_RGB, 1.0)
+    mat.use_backface_culling = True
+    nt = compat.ensure_node_tree(mat)
+    nt.nodes.clear()
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    dark = nt.nodes.new("ShaderNodeEmission")
+    dark.inputs["Color"].default_value = (*OUTLINE_RGB, 1.0)
+    clear = nt.nodes.new("ShaderNodeBsdfTransparent")
+    geo = nt.nodes.new("ShaderNodeNewGeometry")
+    mix = nt.nodes.new("ShaderNodeMixShader")
+    nt.links.new(geo.outputs["Backfacing"], mix.inputs["Fac"])
+    nt.links.new(dark.outputs["Emission"], mix.inputs[1])
+    nt.links.new(clear.outputs["BSDF"], mix.inputs[2])
+    nt.links.new(mix.outputs["Shader"], out.inputs["Surface"])
+    compat.cast_no_shadow(mat)
     return mat
 
 
@@ -202,7 +247,10 @@ def _set_keys(fc, frames, values):
 
 
 def _radius(bone, k, radius_scale):
-    base = min(max(0.5 * bone.length, 0.13), 0.18) * radius_scale
+    """Arc radius from the segment's length: big enough to read on a full body at review
+    resolution, within [RADIUS_MIN, RADIUS_MAX] so a short hand bone still gets a visible
+    arc and a long thigh's does not swallow the body."""
+    base = min(max(RADIUS_OF_LENGTH * bone.length, RADIUS_MIN), RADIUS_MAX) * radius_scale
     return base * (1.0 + 0.14 * k)  # several dofs of one bone: nested, never overlapping
 
 
@@ -228,11 +276,15 @@ def arcs_collection(scene, create=True):
     return col
 
 
-def make_arcs(scene, arm, radius_scale=1.0, thickness=0.012, guide=True, min_peak=0.0) -> list:
+def make_arcs(
+    scene, arm, radius_scale=1.0, thickness=None, guide=True, min_peak=0.0, outline=True
+) -> list:
     """Creates (replacing earlier ones) the arc objects for ``arm``'s baked fatigue.
 
-    ``min_peak`` leaves out the pairs whose half-joints never exceed that fatigue (a full
-    body has dozens of dofs; most stay near zero and only clutter a review).
+    ``thickness``: tube radius in metres; None sizes it from the arc radius
+    (THICKNESS_OF_RADIUS). ``outline`` adds the dark hull (``_outline_material``) around
+    each arc. ``min_peak`` leaves out the pairs whose half-joints never exceed that fatigue
+    (a full body has dozens of dofs; most stay near zero and only clutter a review).
     """
     curves = fatigue_curves(arm)
     if not curves:
@@ -261,12 +313,13 @@ def make_arcs(scene, arm, radius_scale=1.0, thickness=0.012, guide=True, min_pea
             a = AXES[axis]
             start = Vector((0, 0, 1)) if axis == "Y" else Vector((0, 1, 0))
             r = _radius(arm.data.bones[bone], k, radius_scale)
+            depth = thickness if thickness is not None else THICKNESS_OF_RADIUS * r
             objs = []
             for side in sorted(dofs[axis]):
                 fc_src = curves[(bone, axis, side)]
                 name = f"Arc.{bone}.{axis}{side}"
                 pts = _semicircle(a, start, r, 1.0 if side == "+" else -1.0)
-                cu = _curve(name, pts, thickness)
+                cu = _curve(name, pts, depth)
                 ob = bpy.data.objects.new(name, cu)
                 ob[ARC_TAG] = 1
                 ob["hj_half_joint"] = f"{bone}|{axis}|{side}"
@@ -281,18 +334,22 @@ def make_arcs(scene, arm, radius_scale=1.0, thickness=0.012, guide=True, min_pea
                 for c in range(3):
                     ch = [rgb[c] for rgb in cols]
                     _set_keys(_fcurve(mat, "diffuse_color", c), frames, ch)
-                    _set_keys(
-                        _fcurve(mat.node_tree, 'nodes["Emission"].inputs[0].default_value', c),
-                        frames,
-                        ch,
-                    )
+                    for node in ("Emission", "Shade"):
+                        path = f'nodes["{node}"].inputs[0].default_value'
+                        _set_keys(_fcurve(mat.node_tree, path, c), frames, ch)
                 objs.append((ob, frames))
                 created.append(ob)
+                if outline:
+                    hull = _outline(name, pts, depth, frames, vals, col)
+                    col.objects.link(hull)
+                    _parent(hull, arm, bone)
+                    objs.append((hull, frames))
+                    created.append(hull)
             if guide:
                 if guide_mat is None:
                     guide_mat = _material("ArcGuide", GUIDE_RGB)
                 pts = _semicircle(a, start, r, 1.0)[:-1] + _semicircle(a, start, r, -1.0)[::-1][:-1]
-                cu = _curve(f"ArcGuide.{bone}.{axis}", pts, thickness * 0.3, cyclic=True)
+                cu = _curve(f"ArcGuide.{bone}.{axis}", pts, depth * 0.3, cyclic=True)
                 cu.materials.append(guide_mat)
                 ob = bpy.data.objects.new(f"ArcGuide.{bone}.{axis}", cu)
                 ob[ARC_TAG] = 1
@@ -303,6 +360,45 @@ def make_arcs(scene, arm, radius_scale=1.0, thickness=0.012, guide=True, min_pea
             if order.index(axis) > 0 and objs:  # inner rotations exist: key the frame
                 _key_axis_frame(arm, pb, attr, chan, axis, objs)
     return created
+
+
+def _outline_profile(col):
+    """The hull's cross-section: a unit circle wound clockwise, so the tube it sweeps has
+    inward normals (a plain bevel always points out). Point radii scale it per arc."""
+    ob = bpy.data.objects.get(OUTLINE_PROFILE)
+    if ob is not None and ob.get(ARC_TAG):
+        return ob
+    cu = bpy.data.curves.new(OUTLINE_PROFILE, "CURVE")
+    cu[ARC_TAG] = 1
+    sp = cu.splines.new("POLY")
+    n = 12
+    sp.points.add(n - 1)
+    for i, p in enumerate(sp.points):
+        t = 2.0 * math.pi * i / n
+        p.co = (math.cos(t), math.sin(t), 0.0, 1.0)
+    sp.use_cyclic_u = True
+    ob = bpy.data.objects.new(OUTLINE_PROFILE, cu)
+    ob[ARC_TAG] = 1
+    ob.hide_render = True
+    ob.hide_viewport = True
+    col.objects.link(ob)
+    return ob
+
+
+def _outline(name, pts, depth, frames, vals, col):
+    """The dark hull of one arc: a thicker tube of the same semicircle with inward normals
+    (``_outline_profile``), swept over the same f pi as the arc."""
+    cu = _curve(f"ArcOutline.{name[4:]}", pts, 0.0)
+    cu.bevel_mode = "OBJECT"
+    cu.bevel_object = _outline_profile(col)
+    for p in cu.splines[0].points:
+        p.radius = depth * OUTLINE_SCALE
+    cu.materials.append(_outline_material())
+    ob = bpy.data.objects.new(cu.name, cu)
+    ob[ARC_TAG] = 1
+    ob["hj_outline_of"] = name
+    _set_keys(_fcurve(cu, "bevel_factor_end"), frames, vals)
+    return ob
 
 
 def _key_axis_frame(arm, pb, attr, chan, axis, objs):
@@ -362,8 +458,10 @@ def _remove_curve(cu):
 
 
 def show_arc_colours(scene) -> None:
-    """Workbench shows material colours only in MATERIAL colour mode."""
+    """Workbench shows material colours only in MATERIAL colour mode, and culls back faces
+    (the outlines' inner walls) only by the scene-wide setting, not per material."""
     shading = scene.display.shading
+    shading.show_backface_culling = True
     if shading.color_type not in ("MATERIAL", "TEXTURE"):
         shading.color_type = "MATERIAL"
 
@@ -386,7 +484,14 @@ class HALFJOINT_OT_make_render_arcs(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     radius_scale: bpy.props.FloatProperty(name="Radius scale", default=1.0, min=0.05)
-    thickness: bpy.props.FloatProperty(name="Thickness", default=0.012, min=0.0005, unit="LENGTH")
+    thickness: bpy.props.FloatProperty(
+        name="Thickness",
+        default=0.0,
+        min=0.0,
+        unit="LENGTH",
+        description="Tube radius; 0 sizes it from the arc radius (the segment's length)",
+    )
+    outline: bpy.props.BoolProperty(name="Dark outline", default=True)
     guide: bpy.props.BoolProperty(name="Guide ring", default=True)
     min_peak: bpy.props.FloatProperty(
         name="Minimum peak",
@@ -403,7 +508,13 @@ class HALFJOINT_OT_make_render_arcs(bpy.types.Operator):
             return {"CANCELLED"}
         try:
             objs = make_arcs(
-                context.scene, arm, self.radius_scale, self.thickness, self.guide, self.min_peak
+                context.scene,
+                arm,
+                self.radius_scale,
+                self.thickness or None,
+                self.guide,
+                self.min_peak,
+                outline=self.outline,
             )
         except ValueError as exc:
             self.report({"ERROR"}, str(exc))
