@@ -1,26 +1,61 @@
 """Inside ``blender --background``: review renders of a baked scene (halfjoint render).
 
 Run by halfjoint_cli/render.py with one JSON argument after ``--``. Exit codes: 0 done,
-2 bad input (unreadable scene, no armature, no bake with --no-bake), 1 unexpected failure.
+2 bad input (unreadable scene, no armature, no bake with --no-bake), 1 unexpected failure,
+130 interrupted (Ctrl-C: one line, and nothing of this run is left in the output folder).
 
+``main`` reads as its steps: open the scene, find (or make) the bake, add the review
+geometry (fatigue arcs, render_arcs.py; HUD, render_hud.py), set up the render, then either
+render the shot (frames, MP4) or a contact sheet (contact_sheet.py), and save if asked.
 Frames are rendered one by one from this (main) thread: the caption (render stamp note) is
 set before each frame, so no frame-change handler has to touch data during a render. The
-MP4 is then encoded by Blender's own FFmpeg from the PNGs through a sequencer scene.
+MP4 is then encoded by Blender's own FFmpeg from the PNGs through a sequencer scene. Frames
+go to a scratch folder first and are moved into ``frames/`` once all are done.
 """
 
 import json
 import math
 import os
+import shutil
 import signal
 import sys
+import tempfile
 import time
+from dataclasses import dataclass, field
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 PIVOT = "HJ_TurntablePivot"
+INTERRUPTED = 130
+SHEET_FRAMES = 6
+_STOP_REQUESTS = []
+_SCRATCH = []  # this run's scratch folders: removed on every way out
+
+
+def _on_sigint(signum, _frame):
+    # As blender_bake: Python runs this at the next bytecode of the main thread, which can
+    # be inside one of Blender's callbacks, where an exception is printed and dropped; so
+    # the request is noted here and acted on between steps and frames (stop_if_asked).
+    _STOP_REQUESTS.append(signum)
+
+
+def stop_if_asked():
+    if _STOP_REQUESTS:
+        raise KeyboardInterrupt
+
+
+def interrupted():
+    for d in _SCRATCH:
+        shutil.rmtree(d, ignore_errors=True)
+    print("halfjoint render: interrupted: nothing written", file=sys.stderr)
+    sys.stderr.flush()
+    sys.stdout.flush()
+    os._exit(INTERRUPTED)
 
 
 def fail(msg, code=2):
+    for d in _SCRATCH:
+        shutil.rmtree(d, ignore_errors=True)
     print(f"halfjoint render: error: {msg}", file=sys.stderr)
     sys.stderr.flush()
     sys.stdout.flush()
@@ -198,13 +233,10 @@ def setup_turntable(scene, arm, frames, playing):
     return pivot
 
 
-def caption(scene_name, frame, arm, curves, start, dt_sim):
-    from halfjoint_fatigue import render_arcs
-
+def caption(scene_name, frame, start, dt_sim):
+    """The stamp line: scene, frame and simulated time (the HUD ranks the half-joints)."""
     t = max(frame - start + 1, 0) * dt_sim
-    key, f = render_arcs.most_fatigued(arm, frame, curves)
-    worst = f"{key[0]} {key[1]}{key[2]} {f:.2f}" if key else "none"
-    return f"{scene_name}  frame {frame}  t={t:.1f} s  most fatigued: {worst}"
+    return f"{scene_name}   frame {frame}   t = {t:.1f} s"
 
 
 def encode_mp4(pngs, path, fps, size):
@@ -240,89 +272,220 @@ def encode_mp4(pngs, path, fps, size):
     return path
 
 
-def main():
-    signal.signal(signal.SIGINT, signal.default_int_handler)  # see blender_bake.main
-    job = json.loads(sys.argv[sys.argv.index("--") + 1])
-    _paths()
+@dataclass
+class Shot:
+    """What the steps share: the scene, its baked armature and the shot's timing."""
+
+    scene: object
+    arm: object
+    stem: str
+    curves: dict
+    start: int
+    dt_sim: float  # simulated seconds per frame
+    fps: float
+    words: dict = field(default_factory=dict)  # (bone, axis, side) -> name in words
+    scratch: str = ""  # frames of this run until they are all done
+
+
+def read_job():
+    return json.loads(sys.argv[sys.argv.index("--") + 1])
+
+
+def open_scene(job):
     import bpy
 
     try:
         bpy.ops.wm.open_mainfile(filepath=job["scene"], load_ui=False)
     except RuntimeError as exc:
         fail(f"cannot open {job['scene']}: {str(exc).strip()}")
-    have_addon = _enable_addon()
+    return bpy.context.scene
+
+
+def baked_armature(scene, job, have_addon):
+    """The armature with baked fatigue; a scene without a bake is baked first (or, with
+    --no-bake, an error that says how)."""
     from halfjoint_fatigue import render_arcs
 
-    scene = bpy.context.scene
-    stem = os.path.splitext(os.path.basename(job["scene"]))[0]
-    os.makedirs(job["out"], exist_ok=True)
     arm = render_arcs.find_baked_armature(scene)
-    if arm is None:
-        how = (
-            f"bake it first: scripts/halfjoint bake {job['scene']} --out DIR "
-            f"--save BAKED.blend, then render BAKED.blend (or drop --no-bake)"
-        )
-        if not job["bake"]:
-            fail(f"the scene has no baked fatigue; {how}")
-        if not have_addon:
-            fail(f"the scene has no baked fatigue and the add-on cannot be enabled; {how}", 1)
-        arm = bake_first(scene, job)
+    if arm is not None:
+        return arm
+    how = (
+        f"bake it first: scripts/halfjoint bake {job['scene']} --out DIR "
+        f"--save BAKED.blend, then render BAKED.blend (or drop --no-bake)"
+    )
+    if not job["bake"]:
+        fail(f"the scene has no baked fatigue; {how}")
+    if not have_addon:
+        fail(f"the scene has no baked fatigue and the add-on cannot be enabled; {how}", 1)
+    return bake_first(scene, job)
+
+
+def half_joint_words(scene, arm):
+    """Names in words from the rig model (rig_mapping); {} when the rig cannot be read."""
+    try:
+        from halfjoint_fatigue import rig_mapping
+        from halfjoint_fatigue.core import half_joint_words as hjw
+
+        return hjw.words_for_rig(rig_mapping.read_rig(arm, scene))
+    except Exception as exc:  # noqa: BLE001 - the HUD falls back to bone/axis labels
+        log(f"warning: half-joints named by bone and axis ({type(exc).__name__}: {exc})")
+        return {}
+
+
+def shot_of(scene, arm, job):
+    from halfjoint_fatigue import render_arcs
+
     curves = render_arcs.fatigue_curves(arm)
     start = int(min(kp.co[0] for fc in curves.values() for kp in fc.keyframe_points))
     props = getattr(scene, "halfjoint", None)
     time_scale = float(getattr(props, "time_scale", scene.get("halfjoint_time_scale", 1.0)))
     fps = scene.render.fps / scene.render.fps_base
-    dt_sim = time_scale / fps
+    stem = os.path.splitext(os.path.basename(job["scene"]))[0]
+    return Shot(scene, arm, stem, curves, start, time_scale / fps, fps)
+
+
+def add_review_geometry(shot, job):
+    """Fatigue arcs (render_arcs) and the HUD (render_hud): plain keyed scene data."""
+    from halfjoint_fatigue import render_arcs, render_hud
 
     if job["arcs"]:
         objs = render_arcs.make_arcs(
-            scene,
-            arm,
+            shot.scene,
+            shot.arm,
             radius_scale=job.get("arc_radius_scale", 1.0),
-            thickness=job.get("arc_thickness", 0.012),
+            thickness=job.get("arc_thickness"),
             guide=job.get("guide", False),
             min_peak=job.get("arc_min_peak", 0.01),
         )
+        render_arcs.show_arc_colours(shot.scene)
         log(f"{len(objs)} arc objects in '{render_arcs.COLLECTION}'")
-    setup_render(scene, job)
-    setup_caption(scene, job)
+    if job.get("hud", True) and shot.scene.camera is not None:
+        render_hud.make_hud(shot.scene, shot.arm, shot.words, n_rows=job.get("hud_rows", 5),
+                            curves=shot.curves)  # fmt: skip
 
+
+def frames_to_render(scene, job):
     if job["frame"] is not None:
-        anim = [job["frame"]] * (job["orbit_frames"] if job["turntable"] else 1)
-    else:
-        a, b = job["frames"] or (scene.frame_start, scene.frame_end)
-        anim = list(range(a, b + 1, job["step"]))
-    pivot = None
-    if job["turntable"]:
-        pivot = setup_turntable(scene, arm, anim, playing=job["frame"] is None)
-    frames_dir = os.path.join(job["out"], "frames")
-    os.makedirs(frames_dir, exist_ok=True)
-    for old in os.listdir(frames_dir):
-        if old.startswith(stem + "_") and old.endswith(".png"):
-            os.remove(os.path.join(frames_dir, old))
+        return [job["frame"]] * (job["orbit_frames"] if job["turntable"] else 1)
+    a, b = job["frames"] or (scene.frame_start, scene.frame_end)
+    return list(range(a, b + 1, job["step"]))
+
+
+def sheet_frames(shot, job):
+    """The frames of the contact sheet: where fatigue peaks and changes most."""
+    from halfjoint_fatigue import contact_sheet, render_hud
+
+    frames, _keys, values = render_hud.fatigue_table(shot.arm, shot.curves)
+    a, b = job["frames"] or (shot.scene.frame_start, shot.scene.frame_end)
+    keep = (frames >= a) & (frames <= b)
+    return contact_sheet.pick_frames(frames[keep], values[keep], SHEET_FRAMES)
+
+
+def render_frames(shot, job, anim, pivot):
+    """Renders ``anim`` into the scratch folder; returns the PNG paths (in order)."""
+    import bpy
+
+    scene = shot.scene
     pngs = []
     t0 = time.perf_counter()
     n = len(anim)
     for i, f in enumerate(anim):
+        stop_if_asked()
         if pivot is not None and job["frame"] is not None:
             pivot.rotation_euler[2] = 2 * math.pi * i / n  # frozen pose, orbiting camera
         scene.frame_set(f)
         if job["caption"]:
-            scene.render.stamp_note_text = caption(stem, f, arm, curves, start, dt_sim)
-        path = os.path.join(frames_dir, f"{stem}_{i + 1:04d}.png")
+            scene.render.stamp_note_text = caption(shot.stem, f, shot.start, shot.dt_sim)
+        path = os.path.join(shot.scratch, f"{shot.stem}_{i + 1:04d}.png")
         scene.render.filepath = path
         bpy.ops.render.render(write_still=True)
         pngs.append(path)
         if (i + 1) % 12 == 0 or i + 1 == n:
             log(f"{i + 1}/{n} frames")
+    stop_if_asked()
     log(f"rendered {n} frames in {time.perf_counter() - t0:.1f} s ({job['engine']})")
-    log(f"wrote {frames_dir}/{stem}_0001.png .. {os.path.basename(pngs[-1])}")
-    if job["mp4"] and n > 1:
-        mp4 = encode_mp4(pngs, os.path.join(job["out"], f"{stem}.mp4"), fps, job["resolution"])
-        log(f"wrote {mp4}")
-    if job.get("save"):
-        bpy.ops.wm.save_as_mainfile(filepath=job["save"], compress=True)
-        log(f"saved {job['save']}")
+    return pngs
+
+
+def publish_frames(shot, job, pngs):
+    """Moves this run's frames into OUT/frames (earlier frames of the scene replaced)."""
+    frames_dir = os.path.join(job["out"], "frames")
+    os.makedirs(frames_dir, exist_ok=True)
+    for old in os.listdir(frames_dir):
+        if old.startswith(shot.stem + "_") and old.endswith(".png"):
+            os.remove(os.path.join(frames_dir, old))
+    out = []
+    for p in pngs:
+        dst = os.path.join(frames_dir, os.path.basename(p))
+        os.replace(p, dst)
+        out.append(dst)
+    log(f"wrote {frames_dir}/{os.path.basename(out[0])} .. {os.path.basename(out[-1])}")
+    return out
+
+
+def write_sheet(shot, job, picked, pngs):
+    """OUT/STEM_sheet.png: the picked frames over the fatigue plot (contact_sheet.py)."""
+    from halfjoint_fatigue import contact_sheet, image_io, render_hud
+    from halfjoint_fatigue.core import half_joint_words as hjw
+
+    frames, keys, values = render_hud.fatigue_table(shot.arm, shot.curves)
+    times = (frames - shot.start + 1) * shot.dt_sim
+    names = [hjw.name_of(shot.words, k) for k in keys]
+    images = [image_io.read_png(p) for p in pngs]
+    path = os.path.join(job["out"], f"{shot.stem}_sheet.png")
+    tmp = os.path.join(shot.scratch, "sheet.png")
+    contact_sheet.compose(tmp, images, picked, list(frames), times, values, names,
+                          title=f"{shot.stem}: most fatigued half-joints")  # fmt: skip
+    stop_if_asked()
+    os.replace(tmp, path)
+    log(f"wrote {path}")
+    return path
+
+
+def main():
+    signal.signal(signal.SIGINT, _on_sigint)
+    job = read_job()
+    _paths()
+    import bpy
+
+    scene = open_scene(job)
+    have_addon = _enable_addon()
+    arm = baked_armature(scene, job, have_addon)
+    stop_if_asked()
+    os.makedirs(job["out"], exist_ok=True)
+    shot = shot_of(scene, arm, job)
+    shot.words = half_joint_words(scene, arm) if have_addon else {}
+    shot.scratch = tempfile.mkdtemp(prefix=".halfjoint-render-", dir=job["out"])
+    _SCRATCH.append(shot.scratch)
+    try:
+        add_review_geometry(shot, job)
+        setup_render(scene, job)
+        setup_caption(scene, job)
+        if job.get("sheet"):
+            picked = sheet_frames(shot, job)
+            pngs = render_frames(shot, job, picked, None)
+            write_sheet(shot, job, picked, pngs)
+        else:
+            anim = frames_to_render(scene, job)
+            pivot = None
+            if job["turntable"]:
+                pivot = setup_turntable(scene, arm, anim, playing=job["frame"] is None)
+            pngs = publish_frames(shot, job, render_frames(shot, job, anim, pivot))
+            if job["mp4"] and len(pngs) > 1:
+                mp4 = os.path.join(job["out"], f"{shot.stem}.mp4")
+                tmp = os.path.join(shot.scratch, "encode.mp4")
+                encode_mp4(pngs, tmp, shot.fps, job["resolution"])
+                stop_if_asked()
+                os.replace(tmp, mp4)
+                log(f"wrote {mp4}")
+        if job.get("save"):
+            stop_if_asked()
+            bpy.ops.wm.save_as_mainfile(filepath=job["save"], compress=True)
+            log(f"saved {job['save']}")
+    except KeyboardInterrupt:
+        interrupted()
+    finally:
+        shutil.rmtree(shot.scratch, ignore_errors=True)
     sys.stdout.flush()
 
 
@@ -331,10 +494,7 @@ try:
 except SystemExit:
     raise
 except KeyboardInterrupt:
-    print("halfjoint render: interrupted", file=sys.stderr)
-    sys.stderr.flush()
-    sys.stdout.flush()
-    os._exit(130)
+    interrupted()
 except BaseException as exc:  # noqa: BLE001 - a clear one-line message, then exit 1
     import traceback
 

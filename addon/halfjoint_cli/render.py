@@ -1,8 +1,10 @@
 """``halfjoint render SCENE.blend --out DIR ...``: turntable / animation review renders.
 
-Renders PNG frames and an MP4 with a burnt-in caption (scene, frame, simulated time, the most
-fatigued half-joint and its level), the fatigue shown by real arc geometry (render_arcs.py),
-so render nodes need no add-on at render time. A scene without a bake is baked first (with
+Renders PNG frames and an MP4 with a burnt-in caption (scene, frame, simulated time) and HUD
+(colour legend, ranked bars of the most fatigued half-joints named in words, render_hud.py),
+the fatigue shown by real arc geometry (render_arcs.py): all of it keyed scene data, so
+render nodes need no add-on at render time. ``--sheet`` writes one contact sheet PNG instead
+(contact_sheet.py). A scene without a bake is baked first (with
 the reports written next to the frames); ``--no-bake`` turns that into an error that says how.
 The Blender side is blender_render.py.
 """
@@ -36,11 +38,20 @@ def add_parser(sub):
     p.add_argument("--guide", action="store_true", help="faint full-circle guide per dof")
     p.add_argument("--arc-min-peak", type=float, default=0.01, metavar="F",
                    help="no arcs for dofs whose fatigue never exceeds F (default 0.01)")  # fmt: skip
-    p.add_argument("--arc-thickness", type=float, default=0.02, metavar="M",
-                   help="arc tube radius in metres (default 0.02)")  # fmt: skip
-    p.add_argument("--arc-radius-scale", type=float, default=1.25, metavar="S",
-                   help="arc radius relative to the add-on's default (default 1.25)")  # fmt: skip
-    p.add_argument("--no-caption", action="store_true", help="no burnt-in caption")
+    p.add_argument("--arc-thickness", type=float, default=None, metavar="M",
+                   help="arc tube radius in metres (default: from the arc radius, which "
+                   "comes from the segment length)")  # fmt: skip
+    p.add_argument("--arc-radius-scale", type=float, default=1.0, metavar="S",
+                   help="arc radius relative to the default (default 1)")  # fmt: skip
+    p.add_argument("--no-caption", action="store_true",
+                   help="no burnt-in caption (scene, frame, simulated time)")  # fmt: skip
+    p.add_argument("--no-hud", action="store_true",
+                   help="no burnt-in legend and ranking of the most fatigued half-joints")  # fmt: skip
+    p.add_argument("--hud-rows", type=int, default=5, metavar="N",
+                   help="half-joints in the HUD's ranking (default 5)")  # fmt: skip
+    p.add_argument("--sheet", action="store_true",
+                   help="one PNG contact sheet instead of the shot: 6 frames where fatigue "
+                   "peaks and changes most, and the fatigue plot (OUT/SCENE_sheet.png)")  # fmt: skip
     p.add_argument("--no-mp4", action="store_true", help="PNG frames only")
     p.add_argument("--no-bake", action="store_true",
                    help="fail on a scene without a bake instead of baking it first")  # fmt: skip
@@ -83,7 +94,9 @@ def run(args) -> int:
                 f"{MAX_IMAGES} (use a larger --step)"
             )
     # Arcs: a nan or 0 size draws nothing and the render would look fine without them.
-    checks.finite("--arc-thickness", args.arc_thickness, 0.0, 1.0, lo_open=True)
+    if args.arc_thickness is not None:
+        checks.finite("--arc-thickness", args.arc_thickness, 0.0, 1.0, lo_open=True)
+    checks.integer("--hud-rows", args.hud_rows, 1, 12)
     checks.finite("--arc-radius-scale", args.arc_radius_scale, 0.0, 100.0, lo_open=True)
     checks.finite("--arc-min-peak", args.arc_min_peak, 0.0, 1.0)
     # Frames are replaced on each run (render has no --force); the bake reports go to OUT/bake.
@@ -108,6 +121,9 @@ def run(args) -> int:
         "arc_thickness": args.arc_thickness,
         "arc_radius_scale": args.arc_radius_scale,
         "caption": not args.no_caption,
+        "hud": not args.no_hud,
+        "hud_rows": args.hud_rows,
+        "sheet": bool(args.sheet),
         "mp4": not args.no_mp4,
         "bake": not args.no_bake,
         "save": save,

@@ -69,3 +69,56 @@ def end_overlay_state(is_polyline: bool) -> None:
     gpu.state.blend_set("NONE")
     if not is_polyline:
         gpu.state.line_width_set(1.0)
+
+
+# Smooth-colour triangle shaders (the legend), best first; POST_PIXEL positions are given
+# as (x, y, 0) so the 3D variant serves where no 2D one exists.
+_TRI_SHADERS = ("SMOOTH_COLOR", "3D_SMOOTH_COLOR", "2D_SMOOTH_COLOR")
+
+
+def tri_shader():
+    """A per-vertex-colour shader for triangles, or None."""
+    if "tri" in _cache:
+        return _cache["tri"]
+    result = None
+    if drawing_available():
+        import gpu
+
+        for name in _TRI_SHADERS:
+            try:
+                result = gpu.shader.from_builtin(name)
+                break
+            except (ValueError, SystemError):
+                continue
+    _cache["tri"] = result
+    return result
+
+
+def text_size(font_id: int, pixels: float) -> None:
+    """``blf.size``: 3.x takes a dpi argument (72: the size is in pixels), 4.0 dropped it."""
+    import blf
+
+    try:
+        blf.size(font_id, pixels)
+    except TypeError:
+        blf.size(font_id, pixels, 72)
+
+
+def ui_scale() -> float:
+    """The interface scale (Preferences > Interface > Resolution Scale, and HiDPI)."""
+    prefs = getattr(bpy.context, "preferences", None)
+    system = getattr(prefs, "system", None)
+    return float(getattr(system, "ui_scale", 1.0) or 1.0)
+
+
+def begin_pixel_state() -> None:
+    import gpu
+
+    gpu.state.blend_set("ALPHA")
+    gpu.state.depth_test_set("NONE")
+
+
+def end_pixel_state() -> None:
+    import gpu
+
+    gpu.state.blend_set("NONE")

@@ -9,6 +9,15 @@ or a setting changes; the draw callback only binds a shader and draws that batch
 and setting changes arrive from the session (session.py) as events: the overlay subscribes,
 so it needs no timer and no particular order of Blender's handlers.
 
+What is drawn reads on a full body by default (overlay_props): an arc only for a half-joint
+whose fatigue reaches a small threshold (or of a selected bone), guide rings only for the
+selected bones (or the Top most fatigued, or all), radii from the segment length but never
+below a legible minimum in screen pixels (re-clamped when a zoom changes the pixel size at
+the rigs by VIEW_CHANGE), line width in screen pixels times the interface scale; a
+POST_PIXEL callback adds labels at the Top most fatigued half-joints (name in words from
+the rig model, core/half_joint_words.py, and f in %) and the colour legend. "Every
+Half-Joint" draws every arc and ring, the detailed view.
+
 Between evaluations the arcs still follow the pose: each dof's origin and axis from the
 last evaluated frame are carried by its bone's motion since then (exact for the bone's
 own rigid motion; the fatigue numbers are those of the evaluated frame, drawn dimmed when
@@ -30,6 +39,9 @@ from bpy.app.handlers import persistent
 
 from . import compat, gpu_compat, overlay_props, session
 
+VIEW_CHANGE = 0.15  # relative change of the pixel size at the rigs that re-clamps the radii
+LABEL_PIXELS = 13  # label text height at UI scale 1
+LEGEND_SIZE = (160, 12)  # colour ramp, pixels at UI scale 1
 NESTED_RADIUS_STEP = 0.15  # 2nd and 3rd dof of a bone: 85 %, 70 % radius, so circles nest
 STALE_ALPHA = 0.4  # opacity factor when the result is from another frame than the current
 TWIST_COS = 0.9  # axis this close to the bone: the arcs start from the bone's Z instead
@@ -51,6 +63,12 @@ class _State:
         self.draw_seconds = 0.0  # Python time of the last draw callback
         self.draw_calls = 0  # totals for benchmarks/overlay_benchmark.py
         self.draw_total = 0.0
+        self.pixel_handle = None  # POST_PIXEL handler: labels and legend
+        self.view = None  # (perspective matrix (4, 4), region width) of the last drawn view
+        self.built_view = None  # the view the radii were clamped for
+        self.labels = []  # [(world point (3,), text, rgb)] of the most fatigued half-joints
+        self.show_legend = False
+        self.ui_scale = 1.0
 
 
 _state = _State()
@@ -124,6 +142,26 @@ class _RigCache:
         self.world_at_result = _bone_world_matrices(obj, self.pose_index) if self.valid else None
         self.origins = np.asarray(res.dof_origins_world, dtype=np.float64)
         self.axes = np.asarray(res.dof_axes_world, dtype=np.float64)
+        self.words = _words(obj)
+        self.label_points = self.origins
+        self.labels = [(n, a) for n, a in zip(names, res.dof_axis_labels, strict=True)]
+
+
+def _words(obj) -> dict:
+    """Half-joint names in words from the evaluator's rig model ({} before there is one)."""
+    from . import evaluation
+    from .core import half_joint_words
+
+    rig = evaluation.rig_model(obj)
+    return half_joint_words.words_for_rig(rig) if rig is not None else {}
+
+
+def pixel_size(points, view) -> np.ndarray:
+    """World length of one screen pixel at each of ``points`` (n, 3) for ``view`` =
+    (perspective matrix, region width): 2 w / (P00 width), w the clip-space depth."""
+    persp, width = view
+    w = points @ persp[3, :3] + persp[3, 3]
+    return 2.0 * np.abs(w) / max(abs(persp[0, 0]) * width, 1e-12)
 
 
 def _rig_arrays(obj, res, cache: _RigCache, settings, scene):
@@ -134,6 +172,7 @@ def _rig_arrays(obj, res, cache: _RigCache, settings, scene):
     d = delta[cache.dof_bone]
     origins = np.einsum("nij,nj->ni", d[:, :3, :3], cache.origins) + d[:, :3, 3]
     axes = np.einsum("nij,nj->ni", d[:, :3, :3], cache.axes)
+    cache.label_points = origins
     bw = world[cache.dof_bone]
     bone_y = bw[:, :3, 1]
     bone_len_scale = np.linalg.norm(bone_y, axis=1)
@@ -152,6 +191,10 @@ def _rig_arrays(obj, res, cache: _RigCache, settings, scene):
     flags = np.asarray(res.overloaded, dtype=np.uint8) | (
         np.asarray(res.exhausted, dtype=np.uint8) << 1
     )
+    if _state.view is not None and settings.min_radius_px > 0 and not settings.show_everything:
+        # Never smaller on screen than the legible minimum (zoomed out on a full body).
+        floor = settings.min_radius_px * _state.ui_scale * pixel_size(origins, _state.view)
+        radii = np.maximum(radii, floor * cache.radius_scale)
     mask = None
     if settings.bones == "SELECTED":
         sel = compat.bones_selected(obj)
@@ -161,8 +204,41 @@ def _rig_arrays(obj, res, cache: _RigCache, settings, scene):
         per_bone = np.zeros(len(cache.bone_names))
         np.maximum.at(per_bone, cache.dof_bone, per_dof)
         mask = per_bone[cache.dof_bone] >= settings.fatigue_level
+    shown, rings = _shown(obj, cache, settings, fatigue)
+    if mask is not None:
+        rings = rings & mask
     stale = res.frame != scene.frame_current
-    return origins, axes, refs, radii, fatigue, flags, mask, stale
+    return origins, axes, refs, radii, shown, flags, mask, stale, rings
+
+
+def _top(fatigue, count):
+    """Half-joint indices of the ``count`` most fatigued (f > 0), most fatigued first."""
+    order = np.argsort(-fatigue, kind="stable")[:count]
+    return order[fatigue[order] > 0]
+
+
+def _shown(obj, cache, settings, fatigue):
+    """(fatigue to draw (2n,), guide ring per dof (n,) bool) under the reading settings.
+
+    Every Half-Joint: everything, as drawn before these settings existed. Otherwise a
+    half-joint's arc shows when its fatigue reaches the threshold or its bone is selected
+    (so a pair shows one arc when only one side works), and rings follow Guide Rings.
+    """
+    n = len(cache.dof_bone)
+    if settings.show_everything:
+        return fatigue, np.full(n, bool(settings.show_guide))
+    selected = compat.bones_selected(obj)[cache.data_index][cache.dof_bone]
+    keep = (fatigue >= settings.arc_threshold) | np.repeat(selected, 2)
+    shown = np.where(keep, fatigue, 0.0)
+    rings = np.zeros(n, dtype=bool)
+    if settings.show_guide:
+        if settings.rings == "ALL":
+            rings[:] = True
+        elif settings.rings == "SELECTED":
+            rings = selected.copy()
+        elif settings.rings == "TOP":
+            rings[_top(fatigue, settings.top_count) // 2] = True
+    return shown, rings
 
 
 def _solved_pose_lines(res, alpha):
@@ -204,7 +280,8 @@ def build_arrays(scene):
     _state.keys = keys
     if not parts and not lines:
         return None, None
-    # One native call for all armatures; stale rigs are rare, so they get their own call.
+    # One native call for the arcs and one for the rings of all armatures; stale rigs are
+    # rare, so they get their own calls.
     out_p, out_c = [], []
     for stale in (False, True):
         group = [p for p in parts if p[7] == stale]
@@ -213,32 +290,74 @@ def build_arrays(scene):
         cat = [np.concatenate([g[i] for g in group]) for i in range(6)]
         masks = [g[6] if g[6] is not None else np.ones(len(g[0]), dtype=bool) for g in group]
         mask = None if all(g[6] is None for g in group) else np.concatenate(masks)
+        rings = np.concatenate([g[8] for g in group])
         alpha = settings.opacity * (STALE_ALPHA if stale else 1.0)
-        batch = halfjoint.fatigue_arc_batch(
-            *cat,
-            mask=mask,
-            guide=settings.show_guide,
-            guide_alpha=0.25 * alpha,
-            alpha=alpha,
-        )
+        batch = halfjoint.fatigue_arc_batch(*cat, mask=mask, guide=False, alpha=alpha)
         out_p.append(batch["positions"])
         out_c.append(batch["colors"])
+        if rings.any():
+            origins, axes, refs, radii = cat[:4]
+            batch = halfjoint.fatigue_arc_batch(
+                origins,
+                axes,
+                refs,
+                radii,
+                np.zeros(2 * len(radii)),
+                mask=rings,
+                guide=True,
+                guide_alpha=0.25 * alpha,
+                alpha=alpha,
+            )
+            out_p.append(batch["positions"])
+            out_c.append(batch["colors"])
     out_p += [p for p, _ in lines]  # after the arcs: the arcs' vertices keep their places
     out_c += [c for _, c in lines]
+    _state.labels = _labels(frame_results(scene), settings) if settings.show_labels else []
+    if not out_p:
+        return None, None
     if len(out_p) == 1:
         return out_p[0], out_c[0]
     return np.concatenate(out_p), np.concatenate(out_c)
+
+
+def _labels(results, settings):
+    """[(world point, text, rgb)] of the Top most fatigued half-joints over all rigs: the
+    name in words (rig model) and f in %, placed at the joint."""
+    import halfjoint
+
+    cands = []
+    for obj, res in results:
+        cache = _state.rigs.get(obj.name)
+        if cache is None or not cache.valid:
+            continue
+        f = np.asarray(res.fatigue, dtype=np.float64)
+        for h in _top(f, settings.top_count):
+            bone, axis = cache.labels[h // 2]
+            key = (bone, axis, "+" if h % 2 == 0 else "-")
+            cands.append((float(f[h]), obj.name, h, key, cache))
+    cands.sort(key=lambda c: (-c[0], c[1], c[2]))
+    from .core import half_joint_words
+
+    out = []
+    for f, _name, h, key, cache in cands[: settings.top_count]:
+        text = f"{half_joint_words.name_of(cache.words, key)}  {100.0 * f:.0f} %"
+        out.append((cache.label_points[h // 2], text, halfjoint.fatigue_color(f)))
+    return out
 
 
 def rebuild(scene) -> None:
     """Rebuilds the arrays and, with a GPU, the batch. Never raises (runs in handlers)."""
     t0 = time.perf_counter()
     try:
+        _state.ui_scale = gpu_compat.ui_scale()
+        _state.built_view = _state.view
         positions, colors = build_arrays(scene)
         _state.positions, _state.colors = positions, colors
         _state.scene_name = scene.name
         settings = overlay_props.settings(scene)
-        _state.line_width = settings.line_width if settings is not None else 3.0
+        width = settings.line_width if settings is not None else 4.0
+        _state.line_width = width * _state.ui_scale  # screen pixels x the interface scale
+        _state.show_legend = bool(settings and settings.show_overlay and settings.show_legend)
         _state.batch = None
         if positions is not None and len(positions) and gpu_compat.drawing_available():
             shader, _ = gpu_compat.line_shader()
@@ -276,14 +395,32 @@ def request_rebuild(scene=None) -> None:
 
 
 # --------------------------------------------------------------------------- drawing
+def _view_changed(view) -> bool:
+    """The pixel size at the rigs changed enough since the radii were clamped."""
+    built = _state.built_view
+    if built is None:
+        return True
+    pts = np.array([c.origins[0] for c in _state.rigs.values() if len(c.origins)])
+    if not len(pts):
+        return False
+    now, then = pixel_size(pts, view), pixel_size(pts, built)
+    return bool(np.any(np.abs(now - then) > VIEW_CHANGE * np.maximum(then, 1e-12)))
+
+
 def _draw() -> None:
-    """The POST_VIEW callback: binds the line shader and draws the prebuilt batch."""
-    batch = _state.batch
-    if batch is None:
-        return
+    """The POST_VIEW callback: binds the line shader and draws the prebuilt batch (rebuilt
+    first when a zoom changed the screen-space clamp of the radii)."""
     t0 = time.perf_counter()
     context = bpy.context
     space = context.space_data
+    rv3d = context.region_data
+    if rv3d is not None and _state.rigs:
+        _state.view = (np.array(rv3d.perspective_matrix, dtype=np.float64), context.region.width)
+        if _view_changed(_state.view):
+            rebuild(context.scene)
+    batch = _state.batch
+    if batch is None:
+        return
     if context.scene.name != _state.scene_name or not space.overlay.show_overlays:
         return
     shader, is_polyline = gpu_compat.line_shader()
@@ -295,6 +432,78 @@ def _draw() -> None:
     _state.draw_seconds = time.perf_counter() - t0
     _state.draw_calls += 1
     _state.draw_total += _state.draw_seconds
+
+
+def _region_points(points, view, region):
+    """Region pixel coordinates of world ``points`` (n, 3); NaN behind the viewer."""
+    persp, _ = view
+    h = np.c_[points, np.ones(len(points))] @ persp.T
+    w = h[:, 3:4]
+    ndc = np.where(w > 1e-9, h[:, :2] / np.where(w > 1e-9, w, 1.0), np.nan)
+    return (ndc + 1.0) * 0.5 * np.array([region.width, region.height])
+
+
+def _draw_pixels() -> None:
+    """The POST_PIXEL callback: labels at the most fatigued joints and the colour legend."""
+    context = bpy.context
+    if context.scene.name != _state.scene_name or not context.space_data.overlay.show_overlays:
+        return
+    if _state.batch is None and not _state.labels:
+        return
+    t0 = time.perf_counter()
+    import blf
+
+    scale = _state.ui_scale
+    if _state.labels and context.region_data is not None:
+        view = (np.array(context.region_data.perspective_matrix), context.region.width)
+        pts = _region_points(np.array([p for p, _, _ in _state.labels]), view, context.region)
+        gpu_compat.text_size(0, LABEL_PIXELS * scale)
+        blf.enable(0, blf.SHADOW)
+        blf.shadow(0, 3, 0.0, 0.0, 0.0, 0.9)
+        blf.shadow_offset(0, 1, -1)
+        for (x, y), (_, text, rgb) in zip(pts, _state.labels, strict=True):
+            if np.isfinite(x):
+                blf.color(0, *rgb, 1.0)
+                blf.position(0, x + 8 * scale, y + 4 * scale, 0)
+                blf.draw(0, text)
+        blf.disable(0, blf.SHADOW)
+    if _state.show_legend:
+        _draw_legend(scale)
+    _state.draw_seconds += time.perf_counter() - t0
+    _state.draw_total += time.perf_counter() - t0
+
+
+def _draw_legend(scale) -> None:
+    """The fatigue ramp, 0 to 100 %, in the lower left corner."""
+    import blf
+    import halfjoint
+    from gpu_extras.batch import batch_for_shader
+
+    shader = gpu_compat.tri_shader()
+    if shader is None:
+        return
+    w, h = LEGEND_SIZE[0] * scale, LEGEND_SIZE[1] * scale
+    x0, y0 = 20 * scale, 30 * scale
+    steps = 16
+    pos, col = [], []
+    for i in range(steps):
+        a, b = x0 + w * i / steps, x0 + w * (i + 1) / steps
+        c = (*halfjoint.fatigue_color((i + 0.5) / steps), 1.0)
+        pos += [(a, y0, 0), (b, y0, 0), (b, y0 + h, 0), (a, y0, 0), (b, y0 + h, 0), (a, y0 + h, 0)]
+        col += [c] * 6
+    gpu_compat.begin_pixel_state()
+    batch = batch_for_shader(shader, "TRIS", {"pos": pos, "color": col})
+    shader.bind()
+    batch.draw(shader)
+    gpu_compat.end_pixel_state()
+    gpu_compat.text_size(0, 11 * scale)
+    blf.color(0, 0.95, 0.95, 0.95, 1.0)
+    for frac, text in ((0.0, "0"), (0.5, "50"), (1.0, "100 %")):
+        tw = blf.dimensions(0, text)[0]
+        blf.position(0, x0 + frac * w - frac * tw, y0 - 14 * scale, 0)
+        blf.draw(0, text)
+    blf.position(0, x0, y0 + h + 5 * scale, 0)
+    blf.draw(0, "fatigue")
 
 
 # --------------------------------------------------------------------------- events
@@ -329,6 +538,8 @@ def _on_load(*_args):
     _state.keys = {}
     _state.batch = None
     _state.positions = _state.colors = None
+    _state.labels = []
+    _state.built_view = None
 
 
 # --------------------------------------------------------------------------- UI
@@ -349,6 +560,16 @@ def draw_settings(layout, settings) -> None:
     col.prop(settings, "show_overlay")
     sub = col.column(align=True)
     sub.active = settings.show_overlay
+    sub.prop(settings, "show_everything")  # one click: every arc and ring, as before
+    reading = sub.column(align=True)
+    reading.active = not settings.show_everything
+    reading.prop(settings, "rings")
+    reading.prop(settings, "arc_threshold")
+    reading.prop(settings, "top_count")
+    reading.prop(settings, "min_radius_px")
+    row = sub.row(align=True)
+    row.prop(settings, "show_labels", toggle=True)
+    row.prop(settings, "show_legend", toggle=True)
     sub.prop(settings, "radius_factor")
     sub.prop(settings, "line_width")
     sub.prop(settings, "opacity")
@@ -365,6 +586,10 @@ def register():
     settings group registers with the add-on's other classes, overlay_props.CLASSES)."""
     if _state.handle is None:
         _state.handle = bpy.types.SpaceView3D.draw_handler_add(_draw, (), "WINDOW", "POST_VIEW")
+    if _state.pixel_handle is None:
+        _state.pixel_handle = bpy.types.SpaceView3D.draw_handler_add(
+            _draw_pixels, (), "WINDOW", "POST_PIXEL"
+        )
     handlers = bpy.app.handlers
     for lst, fn in (
         (handlers.frame_change_post, _on_frame_change),
@@ -391,4 +616,7 @@ def unregister():
     if _state.handle is not None:
         bpy.types.SpaceView3D.draw_handler_remove(_state.handle, "WINDOW")
         _state.handle = None
+    if _state.pixel_handle is not None:
+        bpy.types.SpaceView3D.draw_handler_remove(_state.pixel_handle, "WINDOW")
+        _state.pixel_handle = None
     _on_load()

@@ -6,7 +6,7 @@ the session; the overlay, which subscribes, rebuilds (this module does not impor
 """
 
 import bpy
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, PointerProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty
 
 from . import session
 
@@ -32,7 +32,71 @@ class OverlaySettings(bpy.types.PropertyGroup):
         update=_rebuild,
     )
     line_width: FloatProperty(
-        name="Line Width", description="Pixels", default=3.0, min=1.0, max=10.0, update=_rebuild
+        name="Line Width",
+        description="Screen pixels at UI scale 1 (multiplied by the interface's scale)",
+        default=4.0,
+        min=1.0,
+        max=12.0,
+        update=_rebuild,
+    )
+    show_everything: BoolProperty(
+        name="Every Half-Joint",
+        description="Every dof's arcs and guide ring, whatever its fatigue (the detailed "
+        "view); off: rings only for the chosen bones, arcs only above the threshold",
+        default=False,
+        update=_rebuild,
+    )
+    rings: EnumProperty(
+        name="Guide Rings",
+        description="Which dofs get the faint full circle the arcs are read against",
+        items=[
+            ("SELECTED", "Selected", "Dofs of the selected bones"),
+            ("TOP", "Most Fatigued", "Dofs of the most fatigued half-joints (Top)"),
+            ("ALL", "All", "Every modelled dof"),
+            ("NONE", "None", "No guide rings"),
+        ],
+        default="SELECTED",
+        update=_rebuild,
+    )
+    arc_threshold: FloatProperty(
+        name="Arc Threshold",
+        description="Arcs of half-joints below this fatigue are not drawn (unless a bone is "
+        "selected)",
+        default=0.02,
+        min=0.0,
+        max=1.0,
+        subtype="FACTOR",
+        update=_rebuild,
+    )
+    top_count: IntProperty(
+        name="Top",
+        description="How many of the most fatigued half-joints get a label (and a ring with "
+        "Guide Rings = Most Fatigued)",
+        default=5,
+        min=0,
+        max=30,
+        update=_rebuild,
+    )
+    min_radius_px: FloatProperty(
+        name="Min Radius",
+        description="Smallest arc radius on screen, pixels at UI scale 1 (zoomed out, arcs "
+        "stay readable)",
+        default=18.0,
+        min=0.0,
+        max=200.0,
+        update=_rebuild,
+    )
+    show_labels: BoolProperty(
+        name="Labels",
+        description="Name in words and fatigue in % next to the most fatigued half-joints",
+        default=True,
+        update=_rebuild,
+    )
+    show_legend: BoolProperty(
+        name="Legend",
+        description="The fatigue colour ramp in the viewport's lower left corner",
+        default=True,
+        update=_rebuild,
     )
     bones: EnumProperty(
         name="Bones",
@@ -54,7 +118,7 @@ class OverlaySettings(bpy.types.PropertyGroup):
     )
     show_guide: BoolProperty(
         name="Guide Circles",
-        description="A faint full circle per dof: the scale the arcs are read against",
+        description="Guide rings at all (which ones: Guide Rings)",
         default=True,
         update=_rebuild,
     )

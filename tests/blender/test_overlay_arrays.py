@@ -18,6 +18,7 @@ def _live_arm(frame=60):
     scene.frame_set(frame)
     settings = scene.halfjoint_overlay
     settings.show_overlay = True
+    settings.show_everything = True  # the detailed view: every arc of every dof
     settings.show_guide = False
     settings.bones = "ALL"
     return obj, scene, settings
@@ -90,6 +91,7 @@ def test_arcs_follow_the_pose_between_evaluations_and_dim_for_another_frame():
     scene = bpy.context.scene
     settings = scene.halfjoint_overlay
     settings.show_overlay, settings.show_guide = True, False
+    settings.show_everything = True
     scene.frame_set(60)
     assert bpy.ops.halfjoint.evaluate() == {"FINISHED"}  # live off: one evaluated frame
     before, colors = overlay.build_arrays(scene)
@@ -104,3 +106,80 @@ def test_arcs_follow_the_pose_between_evaluations_and_dim_for_another_frame():
     np.testing.assert_allclose(
         stale[:, 3].max(), settings.opacity * overlay.STALE_ALPHA * colors[:, 3].max(), rtol=1e-5
     )
+
+
+def _rings_and_arcs(positions, colors, origins, radii):
+    """(dofs with a guide ring, dofs with an arc): rings are the faint vertices."""
+    on = _on_circle(positions, origins, radii)
+    faint = colors[:, 3] < 0.5 * colors[:, 3].max()
+    return set(on[faint].tolist()) - {-1}, set(on[~faint].tolist()) - {-1}
+
+
+def test_default_reading_rings_only_for_selected_bones_arcs_above_the_threshold():
+    obj = rigs.loaded_arm(load_kg=4.0)
+    scene = bpy.context.scene
+    scene.halfjoint.live = True
+    scene.frame_set(60)
+    settings = scene.halfjoint_overlay
+    assert not settings.show_everything and settings.rings == "SELECTED"
+    res = evaluation.last_result(obj)
+    for b in obj.data.bones:
+        compat.set_bone_selected(obj, b.name, False)
+    positions, colors = overlay.build_arrays(scene)
+    origins, radii = _circles(obj, scene, settings)
+    rings, arcs = _rings_and_arcs(positions, colors, origins, radii)
+    assert rings == set(), "no bone selected: no guide ring"
+    f = np.asarray(res.fatigue).reshape(-1, 2)
+    assert arcs == set(np.flatnonzero(f.max(axis=1) >= settings.arc_threshold).tolist())
+    compat.set_bone_selected(obj, "forearm.L", True)
+    positions, colors = overlay.build_arrays(scene)
+    rings, _ = _rings_and_arcs(positions, colors, origins, radii)
+    assert rings == {d for d, n in enumerate(res.dof_bone_names) if n == "forearm.L"}
+    # One click back to the detailed view: a ring for every dof.
+    settings.show_everything = True
+    positions, colors = overlay.build_arrays(scene)
+    rings, _ = _rings_and_arcs(positions, colors, origins, radii)
+    assert rings == set(range(len(res.dof_bone_names)))
+
+
+def test_a_pair_with_one_working_side_draws_one_arc():
+    obj = rigs.loaded_arm(load_kg=4.0)
+    scene = bpy.context.scene
+    scene.halfjoint.live = True
+    scene.frame_set(60)
+    settings = scene.halfjoint_overlay
+    settings.show_guide = False
+    for b in obj.data.bones:
+        compat.set_bone_selected(obj, b.name, False)
+    res = evaluation.last_result(obj)
+    f = np.asarray(res.fatigue)
+    settings.arc_threshold = float(np.sort(f)[-1]) - 1e-9  # only the most fatigued one
+    positions, _ = overlay.build_arrays(scene)
+    origins, radii = _circles(obj, scene, settings)
+    h = int(np.argmax(f))
+    assert set(_on_circle(positions, origins, radii).tolist()) == {h // 2}
+    # Its side only: every vertex on the side the half-joint sweeps to (d+ or d-).
+    settings.show_everything = True
+    both, _ = overlay.build_arrays(scene)
+    assert len(both) > len(positions)
+
+
+def test_labels_name_the_most_fatigued_in_words_with_percent():
+    obj = rigs.loaded_arm(load_kg=4.0)
+    scene = bpy.context.scene
+    scene.halfjoint.live = True
+    scene.frame_set(60)
+    settings = scene.halfjoint_overlay
+    settings.top_count = 3
+    overlay.build_arrays(scene)
+    labels = overlay._state.labels
+    res = evaluation.last_result(obj)
+    f = np.sort(np.asarray(res.fatigue))[::-1]
+    assert len(labels) == min(3, int((f > 0).sum()))
+    for (_, text, _), fi in zip(labels, f, strict=False):
+        assert text.endswith(f"{100 * fi:.0f} %")
+    rig = evaluation.rig_model(obj)
+    from halfjoint_fatigue.core import half_joint_words
+
+    words = set(half_joint_words.words_for_rig(rig).values())
+    assert all(text.rsplit("  ", 1)[0] in words for _, text, _ in labels)

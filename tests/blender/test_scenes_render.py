@@ -220,8 +220,11 @@ def test_arcs_follow_the_add_on_bake():
     assert set(curves) == {(b, "X", s) for b in ("DEF-upper_arm.R", "DEF-forearm.R") for s in "+-"}
     assert bpy.ops.halfjoint.make_render_arcs(guide=False) == {"FINISHED"}
     col = bpy.data.collections[render_arcs.COLLECTION]
-    assert len(col.objects) == 4
-    for ob in col.objects:
+    arcs = [ob for ob in col.objects if "hj_half_joint" in ob]
+    assert len(arcs) == 4
+    outlines = [ob for ob in col.objects if "hj_outline_of" in ob]
+    assert sorted(ob["hj_outline_of"] for ob in outlines) == sorted(ob.name for ob in arcs)
+    for ob in arcs:
         bone, axis, side = ob["hj_half_joint"].split("|")
         assert ob.parent is arm and ob.parent_type == "BONE" and ob.parent_bone == bone
         src = curves[(bone, axis, side)]
@@ -259,7 +262,7 @@ def test_arc_pixels_are_arc_coloured_and_near_the_joints(tmp_path):
     scene.display.render_aa = "OFF"  # no pixel blends two colours
     scene.frame_set(150)  # holding: the arm is raised
     before = _render(scene, str(tmp_path / "without.png"))
-    arcs = render_arcs.make_arcs(scene, arm, guide=False)
+    arcs = render_arcs.make_arcs(scene, arm, guide=False, outline=False)  # colours only
     assert len(arcs) == 4
     scene.frame_set(150)
     after = _render(scene, str(tmp_path / "with.png"))
@@ -376,3 +379,149 @@ def test_render_broken_scene_path_fails_clearly(tmp_path):
     res = _cli("render", str(junk), "--out", str(tmp_path))
     assert res.returncode != 0
     assert "cannot open" in res.stderr and "junk.blend" in res.stderr
+
+
+# --------------------------------------------------------------------------- legibility
+
+
+@pytest.fixture(scope="module")
+def baked_box_lift(tmp_path_factory):
+    """box_lift baked by the add-on over its whole shot (the end of the hold is frame 240)."""
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(SCENES_DIR, "box_lift.blend"))
+    scene = bpy.context.scene
+    arm = scene.objects["Humanoid"]
+    bake.BakeJob(scene, arm, scene.frame_start, scene.frame_end).run(report=None)
+    path = str(tmp_path_factory.mktemp("box") / "box_lift_baked.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    return path
+
+
+def _review_render_settings(scene, w=640, h=360):
+    r = scene.render
+    r.engine = "BLENDER_WORKBENCH"
+    r.resolution_x, r.resolution_y, r.resolution_percentage = w, h, 100
+    r.image_settings.file_format = "PNG"
+    r.image_settings.color_mode = "RGB"
+    r.use_stamp = False
+    scene.view_settings.view_transform = "Standard"
+
+
+def test_box_lift_three_most_fatigued_arcs_cover_1500_pixels(baked_box_lift, tmp_path):
+    bpy.ops.wm.open_mainfile(filepath=baked_box_lift)
+    scene = bpy.context.scene
+    arm = scene.objects["Humanoid"]
+    end = scene.frame_end
+    vals = render_arcs.fatigue_at(arm, end)
+    top3 = sorted(vals, key=lambda k: -vals[k])[:3]
+    assert vals[top3[2]] > 0.05, f"the hold should tire three half-joints: {vals}"
+    _review_render_settings(scene)
+    render_arcs.show_arc_colours(scene)
+    scene.frame_set(end)
+    before = _render(scene, str(tmp_path / "without.png"))
+    arcs = render_arcs.make_arcs(scene, arm, guide=False, min_peak=0.01)
+    names = {f"Arc.{b}.{a}{s}" for b, a, s in top3}
+    for ob in arcs:  # only the three most fatigued arcs (and their outlines) stay
+        ob.hide_render = ob.name not in names and ob.get("hj_outline_of") not in names
+    scene.frame_set(end)
+    after = _render(scene, str(tmp_path / "with.png"))
+    covered = int((np.abs(after - before).max(axis=2) > 4 / 255).sum())
+    print(f"three most fatigued arcs {top3}: {covered} px at 640x360")
+    assert covered >= 1500
+
+
+def _box(img, box):
+    """Pixels of frame-fraction box (u0, v0, u1, v1) (v up) of an image (row 0 at the top)."""
+    h, w = img.shape[:2]
+    u0, v0, u1, v1 = box
+    return img[int((1 - v1) * h) : int((1 - v0) * h), int(u0 * w) : int(u1 * w)]
+
+
+def test_review_frame_has_legend_and_ranked_bars(baked_box_lift, tmp_path):
+    from halfjoint_fatigue import image_io, render_hud
+
+    out = tmp_path / "review"
+    end = 240
+    res = _cli("render", baked_box_lift, "--out", str(out), "--frame", str(end),
+               "--resolution", "640x360", "--engine", "WORKBENCH")  # fmt: skip
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    png = glob.glob(str(out / "frames" / "*.png"))
+    assert len(png) == 1
+    img = image_io.read_png(png[0])
+    artifacts = os.environ.get("HALFJOINT_ARTIFACTS")
+    if artifacts:
+        os.makedirs(artifacts, exist_ok=True)
+        shutil.copy(png[0], os.path.join(artifacts, "box_lift_review_frame.png"))
+    # Legend: dark panel; the ramp runs green (left) to red (right).
+    legend = _box(img, render_hud.LEGEND_BOX)
+    ramp_row = legend[int(legend.shape[0] * 0.55)]
+    left, right = ramp_row[int(len(ramp_row) * 0.08)], ramp_row[int(len(ramp_row) * 0.92)]
+    assert left[1] > left[0] + 0.1 and right[0] > right[1] + 0.1, (left, right)
+    # Ranking: bars longest first, the first one f x the track's length.
+    bpy.ops.wm.open_mainfile(filepath=baked_box_lift)
+    arm = bpy.context.scene.objects["Humanoid"]
+    vals = sorted(render_arcs.fatigue_at(arm, end).values(), reverse=True)[:5]
+    rank = _box(img, render_hud.RANKING_BOX)
+    coloured = (rank.max(axis=2) - rank.min(axis=2)) > 0.25  # bars: saturated colours
+    rows = np.flatnonzero(coloured.sum(axis=1) >= 2)
+    assert len(rows) > 0, "no bars in the ranking"
+    bands = np.split(rows, np.flatnonzero(np.diff(rows) > 1) + 1)
+    assert len(bands) == len(vals), f"{len(bands)} bars for {len(vals)} half-joints"
+    lengths = [int(coloured[b].sum(axis=1).max()) for b in bands]
+    assert lengths == sorted(lengths, reverse=True)
+    track = (render_hud.RANKING_BOX[2] - render_hud.RANKING_BOX[0] - 0.02) * img.shape[1]
+    assert lengths[0] == pytest.approx(vals[0] * track, abs=4)
+    # Text: light pixels in every row band's label line above its bar.
+    light = rank.min(axis=2) > 0.7
+    assert light.sum() > 200, "no label text in the ranking"
+
+
+def test_render_sheet_writes_one_png_with_frames_and_plot(baked_box_lift, tmp_path):
+    from halfjoint_fatigue import image_io
+
+    out = tmp_path / "sheet"
+    res = _cli("render", baked_box_lift, "--out", str(out), "--sheet",
+               "--resolution", "320x180")  # fmt: skip
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    sheet = out / "box_lift_baked_sheet.png"
+    assert sheet.is_file()
+    assert not glob.glob(str(out / ".halfjoint-render-*")), "scratch folder left behind"
+    img = image_io.read_png(str(sheet))
+    assert img.shape[1] >= 960 and img.shape[0] > img.shape[1] / 2
+    artifacts = os.environ.get("HALFJOINT_ARTIFACTS")
+    if artifacts:
+        os.makedirs(artifacts, exist_ok=True)
+        shutil.copy(str(sheet), os.path.join(artifacts, "box_lift_sheet.png"))
+    assert "rendered 6 frames" in res.stdout
+
+
+def test_sheet_frames_are_the_peak_and_the_fastest_changes():
+    from halfjoint_fatigue import contact_sheet
+
+    frames = np.arange(1, 101)
+    values = np.zeros((100, 2))
+    values[:, 0] = np.clip((frames - 20) / 10.0, 0, 1) * 0.5  # rises on 21..30
+    values[60:, 1] = 0.9  # jumps at frame 61, peaks there on
+    picked = contact_sheet.pick_frames(frames, values, 4)
+    assert len(picked) == 4 and picked == sorted(picked)
+    assert 61 in picked  # the jump, also where the most fatigued peaks first
+    assert any(21 <= f <= 30 for f in picked)  # the rise
+
+
+def test_half_joints_in_words_come_from_the_rig_model():
+    from halfjoint_fatigue import rig_mapping
+    from halfjoint_fatigue.core import half_joint_words
+
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(SCENES_DIR, "box_lift.blend"))
+    scene = bpy.context.scene
+    rig = rig_mapping.read_rig(scene.objects["Humanoid"], scene)
+    words = half_joint_words.words_for_rig(rig)
+    fore = next(b for b in rig.bones if b.name == "DEF-forearm.L")
+    axis, (plus, minus) = next(
+        (a, p) for a, p in zip(fore.axis_labels, fore.actions, strict=True)
+        if "elbow_flexion" in p
+    )  # fmt: skip
+    side = "+" if plus == "elbow_flexion" else "-"
+    assert fore.side == "L"
+    assert words[("DEF-forearm.L", axis, side)] == "L elbow flexors"
+    assert half_joint_words.muscle_group("ankle_plantarflexion") == "ankle plantarflexors"
+    assert half_joint_words.muscle_group("generic") is None
