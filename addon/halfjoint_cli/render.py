@@ -36,8 +36,8 @@ def add_parser(sub):
     p.add_argument("--samples", type=int, default=16, help="Cycles/Eevee samples")
     p.add_argument("--no-arcs", action="store_true", help="render without the fatigue arcs")
     p.add_argument("--guide", action="store_true", help="faint full-circle guide per dof")
-    p.add_argument("--arc-min-peak", type=float, default=0.01, metavar="F",
-                   help="no arcs for dofs whose fatigue never exceeds F (default 0.01)")  # fmt: skip
+    p.add_argument("--arc-min-peak", type=float, default=0.05, metavar="F",
+                   help="no arcs for dofs whose fatigue never exceeds F (default 0.05)")  # fmt: skip
     p.add_argument("--arc-thickness", type=float, default=None, metavar="M",
                    help="arc tube radius in metres (default: from the arc radius, which "
                    "comes from the segment length)")  # fmt: skip

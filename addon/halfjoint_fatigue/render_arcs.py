@@ -43,9 +43,9 @@ OUTLINE_PROFILE = "ArcOutlineProfile"
 OUTLINE_SCALE = 1.45  # outline tube radius / arc tube radius: a rim of ~20 % each side
 EMISSION = 0.8  # emission strength of the arcs in Eevee and Cycles (diffuse adds light)
 N_POINTS = 33  # poly points on a semicircle: smooth at review resolutions
-RADIUS_OF_LENGTH = 0.6  # arc radius / segment length
-RADIUS_MIN, RADIUS_MAX = 0.12, 0.24  # metres (Blender units of a metre-scaled rig)
-THICKNESS_OF_RADIUS = 0.16  # tube radius / arc radius when no thickness is given
+RADIUS_OF_LENGTH = 1.0  # arc radius / segment length (640x360: the top 3 arcs >= 1,500 px)
+RADIUS_MIN, RADIUS_MAX = 0.22, 0.36  # metres (Blender units of a metre-scaled rig)
+THICKNESS_OF_RADIUS = 0.2  # tube radius / arc radius when no thickness is given
 LINEAR = 1  # index of 'LINEAR' in Keyframe.interpolation's items
 
 
