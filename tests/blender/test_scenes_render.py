@@ -470,9 +470,11 @@ def test_review_frame_has_legend_and_ranked_bars(baked_box_lift, tmp_path):
     assert lengths == sorted(lengths, reverse=True)
     track = (render_hud.RANKING_BOX[2] - render_hud.RANKING_BOX[0] - 0.02) * img.shape[1]
     assert lengths[0] == pytest.approx(vals[0] * track, abs=4)
-    # Text: light pixels in every row band's label line above its bar.
-    light = rank.min(axis=2) > 0.7
-    assert light.sum() > 200, "no label text in the ranking"
+    # Text: light grey pixels (lit white text) above every bar, on the dark panel.
+    light = rank.min(axis=2) > 0.45
+    for b in bands:
+        above = light[max(b[0] - int(0.06 * img.shape[0]), 0) : b[0]]
+        assert above.sum() > 30, "no label above a bar"
 
 
 def test_render_sheet_writes_one_png_with_frames_and_plot(baked_box_lift, tmp_path):
