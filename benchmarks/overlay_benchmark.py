@@ -7,6 +7,11 @@ Needs a window (the draw callback only runs there). Builds a 50-bone tree, each 
 two Euler dofs, publishes a synthetic evaluation result (the add-on's FrameResult) and
 times, in Python: the per-frame batch rebuild (native arcs + GPU batch), its array part
 alone, and the POST_VIEW draw callback over real redraws (wm.redraw_timer).
+
+``-- --scene sample_scenes/box_lift.blend --frame 60`` times the same on a real scene
+instead: the 55-bone box_lift humanoid evaluated live up to that frame, with the reading
+defaults (arcs above the threshold, rings for the selected bones, labels and the legend:
+the draw time is both callbacks, POST_VIEW and POST_PIXEL).
 """
 
 import json
@@ -118,12 +123,34 @@ def stats(samples):
     }
 
 
+def _argv():
+    return sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
+
+
+def open_scene(path, frame):
+    """A real scene evaluated live up to ``frame``; the armature and its bone names."""
+    from halfjoint_fatigue import evaluation
+
+    bpy.ops.wm.open_mainfile(filepath=path)
+    scene = bpy.context.scene
+    obj = next(o for o in scene.objects if o.type == "ARMATURE")
+    scene.halfjoint.live = True
+    scene.frame_set(frame)
+    assert evaluation.last_result(obj) is not None, "no live result"
+    return obj, [b.name for b in obj.data.bones]
+
+
 def run():
     from halfjoint_fatigue import overlay
 
+    argv = _argv()
+    if "--scene" in argv:
+        frame = int(argv[argv.index("--frame") + 1]) if "--frame" in argv else 60
+        obj, names = open_scene(os.path.abspath(argv[argv.index("--scene") + 1]), frame)
+    else:
+        obj, names = build_rig()
+        publish(obj, names)
     scene = bpy.context.scene
-    obj, names = build_rig()
-    publish(obj, names)
     overlay.request_rebuild(scene)
     n_vertices = len(overlay._state.positions)
 
@@ -137,7 +164,7 @@ def run():
         overlay.rebuild(scene)
         rebuild.append(overlay._state.rebuild_seconds)
     frame_change = []
-    for i in range(REPEATS // 3):
+    for i in range(0 if "--scene" in argv else REPEATS // 3):  # live: a frame re-evaluates
         t0 = time.perf_counter()
         scene.frame_set(1 + i % 10)  # the overlay's handler rebuilds (the result is stale)
         frame_change.append(time.perf_counter() - t0)
@@ -180,18 +207,18 @@ def run():
     out = {
         "blender": bpy.app.version_string,
         "bones": len(names),
-        "half_joints": 2 * 2 * len(names),
+        "half_joints": len(overlay.result_for(obj).fatigue),
+        "labels": len(overlay._state.labels),
         "vertices": n_vertices,
         "build_arrays": stats(arrays),
         "rebuild": stats(rebuild),
-        "frame_set_with_rebuild": stats(frame_change),
+        "frame_set_with_rebuild": stats(frame_change) if frame_change else None,
         "draw_callback": stats(draws) if draws else None,
         "draw_calls": len(draws),
         "draw_callback_without_batch_draw": stats(own) if own else None,
         "batch_draw_call": stats(inner) if inner else None,
     }
     print("overlay_benchmark:", json.dumps(out, indent=2))
-    argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
     if "--json" in argv:
         with open(argv[argv.index("--json") + 1], "w") as fh:
             json.dump(out, fh, indent=2)
@@ -202,7 +229,7 @@ def main():
     if bpy.app.background:
         print("overlay_benchmark: needs a window (xvfb-run, no --background)")
         _exit(2)
-    threading.Timer(180, _exit, (3,)).start()
+    threading.Timer(600, _exit, (3,)).start()
     setup()
 
     def tick():

@@ -14,6 +14,7 @@ import glob
 import math
 import os
 import shutil
+import signal
 import subprocess
 import sys
 
@@ -527,3 +528,30 @@ def test_half_joints_in_words_come_from_the_rig_model():
     assert words[("DEF-forearm.L", axis, side)] == "L elbow flexors"
     assert half_joint_words.muscle_group("ankle_plantarflexion") == "ankle plantarflexors"
     assert half_joint_words.muscle_group("generic") is None
+
+
+def test_render_ctrl_c_ends_with_one_line_and_leaves_no_frames(tmp_path):
+    scene_path = _fake_baked_file(tmp_path)
+    out = tmp_path / "review"
+    env = dict(os.environ)
+    env.setdefault("HALFJOINT_BUILD", os.path.join(ROOT, "build"))
+    proc = subprocess.Popen(
+        [_python(), CLI, "render", scene_path, "--out", str(out), "--frames", "1:300",
+         "--resolution", "64x36", "--no-mp4"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        start_new_session=True,  # its own process group: Ctrl-C reaches launcher and Blender
+    )  # fmt: skip
+    for line in proc.stdout:
+        if "12/300 frames" in line:  # rendering
+            break
+    os.killpg(proc.pid, signal.SIGINT)
+    rest, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    lines = [line for line in err.splitlines() if line.startswith("halfjoint ")]
+    assert len(lines) == 1 and "interrupted: nothing written" in lines[0], err
+    assert "Traceback" not in err
+    assert not glob.glob(str(out / "frames" / "*.png")), "frames of an interrupted run"
+    assert not glob.glob(str(out / ".halfjoint-render-*")), "scratch folder left behind"
