@@ -339,5 +339,51 @@ def render_defaults(scene, frame_end, fps=24, resolution=(640, 360)):
     scene.render.film_transparent = False
 
 
+VIEW_MARGIN = 1.15  # the character's height times this fills the view's height
+VIEW_ASPECT = 0.58  # height / width of the 3D view of Blender's default layout
+
+
+def _character_bounds(scene):
+    """(centre, height) of the scene's armature(s) at the current pose, world space."""
+    pts = []
+    for obj in scene.objects:
+        if obj.type == "ARMATURE":
+            mw = obj.matrix_world
+            pts += [mw @ pb.head for pb in obj.pose.bones] + [mw @ pb.tail for pb in obj.pose.bones]
+    if not pts:
+        return Vector((0, 0, 1)), 2.0
+    lo = Vector([min(p[i] for p in pts) for i in range(3)])
+    hi = Vector([max(p[i] for p in pts) for i in range(3)])
+    return (lo + hi) / 2.0, max(max(hi - lo), 0.5)
+
+
+def frame_views(scene):
+    """Every 3D view of the file looks at the character the way the scene camera does
+    (same direction), close enough that the body fills the view, in solid shading with
+    the overlays on: the fatigue arcs are the first thing one sees when the file opens."""
+    scene.view_layers[0].update()  # matrix_world of objects made since the last update
+    centre, size = _character_bounds(scene)
+    cam = scene.camera
+    rotation = cam.matrix_world.to_quaternion() if cam is not None else None
+    for screen in bpy.data.screens:
+        for area in screen.areas:
+            if area.type != "VIEW_3D":
+                continue
+            space = area.spaces.active
+            r3d = space.region_3d
+            r3d.view_perspective = "PERSP"
+            r3d.view_location = centre
+            if rotation is not None:
+                r3d.view_rotation = rotation
+            # Viewport lens (mm) on a 36 mm sensor across the view's width; a view about
+            # VIEW_ASPECT as high as wide shows size x VIEW_MARGIN from this distance.
+            tan_half = 18.0 / max(space.lens, 1.0)
+            r3d.view_distance = VIEW_MARGIN * size / (2.0 * tan_half * VIEW_ASPECT)
+            space.shading.type = "SOLID"
+            space.overlay.show_overlays = True
+            space.clip_end = max(space.clip_end, 100.0)
+
+
 def save(path):
+    frame_views(bpy.context.scene)
     bpy.ops.wm.save_as_mainfile(filepath=path, compress=True, check_existing=False)
