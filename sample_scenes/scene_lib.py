@@ -339,7 +339,7 @@ def render_defaults(scene, frame_end, fps=24, resolution=(640, 360)):
     scene.render.film_transparent = False
 
 
-VIEW_MARGIN = 1.15  # the character's height times this fills the view's height
+VIEW_MARGIN = 1.3  # the character's height times this fills the view's height
 VIEW_ASPECT = 0.58  # height / width of the 3D view of Blender's default layout
 
 
@@ -375,9 +375,9 @@ def frame_views(scene):
             r3d.view_location = centre
             if rotation is not None:
                 r3d.view_rotation = rotation
-            # Viewport lens (mm) on a 36 mm sensor across the view's width; a view about
-            # VIEW_ASPECT as high as wide shows size x VIEW_MARGIN from this distance.
-            tan_half = 18.0 / max(space.lens, 1.0)
+            # Viewport lens (mm) on the viewport's 72 mm sensor across the view's width; a
+            # view VIEW_ASPECT as high as wide shows size x VIEW_MARGIN from this distance.
+            tan_half = 36.0 / max(space.lens, 1.0)
             r3d.view_distance = VIEW_MARGIN * size / (2.0 * tan_half * VIEW_ASPECT)
             space.shading.type = "SOLID"
             space.overlay.show_overlays = True
