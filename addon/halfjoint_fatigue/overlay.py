@@ -69,6 +69,7 @@ class _State:
         self.labels = []  # [(world point (3,), text, rgb)] of the most fatigued half-joints
         self.show_legend = False
         self.ui_scale = 1.0
+        self.legend = None  # (ui scale, gpu batch) of the colour ramp
 
 
 _state = _State()
@@ -454,9 +455,8 @@ def _draw_pixels() -> None:
     import blf
 
     scale = _state.ui_scale
-    if _state.labels and context.region_data is not None:
-        view = (np.array(context.region_data.perspective_matrix), context.region.width)
-        pts = _region_points(np.array([p for p, _, _ in _state.labels]), view, context.region)
+    if _state.labels and _state.view is not None:
+        pts = _region_points(np.array([p for p, _, _ in _state.labels]), _state.view, context.region)
         gpu_compat.text_size(0, LABEL_PIXELS * scale)
         blf.enable(0, blf.SHADOW)
         blf.shadow(0, 3, 0.0, 0.0, 0.0, 0.9)
@@ -484,15 +484,18 @@ def _draw_legend(scale) -> None:
         return
     w, h = LEGEND_SIZE[0] * scale, LEGEND_SIZE[1] * scale
     x0, y0 = 20 * scale, 30 * scale
-    steps = 16
-    pos, col = [], []
-    for i in range(steps):
-        a, b = x0 + w * i / steps, x0 + w * (i + 1) / steps
-        c = (*halfjoint.fatigue_color((i + 0.5) / steps), 1.0)
-        pos += [(a, y0, 0), (b, y0, 0), (b, y0 + h, 0), (a, y0, 0), (b, y0 + h, 0), (a, y0 + h, 0)]
-        col += [c] * 6
+    if _state.legend is None or _state.legend[0] != scale:  # built once per UI scale
+        steps = 16
+        pos, col = [], []
+        for i in range(steps):
+            a, b = x0 + w * i / steps, x0 + w * (i + 1) / steps
+            c = (*halfjoint.fatigue_color((i + 0.5) / steps), 1.0)
+            pos += [(a, y0, 0), (b, y0, 0), (b, y0 + h, 0), (a, y0, 0), (b, y0 + h, 0),
+                    (a, y0 + h, 0)]  # fmt: skip
+            col += [c] * 6
+        _state.legend = (scale, batch_for_shader(shader, "TRIS", {"pos": pos, "color": col}))
+    batch = _state.legend[1]
     gpu_compat.begin_pixel_state()
-    batch = batch_for_shader(shader, "TRIS", {"pos": pos, "color": col})
     shader.bind()
     batch.draw(shader)
     gpu_compat.end_pixel_state()
