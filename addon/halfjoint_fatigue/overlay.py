@@ -257,6 +257,7 @@ def build_arrays(scene):
     settings = overlay_props.settings(scene)
     if settings is None or not settings.show_overlay:
         _state.keys = {}
+        _state.labels = []
         return None, None
     import halfjoint
 
@@ -461,7 +462,8 @@ def _draw_pixels() -> None:
         blf.enable(0, blf.SHADOW)
         blf.shadow(0, 3, 0.0, 0.0, 0.0, 0.9)
         blf.shadow_offset(0, 1, -1)
-        for (x, y), (_, text, rgb) in zip(pts, _state.labels, strict=True):
+        for (x, y), (_, text, rgb) in zip(_spread(pts, LABEL_PIXELS * scale * 1.3),
+                                          _state.labels, strict=True):  # fmt: skip
             if np.isfinite(x):
                 blf.color(0, *rgb, 1.0)
                 blf.position(0, x + 8 * scale, y + 4 * scale, 0)
@@ -471,6 +473,23 @@ def _draw_pixels() -> None:
         _draw_legend(scale)
     _state.draw_seconds += time.perf_counter() - t0
     _state.draw_total += time.perf_counter() - t0
+
+
+def _spread(pts, line):
+    """Label anchors moved apart vertically so that no two labels overlap (joints of one
+    arm project close together): top to bottom, each at least ``line`` below the last one
+    it would overlap."""
+    out = np.array(pts, dtype=np.float64)
+    order = np.argsort(-np.nan_to_num(out[:, 1], nan=-1e9), kind="stable")
+    placed = []
+    for i in order:
+        if not np.isfinite(out[i, 0]):
+            continue
+        for j in placed:
+            if abs(out[i, 0] - out[j, 0]) < 12 * line and abs(out[i, 1] - out[j, 1]) < line:
+                out[i, 1] = out[j, 1] - line
+        placed.append(i)
+    return out
 
 
 def _draw_legend(scale) -> None:

@@ -26,7 +26,7 @@ class OverlaySettings(bpy.types.PropertyGroup):
     radius_factor: FloatProperty(
         name="Radius",
         description="Arc radius as a fraction of the bone's length",
-        default=0.35,
+        default=0.6,
         min=0.01,
         soft_max=1.5,
         update=_rebuild,
@@ -81,7 +81,7 @@ class OverlaySettings(bpy.types.PropertyGroup):
         name="Min Radius",
         description="Smallest arc radius on screen, pixels at UI scale 1 (zoomed out, arcs "
         "stay readable)",
-        default=18.0,
+        default=36.0,
         min=0.0,
         max=200.0,
         update=_rebuild,
