@@ -4,8 +4,8 @@
 #   bash scripts/main.sh            # as root (or with sudo for the installs)
 #
 # Stages, one progress line each: setup (installs what is missing), build, bake box_lift,
-# bake arm_lift (CSV + JSON + plot each), turntable of box_lift (MP4 + PNG frames), docs
-# images. Everything lands in out/ (HALFJOINT_OUT overrides); the paths are listed at the end.
+# bake arm_lift (CSV + JSON + plot each), turntable of box_lift (MP4 + PNG frames), contact
+# sheet of box_lift (one PNG), docs images. Everything lands in out/ (HALFJOINT_OUT overrides); the paths are listed at the end.
 # Env: HALFJOINT_BUILD (default build), HALFJOINT_TURNTABLE_RES (default 640x360),
 # HALFJOINT_SKIP_SETUP=1 (no apt), HALFJOINT_NO_DOCS=1 (do not refresh docs/images).
 set -euo pipefail
@@ -21,7 +21,7 @@ RES=${HALFJOINT_TURNTABLE_RES:-640x360}
 LOGS="$OUT/logs"
 PY=${HALFJOINT_PYTHON:-/usr/bin/python3}
 T0=$(hj_now)
-N_STAGES=6
+N_STAGES=7
 STAGE=0
 
 # stage NAME CMD...: one progress line, the command's output into out/logs/NAME.log; on
@@ -62,6 +62,11 @@ stage bake-arm_lift "$PY" scripts/halfjoint bake sample_scenes/arm_lift.blend \
 stage turntable "$PY" scripts/halfjoint render "$OUT/box_lift/box_lift_baked.blend" \
   --out "$OUT/box_lift/turntable" --turntable --step 4 --resolution "$RES"
 
+# The review's contact sheet: 6 frames where fatigue peaks and changes most, and the plot.
+stage sheet "$PY" scripts/halfjoint render "$OUT/box_lift/box_lift_baked.blend" \
+  --out "$OUT/box_lift" --sheet --resolution "$RES"
+SHEET_PNG="$OUT/box_lift/box_lift_baked_sheet.png"
+
 TT="$OUT/box_lift/turntable"
 mapfile -t PNGS < <(find "$TT/frames" -name '*.png' | sort)
 [[ ${#PNGS[@]} -gt 0 ]] || hj_die "the turntable wrote no PNG frames"
@@ -73,16 +78,19 @@ docs_images() {
   mkdir -p docs/images
   blender --background --factory-startup --python-exit-code 1 --python-expr "
 import bpy, sys
-for src, dst in ((sys.argv[-4], sys.argv[-3]), (sys.argv[-2], sys.argv[-1])):
+a = sys.argv[sys.argv.index('--') + 1:]
+for src, dst, box in zip(a[0::3], a[1::3], a[2::3]):
     img = bpy.data.images.load(src)
     w, h = img.size
-    s = min(1.0, 640 / w, 360 / h)
+    bw, bh = (int(v) for v in box.split('x'))
+    s = min(1.0, bw / w, bh / h)
     img.scale(max(1, int(w * s)), max(1, int(h * s)))
     img.filepath_raw = dst
     img.file_format = 'PNG'
     img.save()
-" -- "$FRAME_PNG" docs/images/box_lift_turntable.png "$OUT/box_lift/fatigue.png" \
-    docs/images/box_lift_fatigue.png
+" -- "$FRAME_PNG" docs/images/box_lift_turntable.png 640x360 \
+    "$OUT/box_lift/fatigue.png" docs/images/box_lift_fatigue.png 640x360 \
+    "$SHEET_PNG" docs/images/box_lift_sheet.png 1100x720
 }
 if [[ -n "${HALFJOINT_NO_DOCS:-}" ]]; then
   STAGE=$((STAGE + 1))
@@ -94,7 +102,7 @@ fi
 hj_log "all done in $(hj_fmt_secs $(($(hj_now) - T0))). Outputs:"
 for p in "$OUT"/box_lift/{fatigue.csv,summary.json,fatigue.png} \
   "$OUT"/arm_lift/{fatigue.csv,summary.json,fatigue.png} \
-  "$TT/box_lift_baked.mp4" "$FRAME_PNG"; do
+  "$TT/box_lift_baked.mp4" "$FRAME_PNG" "$SHEET_PNG"; do
   if [[ -e "$p" ]]; then printf '  %s\n' "${p#"$HALFJOINT_ROOT"/}"; else printf '  %s (MISSING)\n' "$p"; fi
 done
 printf '  %s\n' "${TT#"$HALFJOINT_ROOT"/}/frames/ (${#PNGS[@]} PNG frames)" "logs: ${LOGS#"$HALFJOINT_ROOT"/}/"

@@ -20,6 +20,7 @@ Screenshots go to $HALFJOINT_ARTIFACTS (default tests/artifacts/overlay).
 
 import math
 import os
+import shutil
 import sys
 
 import bpy
@@ -201,6 +202,11 @@ def step_check():
     # Off: the arc pixels go (the armature's own orange selection outline stays).
     gone = int((mask & ~arc_mask(shots["off"])).sum())
     check(gone > 50, f"overlay off: {gone} arc-coloured pixels go")
+    if os.environ.get("HALFJOINT_UPDATE_DOCS_IMAGE") == "1" and not wh.failures:
+        src = os.path.join(wh.ARTIFACTS, "selected.png")
+        dst = os.path.join(wh.ROOT, "docs", "images", "overlay_full_body.png")
+        shutil.copyfile(src, dst)  # labels, legend, arcs, the selected bone's rings
+        print(f"copied {src} -> {dst}")
     wh.finish()
 
 
