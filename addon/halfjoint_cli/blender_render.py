@@ -356,6 +356,7 @@ def add_review_geometry(shot, job):
             thickness=job.get("arc_thickness"),
             guide=job.get("guide", False),
             min_peak=job.get("arc_min_peak", 0.01),
+            outline=True,
         )
         render_arcs.show_arc_colours(shot.scene)
         log(f"{len(objs)} arc objects in '{render_arcs.COLLECTION}'")

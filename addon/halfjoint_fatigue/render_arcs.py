@@ -277,13 +277,14 @@ def arcs_collection(scene, create=True):
 
 
 def make_arcs(
-    scene, arm, radius_scale=1.0, thickness=None, guide=True, min_peak=0.0, outline=True
+    scene, arm, radius_scale=1.0, thickness=None, guide=True, min_peak=0.0, outline=False
 ) -> list:
     """Creates (replacing earlier ones) the arc objects for ``arm``'s baked fatigue.
 
     ``thickness``: tube radius in metres; None sizes it from the arc radius
     (THICKNESS_OF_RADIUS). ``outline`` adds the dark hull (``_outline_material``) around
-    each arc. ``min_peak`` leaves out the pairs whose half-joints never exceed that fatigue
+    each arc (it shows as a rim only with back faces culled: ``show_arc_colours`` sets
+    that for Workbench). ``min_peak`` leaves out the pairs whose half-joints never exceed that fatigue
     (a full body has dozens of dofs; most stay near zero and only clutter a review).
     """
     curves = fatigue_curves(arm)

@@ -263,7 +263,7 @@ def test_arc_pixels_are_arc_coloured_and_near_the_joints(tmp_path):
     scene.display.render_aa = "OFF"  # no pixel blends two colours
     scene.frame_set(150)  # holding: the arm is raised
     before = _render(scene, str(tmp_path / "without.png"))
-    arcs = render_arcs.make_arcs(scene, arm, guide=False, outline=False)  # colours only
+    arcs = render_arcs.make_arcs(scene, arm, guide=False)  # no outline: colours only
     assert len(arcs) == 4
     scene.frame_set(150)
     after = _render(scene, str(tmp_path / "with.png"))
@@ -419,7 +419,7 @@ def test_box_lift_three_most_fatigued_arcs_cover_1500_pixels(baked_box_lift, tmp
     render_arcs.show_arc_colours(scene)
     scene.frame_set(end)
     before = _render(scene, str(tmp_path / "without.png"))
-    arcs = render_arcs.make_arcs(scene, arm, guide=False, min_peak=0.01)
+    arcs = render_arcs.make_arcs(scene, arm, guide=False, min_peak=0.01, outline=True)
     names = {f"Arc.{b}.{a}{s}" for b, a, s in top3}
     for ob in arcs:  # only the three most fatigued arcs (and their outlines) stay
         ob.hide_render = ob.name not in names and ob.get("hj_outline_of") not in names
