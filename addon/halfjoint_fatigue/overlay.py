@@ -457,7 +457,9 @@ def _draw_pixels() -> None:
 
     scale = _state.ui_scale
     if _state.labels and _state.view is not None:
-        pts = _region_points(np.array([p for p, _, _ in _state.labels]), _state.view, context.region)
+        pts = _region_points(
+            np.array([p for p, _, _ in _state.labels]), _state.view, context.region
+        )
         gpu_compat.text_size(0, LABEL_PIXELS * scale)
         blf.enable(0, blf.SHADOW)
         blf.shadow(0, 3, 0.0, 0.0, 0.0, 0.9)
@@ -495,8 +497,9 @@ def _spread(pts, line):
 def _draw_legend(scale) -> None:
     """The fatigue ramp, 0 to 100 %, in the lower left corner."""
     import blf
-    import halfjoint
     from gpu_extras.batch import batch_for_shader
+
+    import halfjoint
 
     shader = gpu_compat.tri_shader()
     if shader is None:

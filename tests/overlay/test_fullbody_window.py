@@ -83,8 +83,6 @@ def _arrays():
 
 def step_shot(name):
     def run():
-        from halfjoint_fatigue import overlay
-
         geometry[name] = _arrays()
         path, _ = screenshot_area(name, wh.ARTIFACTS)
         shots[name] = load_pixels(path)

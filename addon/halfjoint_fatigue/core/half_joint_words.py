@@ -30,7 +30,7 @@ NOT_ANATOMICAL = ("generic", "passive", "", None)
 
 
 def muscle_group(action) -> str | None:
-    """"elbow_flexion" -> "elbow flexors"; None for generic/passive/unknown actions."""
+    """ "elbow_flexion" -> "elbow flexors"; None for generic/passive/unknown actions."""
     if action in NOT_ANATOMICAL:
         return None
     for suffix, agent in _AGENT:
