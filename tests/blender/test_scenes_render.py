@@ -430,6 +430,14 @@ def test_box_lift_three_most_fatigued_arcs_cover_1500_pixels(baked_box_lift, tmp
     assert covered >= 1500
 
 
+def _artifacts():
+    """Where the review images are kept for a look ($HALFJOINT_ARTIFACTS/render)."""
+    base = os.environ.get("HALFJOINT_ARTIFACTS") or os.path.join(ROOT, "tests", "artifacts")
+    path = os.path.join(base, "render")
+    os.makedirs(path, exist_ok=True)
+    return path
+
+
 def _box(img, box):
     """Pixels of frame-fraction box (u0, v0, u1, v1) (v up) of an image (row 0 at the top)."""
     h, w = img.shape[:2]
@@ -448,10 +456,8 @@ def test_review_frame_has_legend_and_ranked_bars(baked_box_lift, tmp_path):
     png = glob.glob(str(out / "frames" / "*.png"))
     assert len(png) == 1
     img = image_io.read_png(png[0])
-    artifacts = os.environ.get("HALFJOINT_ARTIFACTS")
-    if artifacts:
-        os.makedirs(artifacts, exist_ok=True)
-        shutil.copy(png[0], os.path.join(artifacts, "box_lift_review_frame.png"))
+    artifacts = _artifacts()
+    shutil.copy(png[0], os.path.join(artifacts, "box_lift_review_frame.png"))
     # Legend: dark panel; the ramp runs green (left) to red (right).
     legend = _box(img, render_hud.LEGEND_BOX)
     ramp_row = legend[int(legend.shape[0] * 0.55)]
@@ -490,10 +496,7 @@ def test_render_sheet_writes_one_png_with_frames_and_plot(baked_box_lift, tmp_pa
     assert not glob.glob(str(out / ".halfjoint-render-*")), "scratch folder left behind"
     img = image_io.read_png(str(sheet))
     assert img.shape[1] >= 960 and img.shape[0] > img.shape[1] / 2
-    artifacts = os.environ.get("HALFJOINT_ARTIFACTS")
-    if artifacts:
-        os.makedirs(artifacts, exist_ok=True)
-        shutil.copy(str(sheet), os.path.join(artifacts, "box_lift_sheet.png"))
+    shutil.copy(str(sheet), os.path.join(_artifacts(), "box_lift_sheet.png"))
     assert "rendered 6 frames" in res.stdout
 
 
