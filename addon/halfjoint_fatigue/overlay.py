@@ -159,10 +159,12 @@ def _words(obj) -> dict:
 
 def pixel_size(points, view) -> np.ndarray:
     """World length of one screen pixel at each of ``points`` (n, 3) for ``view`` =
-    (perspective matrix, region width): 2 w / (P00 width), w the clip-space depth."""
+    (perspective matrix P, region width): 2 w / (|P row 0| width), w the clip-space depth
+    and |P row 0| the projection's scale along the screen's x (the view's rotation taken
+    out: P00 alone is 0 when looking along world x)."""
     persp, width = view
     w = points @ persp[3, :3] + persp[3, 3]
-    return 2.0 * np.abs(w) / max(abs(persp[0, 0]) * width, 1e-12)
+    return 2.0 * np.abs(w) / max(float(np.linalg.norm(persp[0, :3])) * width, 1e-12)
 
 
 def _rig_arrays(obj, res, cache: _RigCache, settings, scene):

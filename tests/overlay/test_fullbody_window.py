@@ -192,7 +192,8 @@ def step_check():
             hits += 1
             widths.append(0.5 * run)
     frac = hits / max(len(px) // 2, 1)
-    check(frac > 0.8, f"arc-coloured pixels along {frac:.0%} of its segments")
+    # (A label's text and shadow, drawn over the arcs, may hide a few segments.)
+    check(frac >= 0.7, f"arc-coloured pixels along {frac:.0%} of its segments")
     want = settings.line_width * gpu_compat.ui_scale()
     width = float(np.median(widths)) if widths else 0.0
     check(abs(width - want) <= 2.0, f"its line is {width:.1f} px wide (Line Width x UI scale "

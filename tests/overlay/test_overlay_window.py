@@ -136,6 +136,10 @@ def step_frame(frame):
     def run():
         scene = bpy.context.scene
         scene.halfjoint_overlay.show_overlay = True
+        # Arcs only: labels and the legend (text, a colour ramp) are checked on the full
+        # body (test_fullbody_window.py); here every added pixel must be an arc's.
+        scene.halfjoint_overlay.show_labels = False
+        scene.halfjoint_overlay.show_legend = False
         scene.frame_set(frame)
         from halfjoint_fatigue import overlay
 
