@@ -1,5 +1,15 @@
 cmake_minimum_required(VERSION 3.18)
-project(halfjoint VERSION 0.1.0 LANGUAGES CXX)
+# One version for the module, its wheels and the add-on: the add-on's manifest
+# (docs/PACKAGING.md, "Version").
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/addon/halfjoint_fatigue/blender_manifest.toml
+     HALFJOINT_VERSION_LINE REGEX "^version = \"[0-9]+\\.[0-9]+\\.[0-9]+\"")
+string(REGEX MATCH "[0-9]+\\.[0-9]+\\.[0-9]+" HALFJOINT_VERSION "${HALFJOINT_VERSION_LINE}")
+if(NOT HALFJOINT_VERSION)
+  message(FATAL_ERROR "no 'version = \"X.Y.Z\"' line in addon/halfjoint_fatigue/blender_manifest.toml")
+endif()
+project(halfjoint VERSION ${HALFJOINT_VERSION} LANGUAGES CXX)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+             ${CMAKE_CURRENT_SOURCE_DIR}/addon/halfjoint_fatigue/blender_manifest.toml)
 
 # halfjoint: joint-level fatigue model (Rodriguez, Boulic & Meziat) as a C++ core,
 # a thin pybind11 module and a Blender add-on. See README.md and docs/MODEL.md.

@@ -13,6 +13,12 @@
 #                                                             the files given) in a real Blender window
 #   bash scripts/blender_chroot.sh TARGET run -- <blender args>   blender in the chroot, cwd = checkout
 #   bash scripts/blender_chroot.sh TARGET exec -- <command>       any command in the chroot, cwd = checkout
+#   bash scripts/blender_chroot.sh TARGET wheel DIR           build + the module's wheel for the chroot's
+#                                                             Python into DIR (docs/PACKAGING.md)
+#   bash scripts/blender_chroot.sh TARGET install-test ZIP SCENE FRAMES OUT
+#                                 installs the extension ZIP as a user does into a clean user
+#                                 folder and bakes SCENE's FRAMES (A:B) into OUT through it
+#                                 (paths relative to the checkout; scripts/package.sh test)
 #   bash scripts/blender_chroot.sh TARGET wanted              exit 0 if test.sh should run TARGET's stages
 #   bash scripts/blender_chroot.sh TARGET umount              unmount whatever a killed run left mounted
 #   bash scripts/blender_chroot.sh TARGET clean               unmount and delete the chroot
@@ -431,6 +437,43 @@ cmd_overlay() {
   fi
 }
 
+# cmd_wheel DIR: the chroot Python's wheel from the chroot's build: the tree is laid out
+# inside (scripts/packaging/wheel_tree.py, the target Python's tag), packed on the host by
+# python3-wheel's `wheel pack` (the chroots have no wheel package).
+cmd_wheel() {
+  local dir=${1:-} tree
+  [[ -n "$dir" && "$dir" != /* ]] || die "wheel: give the output folder, relative to the checkout"
+  tree=$CHROOT_BUILD/wheel-tree
+  in_chroot -- sh -c 'cd "$1" && exec python3 scripts/packaging/wheel_tree.py "$2" "$3"' \
+    sh "$INNER_SRC" "$CHROOT_BUILD" "$tree" || die "laying out the wheel failed"
+  mkdir -p "$HALFJOINT_ROOT/$dir"
+  /usr/bin/python3 -m wheel pack "$HALFJOINT_ROOT/$tree" -d "$HALFJOINT_ROOT/$dir" ||
+    die "wheel pack failed (the host needs python3-wheel)"
+}
+
+# cmd_install_test ZIP SCENE FRAMES OUT: the extension as a user installs it. A fresh user
+# folder (BLENDER_USER_RESOURCES, all of Blender's user data) in the chroot's /tmp, no
+# HALFJOINT_* variables, cwd /tmp: `blender --command extension install-file -r user_default
+# -e ZIP`, then Blender starts with that user folder (the extension enabled by the install)
+# and scripts/packaging/bake_installed.py bakes through it, refusing a checkout on sys.path.
+cmd_install_test() {
+  [[ $# -eq 4 ]] || die "install-test ZIP SCENE FRAMES OUT"
+  local zip=$1 scene=$2 frames=$3 out=$4 user rc
+  [[ -f "$HALFJOINT_ROOT/$zip" ]] || die "install-test: no $zip in the checkout"
+  user=$(mktemp -d "$CHROOT/tmp/halfjoint-user.XXXXXX")
+  set +e
+  in_chroot BLENDER_USER_RESOURCES="/tmp/${user##*/}" -- sh -c 'cd /tmp &&
+      blender --command extension install-file -r user_default -e "$1/$2" &&
+      exec blender --background --python-exit-code 1 \
+        --python "$1/scripts/packaging/bake_installed.py" -- \
+        --package bl_ext.user_default.halfjoint_fatigue --scene "$1/$3" --frames "$4" \
+        --out "$1/$5" --checkout "$1"' sh "$INNER_SRC" "$zip" "$scene" "$frames" "$out"
+  rc=$?
+  set -e
+  rm -rf --one-file-system "$user"
+  return $rc
+}
+
 wanted() {
   local skip=HALFJOINT_SKIP_BLENDER$TAG
   if [[ -n "${!skip:-}" ]]; then
@@ -492,6 +535,17 @@ case $cmd in
     mount_checkout
     build
     cmd_overlay "$@"
+    ;;
+  wheel)
+    prepare
+    mount_checkout
+    build
+    cmd_wheel "$@"
+    ;;
+  install-test)
+    prepare
+    mount_checkout
+    cmd_install_test "$@"
     ;;
   run)
     prepare

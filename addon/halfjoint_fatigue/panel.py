@@ -118,7 +118,7 @@ class HALFJOINT_PT_fatigue(_FatigueTab, bpy.types.Panel):
             for line in _wrap(native.error, 40):
                 col.label(text=line)
         else:
-            row.label(text="Module loaded", icon="CHECKMARK")
+            row.label(text=f"Module {native.version()} loaded", icon="CHECKMARK")
         s = getattr(context.scene, "halfjoint", None)
         if s is not None:
             layout.prop(s, "armature")

@@ -11,3 +11,5 @@ set_target_properties(halfjoint_python PROPERTIES
   OUTPUT_NAME halfjoint
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
 target_link_libraries(halfjoint_python PRIVATE halfjoint_core)
+# halfjoint.__version__: the project version (read from the add-on's manifest).
+target_compile_definitions(halfjoint_python PRIVATE HALFJOINT_VERSION="${PROJECT_VERSION}")

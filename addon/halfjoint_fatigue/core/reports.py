@@ -18,6 +18,7 @@ import csv
 import json
 import os
 import shutil
+import sys
 import tempfile
 from dataclasses import dataclass, field
 
@@ -105,7 +106,13 @@ def summary(rec: BakeRecord) -> dict:
         "tasks": tasks,
         "tipping_frames": tipping_frames(rec),
         "settings": rec.settings,
+        "module_version": module_version(),
     }
+
+
+def module_version():
+    """The version of the compiled module that computed the record (None: not imported)."""
+    return getattr(sys.modules.get("halfjoint"), "__version__", None)
 
 
 def tipping_frames(rec: BakeRecord) -> list:
