@@ -17,8 +17,8 @@
 #   dist/halfjoint_fatigue-<v>-legacy.zip   the add-on for Blender 3.4-4.1 (Preferences > Add-ons
 #                                           > Install), the three modules in compiled/
 # test, each in a clean user folder with no checkout on sys.path, bakes frames
-# $HALFJOINT_PACKAGE_FRAMES (default 1:60) of sample_scenes/$HALFJOINT_PACKAGE_SCENE (default
-# arm_lift.blend) and requires fatigue.csv byte for byte equal to `scripts/halfjoint bake` from
+# $HALFJOINT_PACKAGE_FRAMES (default 1:30) of sample_scenes/$HALFJOINT_PACKAGE_SCENE (default
+# box_lift.blend: IK, a held load, two feet) and requires fatigue.csv byte for byte equal to `scripts/halfjoint bake` from
 # the checkout with the same module build:
 #   Blender 3.4 (host)  the legacy zip, installed by bpy.ops.preferences.addon_install
 #   Blender 4.3, 5.2    the extension, `blender --command extension install-file -r user_default`
@@ -35,8 +35,8 @@ source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 cd "$HALFJOINT_ROOT"
 PY=/usr/bin/python3
 DIST=dist
-SCENE=${HALFJOINT_PACKAGE_SCENE:-arm_lift.blend}
-FRAMES=${HALFJOINT_PACKAGE_FRAMES:-1:60}
+SCENE=${HALFJOINT_PACKAGE_SCENE:-box_lift.blend}
+FRAMES=${HALFJOINT_PACKAGE_FRAMES:-1:30}
 CHROOT_SH=(bash scripts/blender_chroot.sh)
 
 die() { hj_die "package: $*"; }

@@ -22,6 +22,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # Python side (Debian's Blender embeds this same system Python 3.11)
   python3 python3-dev python3-numpy python3-pytest python3-matplotlib
+  # `wheel pack` for the release wheels (scripts/package.sh)
+  python3-wheel
   # Blender, the Mesa GL/EGL stack it draws and renders with (no GPU here: llvmpipe), and
   # a virtual display for the viewport-overlay tests
   blender libegl1 libegl-mesa0 libgl1-mesa-dri libglx-mesa0 xvfb xauth

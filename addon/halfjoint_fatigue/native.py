@@ -99,7 +99,7 @@ def load():
     if hj is None:
         py = f"{sys.version_info.major}.{sys.version_info.minor}"
         error = (
-            f"compiled module 'halfjoint' for Python {py} not found; looked in "
+            f"compiled module 'halfjoint' for Python {py} not importable; looked in "
             + "; ".join(tried)
             + f". Install the release zip for your Blender, or build it in the checkout with: "
             f"{BUILD_COMMAND}"

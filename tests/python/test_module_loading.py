@@ -71,7 +71,7 @@ def test_missing_module_names_every_place_looked_at(tmp_path):
     source, ver, error = _load({"HALFJOINT_BUILD": str(empty)})
     assert (source, ver) == ("", "")
     py = f"{sys.version_info.major}.{sys.version_info.minor}"
-    assert error.startswith(f"compiled module 'halfjoint' for Python {py} not found; looked in ")
+    assert error.startswith(f"compiled module 'halfjoint' for Python {py} not importable; looked in ")
     assert f"HALFJOINT_BUILD build {empty / 'python'}: no halfjoint*.so" in error
     assert "the add-on's compiled/ folder" in error
     assert "sys.path (extension wheels): No module named 'halfjoint'" in error
