@@ -18,8 +18,8 @@
 #                                           > Install), the three modules in compiled/
 # test, each in a clean user folder with no checkout on sys.path, bakes frames
 # $HALFJOINT_PACKAGE_FRAMES (default 1:30) of sample_scenes/$HALFJOINT_PACKAGE_SCENE (default
-# box_lift.blend: IK, a held load, two feet) and requires fatigue.csv byte for byte equal to `scripts/halfjoint bake` from
-# the checkout with the same module build:
+# box_lift.blend: IK, a held load, two feet) and requires fatigue.csv byte for byte equal to
+# `scripts/halfjoint bake` from the checkout with the same module build:
 #   Blender 3.4 (host)  the legacy zip, installed by bpy.ops.preferences.addon_install
 #   Blender 4.3, 5.2    the extension, `blender --command extension install-file -r user_default`
 # Outputs of test: dist/test/<blender>/{installed,cli}/.
