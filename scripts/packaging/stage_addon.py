@@ -5,7 +5,8 @@
         blender_manifest.toml lists (`blender --command extension build` then zips it)
     python3 scripts/packaging/stage_addon.py legacy ZIP MODULE.so...
         ZIP: halfjoint_fatigue/ (the add-on, bl_info for Blender 3.4+) with the modules in
-        halfjoint_fatigue/compiled/ (native.py looks there), one per Python version
+        halfjoint_fatigue/compiled/ (native.py looks there), one per Python version; without
+        the manifest, so that any Blender installs it as a legacy add-on
 
 The add-on is copied without caches, build products or an earlier compiled/ or wheels/.
 Fails with one line naming the file when a listed wheel is missing, a built wheel is not
@@ -75,8 +76,8 @@ def write_legacy(zip_path, modules):
         for folder, dirs, files in os.walk(ADDON):
             dirs[:] = sorted(d for d in dirs if not IGNORE(folder, [d]))
             for f in sorted(files):
-                if IGNORE(folder, [f]):
-                    continue
+                if IGNORE(folder, [f]) or f == "blender_manifest.toml":
+                    continue  # no manifest: Blender 4.2+ would take the zip for an extension
                 path = os.path.join(folder, f)
                 z.write(path, os.path.join("halfjoint_fatigue", os.path.relpath(path, ADDON)))
         for so in modules:
