@@ -44,6 +44,27 @@ def parse():
     return p.parse_args(sys.argv[sys.argv.index("--") + 1 :])
 
 
+class _Layout:
+    """Stands in for a panel's layout: every call returns a layout, labels are recorded."""
+
+    def __init__(self, labels):
+        self._labels = labels
+
+    def label(self, text="", **_kw):
+        self._labels.append(text)
+
+    def __getattr__(self, _name):
+        return lambda *a, **kw: _Layout(self._labels)
+
+
+def sidebar_labels():
+    """The texts the installed add-on's Rig Status panel draws now (no window needed)."""
+    labels = []
+    panel = type("Panel", (), {"layout": _Layout(labels)})()
+    bpy.types.HALFJOINT_PT_fatigue.draw(panel, bpy.context)
+    return labels
+
+
 def raise_(exc):
     raise exc
 
@@ -72,6 +93,10 @@ def main():
             fail(f"{what} comes from the checkout: {path}")
     print(f"bake_installed: add-on {pkg.__file__}")
     print(f"bake_installed: module {hj.__version__} from {native.source}")
+    shown = sidebar_labels()
+    if f"Module {hj.__version__} loaded" not in shown:
+        fail(f"the sidebar does not show 'Module {hj.__version__} loaded': {shown}")
+    print(f"bake_installed: sidebar shows 'Module {hj.__version__} loaded'")
 
     bpy.ops.wm.open_mainfile(filepath=args.scene, load_ui=False)
     scene = bpy.context.scene
