@@ -8,7 +8,8 @@
 #
 # build writes
 #   dist/wheels/halfjoint-<v>-cp311-cp311-linux_x86_64.whl  host Python 3.11 (Blender 3.4 here,
-#                                                           official 4.2-5.0), build dir `build`
+#                                                           official 4.2-5.0), build dir
+#                                                           $HALFJOINT_BUILD (default `build`)
 #   dist/wheels/halfjoint-<v>-cp313-cp313-linux_x86_64.whl  Debian 13 chroot (Blender 4.3), build-trixie
 #   dist/wheels/halfjoint-<v>-cp314-cp314-linux_x86_64.whl  Debian sid chroot (Blender 5.2), build-sid
 #   dist/halfjoint_fatigue-<v>.zip          the Blender 4.2+ extension with those wheels (the
@@ -38,6 +39,9 @@ DIST=dist
 SCENE=${HALFJOINT_PACKAGE_SCENE:-box_lift.blend}
 FRAMES=${HALFJOINT_PACKAGE_FRAMES:-1:30}
 CHROOT_SH=(bash scripts/blender_chroot.sh)
+HOST_BUILD=${HALFJOINT_BUILD:-build} # the host's build folder, as in scripts/test.sh
+BUILD_43=${HALFJOINT_CHROOT_BUILD_43:-build-trixie} # the chroots' (scripts/blender_chroot.sh)
+BUILD_52=${HALFJOINT_CHROOT_BUILD_52:-build-sid}
 
 die() { hj_die "package: $*"; }
 say() { hj_log "package: $*"; }
@@ -55,10 +59,11 @@ VERSION=$($PY scripts/packaging/version.py)
 $PY scripts/packaging/version.py check || exit 1
 
 build_host_module() {
-  if [[ -f build/CMakeCache.txt ]]; then
-    cmake --build build -j"${HALFJOINT_JOBS:-$(nproc 2>/dev/null || echo 2)}" --target halfjoint_python
+  if [[ -f "$HOST_BUILD/CMakeCache.txt" ]]; then
+    cmake --build "$HOST_BUILD" -j"${HALFJOINT_JOBS:-$(nproc 2>/dev/null || echo 2)}" \
+      --target halfjoint_python
   else
-    bash scripts/build.sh build -DHALFJOINT_BUILD_TESTS=OFF -DHALFJOINT_BUILD_BENCHMARKS=OFF \
+    bash scripts/build.sh "$HOST_BUILD" -DHALFJOINT_BUILD_TESTS=OFF -DHALFJOINT_BUILD_BENCHMARKS=OFF \
       -DHALFJOINT_BUILD_PYTHON=ON
   fi
 }
@@ -69,13 +74,13 @@ cmd_build() {
   $PY -c 'import wheel' 2>/dev/null || die "the host needs python3-wheel (apt-get install python3-wheel)"
   rm -rf "$DIST/wheels" "$DIST/.stage"
   mkdir -p "$DIST/wheels"
-  say "wheel for the host's Python 3.11 (build)"
+  say "wheel for the host's Python 3.11 ($HOST_BUILD)"
   build_host_module
-  $PY scripts/packaging/wheel_tree.py build build/wheel-tree
-  $PY -m wheel pack build/wheel-tree -d "$DIST/wheels"
-  say "wheel for Blender 4.3's Python (chroot, build-trixie)"
+  $PY scripts/packaging/wheel_tree.py "$HOST_BUILD" "$HOST_BUILD/wheel-tree"
+  $PY -m wheel pack "$HOST_BUILD/wheel-tree" -d "$DIST/wheels"
+  say "wheel for Blender 4.3's Python (chroot, $BUILD_43)"
   run_chroot 4.3 wheel "$DIST/wheels"
-  say "wheel for Blender 5.2's Python (chroot, build-sid)"
+  say "wheel for Blender 5.2's Python (chroot, $BUILD_52)"
   run_chroot 5.2 wheel "$DIST/wheels"
 
   $PY scripts/packaging/stage_addon.py extension "$DIST/.stage" "$DIST/wheels"
@@ -87,8 +92,8 @@ cmd_build() {
     die "extension build wrote no $DIST/halfjoint_fatigue-$VERSION.zip"
   rm -rf "$DIST/.stage"
 
-  for so in build/wheel-tree/halfjoint*.so build-trixie/wheel-tree/halfjoint*.so \
-    build-sid/wheel-tree/halfjoint*.so; do
+  for so in "$HOST_BUILD"/wheel-tree/halfjoint*.so "$BUILD_43"/wheel-tree/halfjoint*.so \
+    "$BUILD_52"/wheel-tree/halfjoint*.so; do
     [[ -f "$so" ]] || die "no module in $so"
     trees+=("$so")
   done
@@ -129,7 +134,7 @@ cmd_test() {
     --out "$HALFJOINT_ROOT/$DIST/test/3.4/installed" --checkout "$HALFJOINT_ROOT") || rc=$?
   rm -rf "$tmp"
   [[ $rc -eq 0 ]] || die "Blender 3.4: the bake through the legacy zip failed (exit $rc)"
-  HALFJOINT_BUILD=build $PY scripts/halfjoint bake "sample_scenes/$SCENE" \
+  HALFJOINT_BUILD=$HOST_BUILD $PY scripts/halfjoint bake "sample_scenes/$SCENE" \
     --out "$DIST/test/3.4/cli" --frames "$FRAMES" --force >/dev/null
   same_csv 3.4
 
