@@ -45,13 +45,18 @@ def _files_in(folder):
     return sorted(os.path.basename(f) for f in glob.glob(os.path.join(folder, "halfjoint*.so")))
 
 
+def _module_file():
+    """This Python's file name of the module, e.g. halfjoint.cpython-313-x86_64-linux-gnu.so."""
+    return "halfjoint" + (sysconfig.get_config_var("EXT_SUFFIX") or ".so")
+
+
 def _why_not(folder, exc):
     if not os.path.isdir(folder):
         return "absent"
     files = _files_in(folder)
     if not files:
         return "no halfjoint*.so"
-    wanted = "halfjoint" + (sysconfig.get_config_var("EXT_SUFFIX") or ".so")
+    wanted = _module_file()
     if wanted not in files:
         return f"holds {', '.join(files)}, none of them {wanted} (this Python's)"
     return f"holds {wanted}, which does not load: {exc}"
@@ -61,8 +66,9 @@ def _import_from(folder):
     """Imports ``halfjoint`` from ``folder`` only (None: from sys.path as it is)."""
     if folder is None:
         return importlib.import_module("halfjoint")
-    if not os.path.isdir(folder):
-        raise ImportError("no such folder")
+    if not os.path.isfile(os.path.join(folder, _module_file())):
+        # Not here: an import would find a copy elsewhere on sys.path under this label.
+        raise ImportError(f"no {_module_file()}")
     sys.path.insert(0, folder)
     try:
         return importlib.import_module("halfjoint")

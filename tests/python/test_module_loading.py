@@ -71,7 +71,9 @@ def test_missing_module_names_every_place_looked_at(tmp_path):
     source, ver, error = _load({"HALFJOINT_BUILD": str(empty)})
     assert (source, ver) == ("", "")
     py = f"{sys.version_info.major}.{sys.version_info.minor}"
-    assert error.startswith(f"compiled module 'halfjoint' for Python {py} not importable; looked in ")
+    assert error.startswith(
+        f"compiled module 'halfjoint' for Python {py} not importable; looked in "
+    )
     assert f"HALFJOINT_BUILD build {empty / 'python'}: no halfjoint*.so" in error
     assert "the add-on's compiled/ folder" in error
     assert "sys.path (extension wheels): No module named 'halfjoint'" in error
@@ -85,3 +87,13 @@ def test_a_module_for_another_python_is_named(tmp_path):
     (build / "python" / other).write_bytes(b"")
     _, _, error = _load({"HALFJOINT_BUILD": str(build)})
     assert f"holds {other}, none of them halfjoint.cpython-{sys.version_info.major}" in error
+
+
+def test_an_empty_build_does_not_claim_a_module_found_on_sys_path(tmp_path):
+    # An extension's wheel is on sys.path (here: PYTHONPATH); HALFJOINT_BUILD names a build
+    # without the module: the module is the wheel's, and said to be.
+    empty = tmp_path / "empty-build"
+    (empty / "python").mkdir(parents=True)
+    source, ver, error = _load({"HALFJOINT_BUILD": str(empty), "PYTHONPATH": str(BUILT)})
+    assert error == ""
+    assert source == f"sys.path (extension wheels): {BUILT}"
