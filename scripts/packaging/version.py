@@ -16,6 +16,7 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ADDON = os.path.join(ROOT, "addon", "halfjoint_fatigue")
 MANIFEST = os.path.join(ADDON, "blender_manifest.toml")
+INIT = os.path.join(ADDON, "__init__.py")
 VERSION_LINE = re.compile(r'^version = "(\d+\.\d+\.\d+)"\s*$', re.M)
 
 
@@ -27,7 +28,7 @@ def manifest_version(path=MANIFEST) -> str:
     return m.group(1)
 
 
-def bl_info_version(path=os.path.join(ADDON, "__init__.py")) -> str:
+def bl_info_version(path=INIT) -> str:
     # Blender 3.x reads bl_info as a literal (addon_utils parses, does not import): so does this.
     with open(path, encoding="utf-8") as fh:
         tree = ast.parse(fh.read(), path)

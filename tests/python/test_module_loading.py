@@ -6,7 +6,6 @@ a clean environment, so the test's own sys.path (conftest's build/python) does n
 """
 
 import json
-import os
 import pathlib
 import re
 import subprocess
