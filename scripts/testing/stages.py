@@ -12,6 +12,7 @@ import os
 import re
 
 from testing import chroots, overlay
+from testing.package_stage import package
 from testing.runner import (
     Background,
     Context,
@@ -183,6 +184,12 @@ STAGES = [
         "the Blender tests on Blender 5.2 (Debian sid chroot)",
     ),
     Stage("overlay52", chroots.overlay_stage("5.2"), "the overlay scripts in a Blender 5.2 window"),
+    Stage(
+        "package",
+        package,
+        "scripts/package.sh all: release zips, installed into Blender 3.4, 4.3, 5.2 and baked",
+        needs=("build",),
+    ),
 ]
 
 # The chroots are prepared while the native code builds (chroots.py says why and what it
