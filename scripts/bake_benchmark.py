@@ -1,13 +1,15 @@
 """Bake benchmark: halfjoint's bake vs Blender's IK constraints + Bake Action, same run.
 
     blender --background --factory-startup --python scripts/bake_benchmark.py -- \
-        [--frames 2000] [--json OUT.json]
+        [--frames 2000] [--json OUT.json] [--no-blender] [--live]
 
 A 50-bone humanoid with 4 goals (IK on both hands and feet, targets moving in circles).
 Blender's way: the IK constraints evaluated per frame and ``bpy.ops.nla.bake`` with visual
 keying. halfjoint: the same constraints read as prioritized tasks, solved by the native
 Simulation with fatigue, keys written to a new action. Prints fps and the native/Python
-time split.
+time split. ``--live`` also measures live evaluation on the same rig: the simulation
+state's save and restore through the add-on's evaluator (bytes, as its checkpoints keep
+them), and a scrub jump of 100 frames ahead. ``--no-blender`` skips Blender's own bake.
 """
 
 import argparse
@@ -101,11 +103,60 @@ def goals(obj, frames):
         c.target, c.chain_count = t, chain
 
 
+def median_ms(fn, runs=21):
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return 1e3 * sorted(times)[len(times) // 2]
+
+
+def measure_live(scene, obj, result):
+    """Save/restore of the state and a 100-frame scrub jump in live evaluation."""
+    from halfjoint_fatigue import evaluation
+
+    scene.frame_current = scene.frame_start
+    ev = evaluation.RigEvaluator(obj, scene, scene.halfjoint, scene.frame_start)
+    # A few seconds of history first, as after some playback.
+    first = scene.frame_start + 47
+    ev.compute(first, obj, scene)
+    state = ev.sim.save_state()
+    save_ms = median_ms(ev.sim.save_state)
+    restore_ms = median_ms(lambda: ev.sim.restore_state(state))
+    # The jump: 100 frames ahead of the last computed one, as the user drags the playhead.
+    t0 = time.perf_counter()
+    ev.compute(first + 100, obj, scene)
+    jump_s = time.perf_counter() - t0
+    # Back to a frame before the jump's end: the last checkpoint is restored, the frames
+    # after it are computed again.
+    ev.drop_from(first + 90)
+    t0 = time.perf_counter()
+    ev.compute(first + 100, obj, scene)
+    back_s = time.perf_counter() - t0
+    result.update(
+        n_half_joints=int(len(ev.sim.fatigue)),
+        state_bytes=len(state),
+        save_state_ms=save_ms,
+        restore_state_ms=restore_ms,
+        scrub_jump_100_s=jump_s,
+        recompute_after_edit_s=back_s,
+        checkpoint_every=evaluation.CHECKPOINT,
+    )
+    print(
+        f"live: state {len(state) / 1e6:.2f} MB, save {save_ms:.2f} ms, restore "
+        f"{restore_ms:.2f} ms (medians of 21); jump 100 frames ahead {jump_s:.3f} s; "
+        f"recompute the last 11 frames after an edit {back_s:.3f} s"
+    )
+
+
 def main():
     argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
     ap = argparse.ArgumentParser()
     ap.add_argument("--frames", type=int, default=2000)
     ap.add_argument("--json")
+    ap.add_argument("--no-blender", action="store_true", help="skip Blender's own bake")
+    ap.add_argument("--live", action="store_true", help="measure live evaluation too")
     args = ap.parse_args(argv)
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
@@ -120,26 +171,29 @@ def main():
     }
 
     # Blender's way: IK constraints + Bake Action with visual keying.
-    bpy.context.view_layer.objects.active = obj
-    bpy.ops.object.mode_set(mode="POSE")
-    bpy.ops.pose.select_all(action="SELECT")
-    t0 = time.perf_counter()
-    bpy.ops.nla.bake(
-        frame_start=1,
-        frame_end=args.frames,
-        only_selected=False,
-        visual_keying=True,
-        clear_constraints=False,
-        use_current_action=False,
-        bake_types={"POSE"},
-    )
-    t_blender = time.perf_counter() - t0
-    bpy.ops.object.mode_set(mode="OBJECT")
-    baked_by_blender = obj.animation_data.action
-    obj.animation_data.action = None
-    result["blender_bake_s"] = t_blender
-    result["blender_fps"] = args.frames / t_blender
-    print(f"Blender IK + Bake Action: {t_blender:.2f} s, {args.frames / t_blender:.0f} fps")
+    t_blender = None
+    baked_by_blender = None
+    if not args.no_blender:
+        bpy.context.view_layer.objects.active = obj
+        bpy.ops.object.mode_set(mode="POSE")
+        bpy.ops.pose.select_all(action="SELECT")
+        t0 = time.perf_counter()
+        bpy.ops.nla.bake(
+            frame_start=1,
+            frame_end=args.frames,
+            only_selected=False,
+            visual_keying=True,
+            clear_constraints=False,
+            use_current_action=False,
+            bake_types={"POSE"},
+        )
+        t_blender = time.perf_counter() - t0
+        bpy.ops.object.mode_set(mode="OBJECT")
+        baked_by_blender = obj.animation_data.action
+        obj.animation_data.action = None
+        result["blender_bake_s"] = t_blender
+        result["blender_fps"] = args.frames / t_blender
+        print(f"Blender IK + Bake Action: {t_blender:.2f} s, {args.frames / t_blender:.0f} fps")
 
     addon_utils.enable(
         "halfjoint_fatigue", default_set=True, handle_error=lambda e: (_ for _ in ()).throw(e)
@@ -163,14 +217,16 @@ def main():
             python_s=t_hj - native_s,
             write_s=job.timings["write_s"],
             n_dofs=job.rig.n_dofs,
-            speedup=t_blender / t_hj,
+            speedup=t_blender / t_hj if t_blender else None,
             final_task_errors=[float(e) for e in job.outputs[-1].get("task_errors", [])],
         )
         print(
             f"halfjoint bake: {t_hj:.2f} s, {args.frames / t_hj:.0f} fps, native {native_s:.2f} s, "
-            f"Python {t_hj - native_s:.2f} s (keys {job.timings['write_s']:.2f} s); "
-            f"{t_blender / t_hj:.1f}x Blender's"
+            f"Python {t_hj - native_s:.2f} s (keys {job.timings['write_s']:.2f} s)"
+            + (f"; {t_blender / t_hj:.1f}x Blender's" if t_blender else "")
         )
+        if args.live:
+            measure_live(scene, obj, result)
     del baked_by_blender
     if args.json:
         with open(args.json, "w") as fh:

@@ -4,11 +4,20 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <utility>
 
 #include "halfjoint/errors.hpp"
 #include "halfjoint/limits.hpp"
 #include "halfjoint/strength_decrement.hpp"
+
+// The per-half-joint helpers of FatigueBank::step run ~200 times a frame; GCC's size
+// heuristics left them as calls (~15 % of a step in call overhead and spills).
+#if defined(__GNUC__)
+#define HALFJOINT_HOT_INLINE __attribute__((always_inline)) inline
+#else
+#define HALFJOINT_HOT_INLINE inline
+#endif
 
 namespace halfjoint {
 
@@ -144,9 +153,12 @@ std::string to_string(FatigueModelKind model) { return enum_name(kFatigueModelNa
 // Formulas
 // ---------------------------------------------------------------------------------------
 
+namespace {
+
 // MODEL.md 4.7.
-double update_fatigue_level(double f, double dt, double Ff, double Rf, double mht, double mht_mean,
-                            Integrator integrator) {
+HALFJOINT_HOT_INLINE double fatigue_level_after(double f, double dt, double Ff, double Rf,
+                                                double mht, double mht_mean,
+                                                Integrator integrator) {
   if (integrator == Integrator::Exact) {
     // dt/mht is the share of the endurance used, dt/mdr the share of the recovery done:
     // f - dt RF f / mdr = f - dt RF / mht(Tbar), so a full rest clears f in exactly mdr.
@@ -163,6 +175,13 @@ double update_fatigue_level(double f, double dt, double Ff, double Rf, double mh
     f += dt * Ff / mht - recovery;
   }
   return std::clamp(f, 0.0, 1.0);
+}
+
+}  // namespace
+
+double update_fatigue_level(double f, double dt, double Ff, double Rf, double mht, double mht_mean,
+                            Integrator integrator) {
+  return fatigue_level_after(f, dt, Ff, Rf, mht, mht_mean, integrator);
 }
 
 void FatigueParams::validate() const {
@@ -205,7 +224,10 @@ HistoryGrid make_history_grid(double max_window, double bin_width) {
   return g;
 }
 
-void history_append(HistoryCursor& c, double* ring, const HistoryGrid& g, double T, double dt) {
+namespace {
+
+HALFJOINT_HOT_INLINE void append_to_history(HistoryCursor& c, double* ring, const HistoryGrid& g,
+                                            double T, double dt) {
   const std::size_t capacity = g.capacity;
   const double bin_width = g.bin_width;
   const double t0 = c.t_now;
@@ -232,7 +254,8 @@ void history_append(HistoryCursor& c, double* ring, const HistoryGrid& g, double
   c.I_now = I0 + T * dt;
 }
 
-double history_mean(const HistoryCursor& c, const double* ring, const HistoryGrid& g, double W) {
+HALFJOINT_HOT_INLINE double mean_of_history(const HistoryCursor& c, const double* ring,
+                                            const HistoryGrid& g, double W) {
   const double bin_width = g.bin_width;
   if (c.t_now <= 0.0) return 0.0;
   // MODEL.md 4.5: only history that exists counts.
@@ -258,6 +281,16 @@ double history_mean(const HistoryCursor& c, const double* ring, const HistoryGri
   }
   const double I_s = Il + (Ir - Il) * weight;
   return (c.I_now - I_s) / W;
+}
+
+}  // namespace
+
+void history_append(HistoryCursor& c, double* ring, const HistoryGrid& g, double T, double dt) {
+  append_to_history(c, ring, g, T, dt);
+}
+
+double history_mean(const HistoryCursor& c, const double* ring, const HistoryGrid& g, double W) {
+  return mean_of_history(c, ring, g, W);
 }
 
 }  // namespace detail
@@ -437,14 +470,15 @@ void FatigueBank::restore(const State& s) {
 
 // One half-joint, one step: MODEL.md 4.1-4.8 (or the section 7 three-compartment model).
 // Inputs are already checked.
-FatigueStepResult FatigueBank::advance(std::size_t i, double tau, double st0, double T, double dt) {
+HALFJOINT_HOT_INLINE FatigueStepResult FatigueBank::advance(std::size_t i, double tau, double st0,
+                                                            double st, double T, double dt) {
   const FatigueParams& p = params_[i];
   const Layout& L = layout_[i];
   const double f0 = state_.fatigue[i];
   FatigueStepResult r;
   r.torque = tau;
   r.max_strength = st0;
-  r.strength = st0 * decrement_for(p, f0);  // section 3, f at the step start
+  r.strength = st;  // section 3, st0 S(f) with f at the step start, from the caller's check
   r.normalized_torque = T;               // 4.1, tau / st, computed by the caller while checking it
   r.mht = max_holding_time(p.curve, T);  // 4.2
   r.fatigue_factor = fatigue_factor(T, p.factors);     // 4.3
@@ -453,16 +487,16 @@ FatigueStepResult FatigueBank::advance(std::size_t i, double tau, double st0, do
   double* ring = state_.ring.data() + L.ring_offset;
   detail::HistoryCursor& h = state_.history[i];
   // The current step belongs to the average: append first, then take the mean.
-  detail::history_append(h, ring, L.grid, T, dt);
-  r.mean_normalized_torque = detail::history_mean(h, ring, L.grid, r.window);
+  detail::append_to_history(h, ring, L.grid, T, dt);
+  r.mean_normalized_torque = detail::mean_of_history(h, ring, L.grid, r.window);
   // Tbar is a mean of T >= 0; max() only removes round-off below zero. With nothing to
   // recover (f = 0) mdr is 0 whatever mht(Tbar) is, and no update uses it: skip the exp.
   const double mht_mean =
       f0 > 0.0 ? max_holding_time(p.curve, std::max(r.mean_normalized_torque, 0.0)) : 0.0;
   r.mdr = minimum_duration_of_recovery(mht_mean, f0);  // 4.6
   if (p.model == FatigueModelKind::Paper) {
-    r.fatigue = update_fatigue_level(f0, dt, r.fatigue_factor, r.recovery_factor, r.mht, mht_mean,
-                                     p.integrator);  // 4.7
+    r.fatigue = fatigue_level_after(f0, dt, r.fatigue_factor, r.recovery_factor, r.mht, mht_mean,
+                                    p.integrator);  // 4.7
   } else {
     // Section 7: the target load of the three-compartment model is the normalized torque.
     ThreeCompartmentState s{state_.MA[i], state_.MF[i], state_.MR[i]};
@@ -478,14 +512,26 @@ FatigueStepResult FatigueBank::advance(std::size_t i, double tau, double st0, do
   return r;
 }
 
-// Checks a frame of inputs and computes the normalized torques T[i] (MODEL.md 4.1).
-void FatigueBank::check_frame(const double* torque, const double* st0, double dt, double* T) const {
+// Checks a frame of inputs and computes the strengths st[i] = st0[i] S(f) (section 3) and
+// the normalized torques T[i] (MODEL.md 4.1). Valid inputs take one combined test per
+// half-joint; anything else goes through the named checks, which throw the error.
+void FatigueBank::check_frame(const double* torque, const double* st0, double dt, double* st,
+                              double* T) const {
+  constexpr double kFiniteMax = std::numeric_limits<double>::max();
   for (std::size_t i = 0; i < size(); ++i) {
+    const double tau = torque[i], s0 = st0[i];
+    const double decrement = decrement_for(params_[i], state_.fatigue[i]);
+    st[i] = s0 * decrement;
+    T[i] = normalized_torque(tau, st[i]);
+    const bool room = !(dt > 0.0) || !(state_.history[i].t_now + dt > kMaxSimulatedSeconds);
+    if (room && tau >= 0.0 && tau <= kFiniteMax && s0 > 0.0 && s0 <= kFiniteMax &&
+        T[i] <= kMaxNormalizedTorque) {
+      continue;
+    }
     if (dt > 0.0) require_history_room(state_.history[i].t_now, dt, i);
-    require_torque(torque[i], {"torque", i});
-    require_positive_finite(st0[i], {"st0", i});
-    T[i] = checked_normalized_torque(
-        torque[i], st0[i], decrement_for(params_[i], state_.fatigue[i]), {"half-joint", i});
+    require_torque(tau, {"torque", i});
+    require_positive_finite(s0, {"st0", i});
+    T[i] = checked_normalized_torque(tau, s0, decrement, {"half-joint", i});
   }
 }
 
@@ -494,13 +540,14 @@ void FatigueBank::step(const double* torque, const double* st0, double dt,
   require_step(dt, "dt");
   const std::size_t n = size();
   scratch_T_.resize(n);
+  scratch_st_.resize(n);
   // Pass 1: check everything before touching the state, so a bad frame leaves the bank as
-  // it was, computing the normalized torques on the way. (Software prefetching of the
-  // history samples was tried here and measured no faster.)
-  check_frame(torque, st0, dt, scratch_T_.data());
+  // it was, computing the strengths and normalized torques on the way. (Software
+  // prefetching of the history samples was tried here and measured no faster.)
+  check_frame(torque, st0, dt, scratch_st_.data(), scratch_T_.data());
   // Pass 2: the update.
   for (std::size_t i = 0; i < n; ++i) {
-    write_result(out, i, advance(i, torque[i], st0[i], scratch_T_[i], dt));
+    write_result(out, i, advance(i, torque[i], st0[i], scratch_st_[i], scratch_T_[i], dt));
   }
 }
 
@@ -537,8 +584,8 @@ FatigueStepResult FatigueBank::evaluate_one(std::size_t i, double tau, double st
 
 void FatigueBank::evaluate(const double* torque, const double* st0,
                            const FatigueOutputs& out) const {
-  std::vector<double> T(size());
-  check_frame(torque, st0, 0.0, T.data());
+  std::vector<double> T(size()), st(size());
+  check_frame(torque, st0, 0.0, st.data(), T.data());
   for (std::size_t i = 0; i < size(); ++i)
     write_result(out, i, evaluate_one(i, torque[i], st0[i], T[i]));
 }
@@ -549,9 +596,9 @@ FatigueStepResult FatigueBank::step_one(std::size_t i, double torque, double st0
   require_history_room(state_.history[i].t_now, dt, i);
   require_torque(torque, "torque");
   require_positive_finite(st0, "st0");
-  const double T = checked_normalized_torque(
-      torque, st0, decrement_for(params_[i], state_.fatigue[i]), "the half-joint");
-  return advance(i, torque, st0, T, dt);
+  const double decrement = decrement_for(params_[i], state_.fatigue[i]);
+  const double T = checked_normalized_torque(torque, st0, decrement, "the half-joint");
+  return advance(i, torque, st0, st0 * decrement, T, dt);
 }
 
 // ---------------------------------------------------------------------------------------

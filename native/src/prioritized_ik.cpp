@@ -175,18 +175,15 @@ void PrioritizedIk::add_free_step(const Eigen::Ref<const Eigen::VectorXd>& step,
   for (int i = 0; i < nf; ++i) dq[free_[i]] += step[i];
 }
 
-void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& options,
-                                Eigen::Ref<Eigen::VectorXd> dq, int* rank) {
+// Pass 1 of a level: (J P)^T on the free dofs into level.At, the level's scale |J D|_F,
+// its residual after the levels above and the Gram matrix (J P)(J P)^T. Everything is in
+// the coordinates of the free dofs: clamped columns are removed from every level
+// (P = D - B B^T, B is zero at clamped dofs), and
+// (J P)^T = (J D - (J B) B^T)^T = (J D)^T - B (J D B)^T.
+void PrioritizedIk::project_level(Level& level, Eigen::Ref<const Eigen::VectorXd> dq) {
   const int m = level.rows;
   const int k = basis_count_;
   const int nf = static_cast<int>(free_.size());
-  if (nf == 0) {  // every dof clamped: J P = 0
-    if (rank) *rank = 0;
-    return;
-  }
-  // Everything below is in the coordinates of the free dofs: clamped columns are removed
-  // from every level (P = D - B B^T, B is zero at clamped dofs).
-  // (J P)^T = (J D - (J B) B^T)^T = (J D)^T - B (J D B)^T.
   if (level.At.rows() != n_ || level.At.cols() != m) level.At.resize(n_, m);
   auto At = level.At.topRows(nf);
   for (int i = 0; i < nf; ++i) At.row(i) = level.J.col(free_[i]).transpose();
@@ -205,12 +202,87 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
   if (level.r.size() != m) level.r.resize(m);
   level.r = level.e;
   level.r.noalias() -= level.J * dq;
-
-  // (J P)(J P)^T = V S^2 V^T, eigenvalues ascending.
+  // (J P)(J P)^T = V S^2 V^T. (A coefficient-based product: a dot product of two columns
+  // per entry beats Eigen's blocked product at m <= 15.)
   if (level.G.rows() != m) level.G.resize(m, m);
-  // (A coefficient-based product: a dot product of two columns per entry beats Eigen's
-  // blocked product at m <= 15.)
   level.G.noalias() = At.transpose().lazyProduct(At);
+}
+
+// Pass 2 (the Gram path): the damped step along the eigen-directions of G at or above the
+// p smallest, then those above the rank threshold join the basis, largest singular value
+// first (the SVD's order). Returns the directions added.
+int PrioritizedIk::gram_step(Level& level, int p, double threshold, double lambda2,
+                             Eigen::Ref<Eigen::VectorXd> dq) {
+  const int m = level.rows;
+  const int nf = static_cast<int>(free_.size());
+  const auto& ev = level.eig.eigenvalues();
+  const auto& V = level.eig.eigenvectors();
+  auto At = level.At.topRows(nf);
+  auto step = level.step.head(nf);
+  if (level.tmp.size() != m) level.tmp.resize(m);
+  level.tmp.noalias() = V.transpose() * level.r;
+  if (level.U.rows() != n_ || level.U.cols() != m) level.U.resize(n_, m);
+  auto U = level.U.topRows(nf);
+  U.noalias() = At * V;  // column i: s_i u_i
+  // Step along u_i with the damped coefficient s / (s^2 + lambda^2):
+  // (J P)^T v_i (v_i . r) / (s_i^2 + lambda^2).
+  for (int i = p; i < m; ++i) level.tmp[i] *= 1.0 / (ev[i] + lambda2);
+  step.noalias() = U.rightCols(m - p) * level.tmp.tail(m - p);
+  add_free_step(step, dq);
+  // Exact rank-thresholded inverse for the projector.
+  if (level.W.rows() != n_ || level.W.cols() != m) level.W.resize(n_, m);
+  int c = 0, well = 0;
+  for (int i = m - 1; i >= p; --i) {
+    const double s = std::sqrt(ev[i]);
+    if (!(s > threshold)) continue;
+    if (c == well && s >= kWellConditioned * level.scale) ++well;
+    level.W.col(c++).head(nf) = U.col(i) / s;
+  }
+  return append_block(level.W.topLeftCorner(nf, c), well);
+}
+
+// Pass 3 (the Gram path, p > 0): the p smallest eigenvalues are too inaccurate to use, so
+// their directions come from the SVD (J P)^T V_small = Us S W^T: the damped step along
+// them, and those above the rank threshold join the basis. Returns the directions added.
+int PrioritizedIk::small_singular_step(Level& level, int p, double threshold, double lambda2,
+                                       Eigen::Ref<Eigen::VectorXd> dq) {
+  const int nf = static_cast<int>(free_.size());
+  auto U = level.U.topRows(nf);
+  auto step = level.step.head(nf);
+  level.svd.compute(U.leftCols(p));
+  const auto& sigma = level.svd.singularValues();
+  const auto& Us = level.svd.matrixU();
+  const auto& W = level.svd.matrixV();
+  const int pp = static_cast<int>(sigma.size());
+  if (level.y.size() != pp) level.y.resize(pp);
+  level.y.noalias() = W.transpose() * level.tmp.head(p);
+  for (int i = 0; i < pp; ++i) {
+    const double s = sigma[i];
+    const bool keep = s > threshold && s > 1e-300;
+    level.y[i] *= (keep || lambda2 > 0.0) && s > 0.0 ? s / (s * s + lambda2) : 0.0;
+  }
+  step.noalias() = Us * level.y;
+  add_free_step(step, dq);
+  int c = 0;
+  for (int i = 0; i < pp; ++i) {
+    const double s = sigma[i];
+    if (s > threshold && s > 1e-300) level.W.col(c++).head(nf) = Us.col(i);
+  }
+  return append_block(level.W.topLeftCorner(nf, c), 0);
+}
+
+// One level (MODEL.md 5.1): project it onto the null space of the levels above, decide
+// its rank from the eigen-decomposition of its Gram matrix where that is accurate (else
+// the SVD of solve_level_svd), step, and add its directions to the basis.
+void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& options,
+                                Eigen::Ref<Eigen::VectorXd> dq, int* rank) {
+  const int m = level.rows;
+  const int nf = static_cast<int>(free_.size());
+  if (nf == 0) {  // every dof clamped: J P = 0
+    if (rank) *rank = 0;
+    return;
+  }
+  project_level(level, dq);
   const double zero = kZeroLevel * level.scale;
   if (!options.reference_svd && !(level.G.trace() > zero * zero)) {
     // J P = 0 up to rounding (every dof it moves is clamped, or its rows lie in the span of
@@ -219,7 +291,7 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
     return;
   }
   if (level.step.size() != n_) level.step.resize(n_);
-  auto step = level.step.head(nf);
+  // Eigenvalues ascending.
   level.eig.compute(level.G, Eigen::ComputeEigenvectors);
   const auto& ev = level.eig.eigenvalues();
   const double lmax = level.eig.info() == Eigen::Success ? ev[m - 1] : 0.0;
@@ -233,51 +305,8 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
     solve_level_svd(level, options, dq, rank);
     return;
   }
-  const auto& V = level.eig.eigenvectors();
-  if (level.tmp.size() != m) level.tmp.resize(m);
-  level.tmp.noalias() = V.transpose() * level.r;
-  if (level.U.rows() != n_ || level.U.cols() != m) level.U.resize(n_, m);
-  auto U = level.U.topRows(nf);
-  U.noalias() = At * V;  // column i: s_i u_i
-  // Step along u_i with the damped coefficient s / (s^2 + lambda^2):
-  // (J P)^T v_i (v_i . r) / (s_i^2 + lambda^2).
-  for (int i = p; i < m; ++i) level.tmp[i] *= 1.0 / (ev[i] + lambda2);
-  step.noalias() = U.rightCols(m - p) * level.tmp.tail(m - p);
-  add_free_step(step, dq);
-  // Exact rank-thresholded inverse for the projector: the directions join B, largest
-  // singular value first (the SVD's order).
-  if (level.W.rows() != n_ || level.W.cols() != m) level.W.resize(n_, m);
-  int c = 0, well = 0;
-  for (int i = m - 1; i >= p; --i) {
-    const double s = std::sqrt(ev[i]);
-    if (!(s > threshold)) continue;
-    if (c == well && s >= kWellConditioned * level.scale) ++well;
-    level.W.col(c++).head(nf) = U.col(i) / s;
-  }
-  int r = append_block(level.W.topLeftCorner(nf, c), well);
-  if (p > 0) {
-    // The small singular values: (J P)^T V_small = Us S W^T.
-    level.svd.compute(U.leftCols(p));
-    const auto& sigma = level.svd.singularValues();
-    const auto& Us = level.svd.matrixU();
-    const auto& W = level.svd.matrixV();
-    const int pp = static_cast<int>(sigma.size());
-    if (level.y.size() != pp) level.y.resize(pp);
-    level.y.noalias() = W.transpose() * level.tmp.head(p);
-    for (int i = 0; i < pp; ++i) {
-      const double s = sigma[i];
-      const bool keep = s > threshold && s > 1e-300;
-      level.y[i] *= (keep || lambda2 > 0.0) && s > 0.0 ? s / (s * s + lambda2) : 0.0;
-    }
-    step.noalias() = Us * level.y;
-    add_free_step(step, dq);
-    c = 0;
-    for (int i = 0; i < pp; ++i) {
-      const double s = sigma[i];
-      if (s > threshold && s > 1e-300) level.W.col(c++).head(nf) = Us.col(i);
-    }
-    r += append_block(level.W.topLeftCorner(nf, c), 0);
-  }
+  int r = gram_step(level, p, threshold, lambda2, dq);
+  if (p > 0) r += small_singular_step(level, p, threshold, lambda2, dq);
   if (rank) *rank = r;
 }
 

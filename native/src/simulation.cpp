@@ -371,11 +371,10 @@ void Simulation::evaluate_pose(const Eigen::VectorXd& q) {
   }
 }
 
-double Simulation::ik_iteration(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
-                                bool first, bool* tasks_met) {
-  const int n = model_.dof_count();
-  evaluate_pose(q_);
-  ik_.clear();
+// Pass 1 of an IK iteration: the task levels (MODEL.md 5.1), each task's error (clamped to
+// the trusted step length) and Jacobian scaled by sqrt(weight). Returns whether every task
+// is within its tolerance.
+bool Simulation::add_task_levels() {
   bool met = true;
   for (size_t l = 0; l < level_tasks_.size(); ++l) {
     int rows = 0;
@@ -404,56 +403,70 @@ double Simulation::ik_iteration(const Eigen::VectorXd& lower, const Eigen::Vecto
       r += m;
     }
   }
-  *tasks_met = met;
+  return met;
+}
 
-  guard_half_joint_.clear();
-  if (options_.guards || options_.comfort) {
-    muscle_torque_gradient(model_, ws_, current_loads_, dtau_, gradient_scratch_, &tau_m_);
-    const std::vector<double>& f = bank_.fatigue();
-    // Strength held constant over the step (not differentiated): MODEL.md 5.4.
-    strength_.evaluate(model_, ws_, f.data(), st0_.data(), st_.data(), nullptr);
-    split_half_joints(tau_m_, tau_h_);
-    if (first) tau_h_start_ = tau_h_;
-    // A muscle torque at the rounding level of the torque sums (e.g. a dof whose axis is
-    // parallel to every force it carries) loads neither half-joint: its sign is round-off,
-    // so it must not decide whether a guard row exists.
-    const double tau_noise = kTorqueNoise * max_abs(tau_m_);
-    for (int d = 0; d < n; ++d) {
-      const int h = half_joint_of(d, tau_m_[d] >= 0.0);
-      const double tau_h = std::abs(tau_m_[d]);
-      const double sign = tau_m_[d] >= 0.0 ? 1.0 : -1.0;
-      if (frame_.passive[h]) {
-        // No muscle holds it: no guard, no comfort weight (its torque still counts in
-        // every muscle's through the statics).
-        comfort_gradient_[d] = 0.0;
-        weights_[d] = 0.0;
-        continue;
-      }
-      // MODEL.md 5.2: row d tau_h/dq . dq = -beta ((f_h - f_guard)/(1 - f_guard)) tau_h.
-      // That is the first IK step of the frame; later steps aim at the same per-frame
-      // target (1 - beta x) tau_h(q_start), Newton-corrected from the current pose, so the
-      // relief is beta x per frame however many iterations the frame takes.
-      if (options_.guards && tau_h > tau_noise && f[h] >= options_.f_guard) {
-        const double excess = (f[h] - options_.f_guard) / (1.0 - options_.f_guard);
-        const double rhs = (1.0 - options_.beta * excess) * tau_h_start_[h] - tau_h;
-        const double activation =
-            options_.guard_activation == GuardActivation::Inequality ? rhs : 0.0;
-        ik_.add_guard_candidate(sign * dtau_.row(d), rhs, activation);
-        guard_half_joint_.push_back(h);
-      }
-      // MODEL.md 5.4: C = sum_h (1 + k f_h)(tau_h / st_h)^2; the loaded half-joint of each
-      // dof carries tau_h = |tau_m[d]|, so grad C = sum_d 2 (1 + k f_h) tau_m[d] / st_h^2
-      // grad tau_m[d], and the Gauss-Newton rows are sqrt(1 + k f_h) / st_h grad tau_m[d].
-      const double c = 1.0 + options_.comfort_k * f[h];
-      comfort_gradient_[d] = 2.0 * c * tau_m_[d] / (st_[h] * st_[h]);
-      weights_[d] = std::sqrt(c) / st_[h];
+// Pass 2: the muscle torques and their gradient at the current pose, then per dof the
+// fatigue guard candidate of its loaded half-joint (MODEL.md 5.2) and its share of the
+// comfort term (MODEL.md 5.4).
+void Simulation::add_guards_and_comfort(bool first) {
+  const int n = model_.dof_count();
+  muscle_torque_gradient(model_, ws_, current_loads_, dtau_, gradient_scratch_, &tau_m_);
+  const std::vector<double>& f = bank_.fatigue();
+  // Strength held constant over the step (not differentiated): MODEL.md 5.4.
+  strength_.evaluate(model_, ws_, f.data(), st0_.data(), st_.data(), nullptr);
+  split_half_joints(tau_m_, tau_h_);
+  if (first) tau_h_start_ = tau_h_;
+  // A muscle torque at the rounding level of the torque sums (e.g. a dof whose axis is
+  // parallel to every force it carries) loads neither half-joint: its sign is round-off,
+  // so it must not decide whether a guard row exists.
+  const double tau_noise = kTorqueNoise * max_abs(tau_m_);
+  for (int d = 0; d < n; ++d) {
+    const int h = half_joint_of(d, tau_m_[d] >= 0.0);
+    const double tau_h = std::abs(tau_m_[d]);
+    const double sign = tau_m_[d] >= 0.0 ? 1.0 : -1.0;
+    if (frame_.passive[h]) {
+      // No muscle holds it: no guard, no comfort weight (its torque still counts in
+      // every muscle's through the statics).
+      comfort_gradient_[d] = 0.0;
+      weights_[d] = 0.0;
+      continue;
     }
-    if (options_.comfort) {
-      // grad C = dtau^T c (into dq_ as scratch), R = diag(weights) dtau (not formed).
-      dq_.noalias() = dtau_.transpose() * comfort_gradient_;
-      ik_.set_comfort(dq_, weights_, dtau_);
+    // MODEL.md 5.2: row d tau_h/dq . dq = -beta ((f_h - f_guard)/(1 - f_guard)) tau_h.
+    // That is the first IK step of the frame; later steps aim at the same per-frame
+    // target (1 - beta x) tau_h(q_start), Newton-corrected from the current pose, so the
+    // relief is beta x per frame however many iterations the frame takes.
+    if (options_.guards && tau_h > tau_noise && f[h] >= options_.f_guard) {
+      const double excess = (f[h] - options_.f_guard) / (1.0 - options_.f_guard);
+      const double rhs = (1.0 - options_.beta * excess) * tau_h_start_[h] - tau_h;
+      const double activation =
+          options_.guard_activation == GuardActivation::Inequality ? rhs : 0.0;
+      ik_.add_guard_candidate(sign * dtau_.row(d), rhs, activation);
+      guard_half_joint_.push_back(h);
     }
+    // MODEL.md 5.4: C = sum_h (1 + k f_h)(tau_h / st_h)^2; the loaded half-joint of each
+    // dof carries tau_h = |tau_m[d]|, so grad C = sum_d 2 (1 + k f_h) tau_m[d] / st_h^2
+    // grad tau_m[d], and the Gauss-Newton rows are sqrt(1 + k f_h) / st_h grad tau_m[d].
+    const double c = 1.0 + options_.comfort_k * f[h];
+    comfort_gradient_[d] = 2.0 * c * tau_m_[d] / (st_[h] * st_[h]);
+    weights_[d] = std::sqrt(c) / st_[h];
   }
+  if (options_.comfort) {
+    // grad C = dtau^T c (into dq_ as scratch), R = diag(weights) dtau (not formed).
+    dq_.noalias() = dtau_.transpose() * comfort_gradient_;
+    ik_.set_comfort(dq_, weights_, dtau_);
+  }
+}
+
+// One IK iteration: tasks, guards and comfort at the pose q_, the prioritized solve within
+// the step bounds, then the step itself (capped at max_step).
+double Simulation::ik_iteration(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
+                                bool first, bool* tasks_met) {
+  evaluate_pose(q_);
+  ik_.clear();
+  *tasks_met = add_task_levels();
+  guard_half_joint_.clear();
+  if (options_.guards || options_.comfort) add_guards_and_comfort(first);
   ik_.solve(lower, upper, options_.ik, dq_, &report_);
   const double biggest = max_abs(dq_);
   if (biggest > options_.max_step) dq_ *= options_.max_step / biggest;

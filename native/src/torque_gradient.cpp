@@ -23,20 +23,40 @@ void TorqueGradientScratch::resize(const Skeleton& model) {
   if (com_jacobian.cols() != static_cast<Eigen::Index>(nd)) com_jacobian.setZero(3, nd);
 }
 
-void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const LoadCase& load_case,
-                            Eigen::Ref<Eigen::MatrixXd> dtau_dq, TorqueGradientScratch& s,
-                            Eigen::VectorXd* tau_muscle) {
-  const int nb = model.bone_count(), nd = model.dof_count();
-  if (dtau_dq.rows() != nd || dtau_dq.cols() != nd) {
-    throw Error("muscle_torque_gradient: matrix must be " + std::to_string(nd) + " x " +
-                std::to_string(nd));
-  }
-  validate(model, load_case);
-  s.resize(model);
-  if (tau_muscle && tau_muscle->size() != nd) tau_muscle->resize(nd);
+namespace {
 
-  // Per bone: net force F_b and S_b = sum p_k f_k^T of the forces acting on it, then summed
-  // over subtrees (children follow parents, so one backward sweep does it).
+// The sums every pass below reads: the whole body's net force F_tot and moment M_tot about
+// the armature origin, and the support shares of MODEL.md 2.
+struct BodyTotals {
+  Vec3 force = Vec3::Zero();   // F_tot
+  Vec3 moment = Vec3::Zero();  // M_tot = sum p x f
+  SupportShares split;
+  bool share_varies = false;  // two supports with t(q) strictly inside (0, 1): d t / d q != 0
+};
+
+// sum p x f from the antisymmetric part of sum p f^T.
+Vec3 moment_of(const Mat3& S) { return Vec3(S(1, 2) - S(2, 1), S(2, 0) - S(0, 2), S(0, 1) - S(1, 0)); }
+
+// 1 if bone b carries support 1 and not support 0, -1 the other way round, else 0: the
+// sign c_d with which the couple between two feet loads a dof of bone b.
+double support_couple_sign(const Skeleton& model, int b, const std::vector<Support>& supports) {
+  return (model.in_subtree(b, supports[1].bone) ? 1.0 : 0.0) -
+         (model.in_subtree(b, supports[0].bone) ? 1.0 : 0.0);
+}
+
+// Whether q_e moves the axis of dof d: e is an outer axis of d's bone (e < d), or e sits on
+// a strict ancestor of d's bone.
+bool moves_axis(const Skeleton& model, int e, int d) {
+  const int be = model.dof(e).bone, bd = model.dof(d).bone;
+  return (be == bd && e < d) || (be != bd && model.in_subtree(be, bd));
+}
+
+// Backward pass over the bones: per bone the net force F_b and S_b = sum p_k f_k^T of the
+// weights and point loads acting on its subtree (children follow parents, so one sweep from
+// the last bone does it), and the whole body's totals.
+void subtree_force_sums(const Skeleton& model, const Workspace& ws, const LoadCase& load_case,
+                        TorqueGradientScratch& s, BodyTotals& totals) {
+  const int nb = model.bone_count();
   for (int b = 0; b < nb; ++b) {
     const Vec3 weight = model.bone(b).mass * load_case.gravity;
     s.force[b] = weight;
@@ -46,7 +66,6 @@ void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const Lo
     s.force[load.bone] += load.force;
     s.outer[load.bone] += load.point * load.force.transpose();
   }
-  Vec3 force_total = Vec3::Zero();
   Mat3 outer_total = Mat3::Zero();
   for (int b = nb - 1; b >= 0; --b) {
     const int p = model.bone(b).parent;
@@ -54,19 +73,19 @@ void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const Lo
       s.force[p] += s.force[b];
       s.outer[p] += s.outer[b];
     } else {
-      force_total += s.force[b];
+      totals.force += s.force[b];
       outer_total += s.outer[b];
     }
   }
-  // sum p x f from the antisymmetric part of sum p f^T.
-  auto moment_of = [](const Mat3& S) {
-    return Vec3(S(1, 2) - S(2, 1), S(2, 0) - S(0, 2), S(0, 1) - S(1, 0));
-  };
-  const Vec3 moment_total = moment_of(outer_total);
+  totals.moment = moment_of(outer_total);
+}
 
-  // w_e = sum_{k in subtree(bone(e))} (a_e x (p_k - o_e)) x f_k
-  //     = (S - o_e F^T) a_e - a_e (tr S - o_e . F)   [(v x r) x f = r (f.v) - v (f.r)].
-  for (int e = 0; e < nd; ++e) {
+// Per dof e, the change of the moment of subtree(bone(e)) when q_e turns it:
+//   w_e = sum_{k in subtree(bone(e))} (a_e x (p_k - o_e)) x f_k
+//       = (S - o_e F^T) a_e - a_e (tr S - o_e . F)   [(v x r) x f = r (f.v) - v (f.r)].
+void subtree_moment_derivatives(const Skeleton& model, const Workspace& ws,
+                                TorqueGradientScratch& s) {
+  for (int e = 0; e < model.dof_count(); ++e) {
     const int b = model.dof(e).bone;
     const Vec3& a = ws.axis[e];
     const Vec3& o = ws.origin[e];
@@ -74,12 +93,17 @@ void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const Lo
     const Vec3& F = s.force[b];
     s.w[e] = S * a - o * F.dot(a) - a * (S.trace() - o.dot(F));
   }
+}
 
-  // Support shares (MODEL.md 2) and, with two supports, d t / d q.
+// Support shares (MODEL.md 2), sigma_d (the shares of the supports in subtree(d)) and, with
+// two supports, d t / d q of the share t of the second support.
+void support_share_derivatives(const Skeleton& model, const Workspace& ws,
+                               const LoadCase& load_case, TorqueGradientScratch& s,
+                               BodyTotals& totals) {
+  const int nd = model.dof_count();
   const auto& supports = load_case.supports;
-  const SupportShares split = split_supports(model, ws, load_case);
-  const std::array<double, 2>& shares = split.share;
-  bool share_varies = false;
+  totals.split = split_supports(model, ws, load_case);
+  const SupportShares& split = totals.split;
   if (supports.size() == 2) {
     const Eigen::Vector2d pa = supports[0].point.head<2>();
     const Eigen::Vector2d u = supports[1].point.head<2>() - pa;
@@ -90,10 +114,10 @@ void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const Lo
     // Resultant (MODEL.md 2): c = sum f_z,k p_k / F_z, so
     // d c / d q_e = a_e x (sum_{k in subtree(bone(e))} f_z,k p_k - o_e F_z,sub) / F_z, the
     // subtree sums being column z of S_b and the z of F_b.
-    const double fz_total = force_total.z();
+    const double fz_total = totals.force.z();
     const bool defined = resultant ? !split.degenerate : model.total_mass() > 0.0;
     if (len2 > 1e-18 && t_raw > 0.0 && t_raw < 1.0 && defined) {
-      share_varies = true;
+      totals.share_varies = true;
       if (!resultant) center_of_mass_jacobian(model, ws, s.com_jacobian);
       for (int e = 0; e < nd; ++e) {
         const int be = model.dof(e).bone;
@@ -115,14 +139,20 @@ void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const Lo
   for (int d = 0; d < nd; ++d) {
     double sigma = 0.0;
     for (size_t i = 0; i < supports.size(); ++i) {
-      if (model.in_subtree(model.dof(d).bone, supports[i].bone)) sigma += shares[i];
+      if (model.in_subtree(model.dof(d).bone, supports[i].bone)) sigma += split.share[i];
     }
     s.sigma[d] = sigma;
   }
+}
 
+// The load torques of the free body, tau_load[d] = a_d . (M_b - o_d x F_b), and their
+// derivatives. Rows: the entries where e moves d's axis (outer axes of d's bone, all axes
+// of its strict ancestors), and e on d's own bone at or after d. Columns: e on a strict
+// descendant of d's bone moves part of the subtree: a_d . w_e.
+void free_body_terms(const Skeleton& model, const Workspace& ws, const TorqueGradientScratch& s,
+                     Eigen::Ref<Eigen::MatrixXd> dtau_dq, Eigen::VectorXd* tau_load) {
+  const int nd = model.dof_count();
   dtau_dq.setZero();
-  // Rows: the entries where e moves d's axis (outer axes of d's bone, all axes of its
-  // strict ancestors), and e on d's own bone at or after d.
   for (int d = 0; d < nd; ++d) {
     const Dof& dof = model.dof(d);
     const int b = dof.bone;
@@ -141,9 +171,8 @@ void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const Lo
         dtau_dq(d, e) = u_d.dot(ws.axis[e]);
       }
     }
-    if (tau_muscle) (*tau_muscle)[d] = a_d.dot(moment_of(S) - o_d.cross(F));
+    if (tau_load) (*tau_load)[d] = a_d.dot(moment_of(S) - o_d.cross(F));
   }
-  // Columns: e on a strict descendant of d's bone moves part of the subtree: a_d . w_e.
   for (int e = 0; e < nd; ++e) {
     for (int p = model.bone(model.dof(e).bone).parent; p >= 0; p = model.bone(p).parent) {
       const Bone& pb = model.bone(p);
@@ -152,73 +181,103 @@ void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const Lo
       }
     }
   }
-  // Two supports: each foot takes its share of the force at its own point and the couple
-  // about p_t (static_torques.cpp), which adds to the load torque of dof d
-  //   X_d = c_d t (1 - t) a_d . (Delta x R),  Delta = p_S1 - p_S0,  R = -F_tot,
-  // c_d = [S1 in subtree(d)] - [S0 in subtree(d)] (the extras cancel when both are in).
-  if (supports.size() == 2) {
-    const double t = shares[1];
-    const double tt = t * (1.0 - t);
-    const Vec3 delta = supports[1].point - supports[0].point;
-    const Vec3 reaction = -force_total;
-    const Vec3 lever = delta.cross(reaction);
-    for (int d = 0; d < nd; ++d) {
-      const int b = model.dof(d).bone;
-      const double c = (model.in_subtree(b, supports[1].bone) ? 1.0 : 0.0) -
-                       (model.in_subtree(b, supports[0].bone) ? 1.0 : 0.0);
-      if (c == 0.0) continue;
-      const Dof& dof = model.dof(d);
-      const Vec3& a_d = ws.axis[d];
-      if (tau_muscle) (*tau_muscle)[d] += c * tt * a_d.dot(lever);
-      for (int e = 0; e < nd; ++e) {
-        const Dof& de = model.dof(e);
-        const Vec3& a_e = ws.axis[e];
-        const Vec3& o_e = ws.origin[e];
-        Vec3 d_delta = Vec3::Zero();
-        if (model.in_subtree(de.bone, supports[1].bone)) {
-          d_delta += a_e.cross(supports[1].point - o_e);
-        }
-        if (model.in_subtree(de.bone, supports[0].bone)) {
-          d_delta -= a_e.cross(supports[0].point - o_e);
-        }
-        double dX = tt * a_d.dot(d_delta.cross(reaction));
-        const bool moves_axis = (de.bone == dof.bone && e < d) ||
-                                (de.bone != dof.bone && model.in_subtree(de.bone, dof.bone));
-        if (moves_axis) dX += tt * a_e.cross(a_d).dot(lever);
-        if (share_varies) dX += (1.0 - 2.0 * t) * s.dt[e] * a_d.dot(lever);
-        dtau_dq(d, e) += c * dX;
+}
+
+// Two supports: each foot takes its share of the force at its own point and the couple
+// about p_t (static_torques.cpp), which adds to the load torque of dof d
+//   X_d = c_d t (1 - t) a_d . (Delta x R),  Delta = p_S1 - p_S0,  R = -F_tot,
+// c_d = [S1 in subtree(d)] - [S0 in subtree(d)] (the extras cancel when both are in).
+void two_support_couple_terms(const Skeleton& model, const Workspace& ws,
+                              const LoadCase& load_case, const TorqueGradientScratch& s,
+                              const BodyTotals& totals, Eigen::Ref<Eigen::MatrixXd> dtau_dq,
+                              Eigen::VectorXd* tau_load) {
+  const int nd = model.dof_count();
+  const auto& supports = load_case.supports;
+  const double t = totals.split.share[1];
+  const double tt = t * (1.0 - t);
+  const Vec3 delta = supports[1].point - supports[0].point;
+  const Vec3 reaction = -totals.force;
+  const Vec3 lever = delta.cross(reaction);
+  for (int d = 0; d < nd; ++d) {
+    const double c = support_couple_sign(model, model.dof(d).bone, supports);
+    if (c == 0.0) continue;
+    const Vec3& a_d = ws.axis[d];
+    if (tau_load) (*tau_load)[d] += c * tt * a_d.dot(lever);
+    for (int e = 0; e < nd; ++e) {
+      const Dof& de = model.dof(e);
+      const Vec3& a_e = ws.axis[e];
+      const Vec3& o_e = ws.origin[e];
+      Vec3 d_delta = Vec3::Zero();
+      if (model.in_subtree(de.bone, supports[1].bone)) {
+        d_delta += a_e.cross(supports[1].point - o_e);
       }
+      if (model.in_subtree(de.bone, supports[0].bone)) {
+        d_delta -= a_e.cross(supports[0].point - o_e);
+      }
+      double dX = tt * a_d.dot(d_delta.cross(reaction));
+      if (moves_axis(model, e, d)) dX += tt * a_e.cross(a_d).dot(lever);
+      if (totals.share_varies) dX += (1.0 - 2.0 * t) * s.dt[e] * a_d.dot(lever);
+      dtau_dq(d, e) += c * dX;
     }
   }
-  // Ground reaction rows: - sigma_d dR_d - R_d dsigma_d, R_d = a_d . (M_tot - o_d x F_tot).
-  if (!supports.empty()) {
-    for (int d = 0; d < nd; ++d) {
-      double dchi = 0.0;  // d sigma_d / d t
-      if (share_varies) {
-        const int b = model.dof(d).bone;
-        dchi = (model.in_subtree(b, supports[1].bone) ? 1.0 : 0.0) -
-               (model.in_subtree(b, supports[0].bone) ? 1.0 : 0.0);
+}
+
+// Ground reaction rows: - sigma_d dR_d - R_d dsigma_d, R_d = a_d . (M_tot - o_d x F_tot).
+void ground_reaction_terms(const Skeleton& model, const Workspace& ws, const LoadCase& load_case,
+                           const TorqueGradientScratch& s, const BodyTotals& totals,
+                           Eigen::Ref<Eigen::MatrixXd> dtau_dq, Eigen::VectorXd* tau_load) {
+  const int nd = model.dof_count();
+  for (int d = 0; d < nd; ++d) {
+    // d sigma_d / d t
+    const double dchi = totals.share_varies
+                            ? support_couple_sign(model, model.dof(d).bone, load_case.supports)
+                            : 0.0;
+    const double sigma = s.sigma[d];
+    if (sigma == 0.0 && dchi == 0.0) continue;
+    const Vec3& a_d = ws.axis[d];
+    const Vec3& o_d = ws.origin[d];
+    const Vec3 m_d = totals.moment - o_d.cross(totals.force);
+    const double R_d = a_d.dot(m_d);
+    if (tau_load) (*tau_load)[d] -= sigma * R_d;
+    for (int e = 0; e < nd; ++e) {
+      double dR = a_d.dot(s.w[e]);
+      if (moves_axis(model, e, d)) {
+        const Vec3& a_e = ws.axis[e];
+        dR += a_e.cross(a_d).dot(m_d) -
+              a_d.dot(a_e.cross(o_d - ws.origin[e]).cross(totals.force));
       }
-      const double sigma = s.sigma[d];
-      if (sigma == 0.0 && dchi == 0.0) continue;
-      const Vec3& a_d = ws.axis[d];
-      const Vec3& o_d = ws.origin[d];
-      const Vec3 m_d = moment_total - o_d.cross(force_total);
-      const double R_d = a_d.dot(m_d);
-      if (tau_muscle) (*tau_muscle)[d] -= sigma * R_d;
-      const Dof& dof = model.dof(d);
-      for (int e = 0; e < nd; ++e) {
-        double dR = a_d.dot(s.w[e]);
-        const Dof& de = model.dof(e);
-        const bool moves_axis = (de.bone == dof.bone && e < d) ||
-                                (de.bone != dof.bone && model.in_subtree(de.bone, dof.bone));
-        if (moves_axis) {
-          const Vec3& a_e = ws.axis[e];
-          dR += a_e.cross(a_d).dot(m_d) - a_d.dot(a_e.cross(o_d - ws.origin[e]).cross(force_total));
-        }
-        dtau_dq(d, e) -= sigma * dR + (share_varies ? R_d * dchi * s.dt[e] : 0.0);
-      }
+      dtau_dq(d, e) -= sigma * dR + (totals.share_varies ? R_d * dchi * s.dt[e] : 0.0);
     }
+  }
+}
+
+}  // namespace
+
+// The passes in order: force sums up the tree, moment derivatives per dof, the support
+// shares and their derivative, then the free body, the couple between two feet and the
+// ground reaction; the sums are load torques, and the muscle torques are their negatives.
+void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const LoadCase& load_case,
+                            Eigen::Ref<Eigen::MatrixXd> dtau_dq, TorqueGradientScratch& s,
+                            Eigen::VectorXd* tau_muscle) {
+  const int nd = model.dof_count();
+  if (dtau_dq.rows() != nd || dtau_dq.cols() != nd) {
+    throw Error("muscle_torque_gradient: matrix must be " + std::to_string(nd) + " x " +
+                std::to_string(nd));
+  }
+  validate(model, load_case);
+  s.resize(model);
+  if (tau_muscle && tau_muscle->size() != nd) tau_muscle->resize(nd);
+
+  BodyTotals totals;
+  subtree_force_sums(model, ws, load_case, s, totals);
+  subtree_moment_derivatives(model, ws, s);
+  support_share_derivatives(model, ws, load_case, s, totals);
+  free_body_terms(model, ws, s, dtau_dq, tau_muscle);
+  if (load_case.supports.size() == 2) {
+    two_support_couple_terms(model, ws, load_case, s, totals, dtau_dq, tau_muscle);
+  }
+  if (!load_case.supports.empty()) {
+    ground_reaction_terms(model, ws, load_case, s, totals, dtau_dq, tau_muscle);
   }
   // Muscle torque = - load torque.
   dtau_dq = -dtau_dq;

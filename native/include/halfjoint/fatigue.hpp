@@ -291,16 +291,20 @@ class FatigueBank {
     std::size_t ring_offset;
     detail::HistoryGrid grid;
   };
-  FatigueStepResult advance(std::size_t i, double torque, double st0, double T, double dt);
+  // st: st0 S(f) at the step start; T: torque / st (both from check_frame).
+  FatigueStepResult advance(std::size_t i, double torque, double st0, double st, double T,
+                            double dt);
   FatigueStepResult evaluate_one(std::size_t i, double torque, double st0, double T) const;
   // dt > 0: also checks that every history has room for it.
-  void check_frame(const double* torque, const double* st0, double dt, double* T) const;
+  void check_frame(const double* torque, const double* st0, double dt, double* st,
+                   double* T) const;
   void check_index(std::size_t i, const char* what) const;
 
   std::vector<FatigueParams> params_;
   std::vector<Layout> layout_;
   State state_;
-  std::vector<double> scratch_T_;  // normalized torques of the frame in flight
+  std::vector<double> scratch_T_;   // normalized torques of the frame in flight
+  std::vector<double> scratch_st_;  // and the strengths st0 S(f)
 };
 
 // One half-joint: a bank of one, so it runs the same code as the per-frame loop.

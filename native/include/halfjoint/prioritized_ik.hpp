@@ -144,6 +144,14 @@ class PrioritizedIk {
                     PrioritizedIkReport* report);
   void solve_level(Level& level, const PrioritizedIkOptions& options,
                    Eigen::Ref<Eigen::VectorXd> dq, int* rank);
+  // The passes of solve_level: the projected level and its Gram matrix; the step and
+  // basis directions from the eigen-decomposition; those of the p smallest eigenvalues
+  // from a small SVD (the .cpp says why).
+  void project_level(Level& level, Eigen::Ref<const Eigen::VectorXd> dq);
+  int gram_step(Level& level, int p, double threshold, double lambda2,
+                Eigen::Ref<Eigen::VectorXd> dq);
+  int small_singular_step(Level& level, int p, double threshold, double lambda2,
+                          Eigen::Ref<Eigen::VectorXd> dq);
   // The JacobiSVD path of solve_level (level.At and level.r already formed).
   void solve_level_svd(Level& level, const PrioritizedIkOptions& options,
                        Eigen::Ref<Eigen::VectorXd> dq, int* rank);

@@ -231,6 +231,10 @@ class Simulation {
   void rebuild_levels();
   // FK, CoM and the current-pose load case at q.
   void evaluate_pose(const Eigen::VectorXd& q);
+  // The passes of ik_iteration: the task levels (returns whether all tasks are met), and
+  // the fatigue guard candidates and comfort term at the current pose.
+  bool add_task_levels();
+  void add_guards_and_comfort(bool first);
   // One IK step from q_ (bounds lower/upper on the step); returns max |dq|.
   double ik_iteration(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper, bool first,
                       bool* tasks_met);
