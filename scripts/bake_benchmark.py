@@ -9,7 +9,8 @@ keying. halfjoint: the same constraints read as prioritized tasks, solved by the
 Simulation with fatigue, keys written to a new action. Prints fps and the native/Python
 time split. ``--live`` also measures live evaluation on the same rig: the simulation
 state's save and restore through the add-on's evaluator (bytes, as its checkpoints keep
-them), and a scrub jump of 100 frames ahead. ``--no-blender`` skips Blender's own bake.
+them), and a scrub jump of 100 frames ahead. ``--no-blender`` skips Blender's own bake; ``--profile`` prints
+a cProfile of the jump.
 """
 
 import argparse
@@ -112,7 +113,7 @@ def median_ms(fn, runs=21):
     return 1e3 * sorted(times)[len(times) // 2]
 
 
-def measure_live(scene, obj, result):
+def measure_live(scene, obj, result, profile=False):
     """Save/restore of the state and a 100-frame scrub jump in live evaluation."""
     from halfjoint_fatigue import evaluation
 
@@ -125,9 +126,20 @@ def measure_live(scene, obj, result):
     save_ms = median_ms(ev.sim.save_state)
     restore_ms = median_ms(lambda: ev.sim.restore_state(state))
     # The jump: 100 frames ahead of the last computed one, as the user drags the playhead.
+    profiler = None
+    if profile:
+        import cProfile
+
+        profiler = cProfile.Profile()
+        profiler.enable()
     t0 = time.perf_counter()
     ev.compute(first + 100, obj, scene)
     jump_s = time.perf_counter() - t0
+    if profiler is not None:
+        import pstats
+
+        profiler.disable()
+        pstats.Stats(profiler).sort_stats("tottime").print_stats(15)
     # Back to a frame before the jump's end: the last checkpoint is restored, the frames
     # after it are computed again.
     ev.drop_from(first + 90)
@@ -157,6 +169,7 @@ def main():
     ap.add_argument("--json")
     ap.add_argument("--no-blender", action="store_true", help="skip Blender's own bake")
     ap.add_argument("--live", action="store_true", help="measure live evaluation too")
+    ap.add_argument("--profile", action="store_true", help="cProfile the live scrub jump")
     args = ap.parse_args(argv)
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
@@ -226,7 +239,7 @@ def main():
             + (f"; {t_blender / t_hj:.1f}x Blender's" if t_blender else "")
         )
         if args.live:
-            measure_live(scene, obj, result)
+            measure_live(scene, obj, result, profile=args.profile)
     del baked_by_blender
     if args.json:
         with open(args.json, "w") as fh:
