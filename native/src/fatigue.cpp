@@ -478,9 +478,9 @@ HALFJOINT_HOT_INLINE FatigueStepResult FatigueBank::advance(std::size_t i, doubl
   FatigueStepResult r;
   r.torque = tau;
   r.max_strength = st0;
-  r.strength = st;  // section 3, st0 S(f) with f at the step start, from the caller's check
-  r.normalized_torque = T;               // 4.1, tau / st, computed by the caller while checking it
-  r.mht = max_holding_time(p.curve, T);  // 4.2
+  r.strength = st;          // section 3, st0 S(f) with f at the step start, from the caller's check
+  r.normalized_torque = T;  // 4.1, tau / st, computed by the caller while checking it
+  r.mht = max_holding_time(p.curve, T);                // 4.2
   r.fatigue_factor = fatigue_factor(T, p.factors);     // 4.3
   r.recovery_factor = recovery_factor(T, p.factors);   // 4.4
   r.window = averaging_window(T, p.w_rest, p.w_load);  // 4.5, window of the current T

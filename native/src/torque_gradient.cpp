@@ -35,7 +35,9 @@ struct BodyTotals {
 };
 
 // sum p x f from the antisymmetric part of sum p f^T.
-Vec3 moment_of(const Mat3& S) { return Vec3(S(1, 2) - S(2, 1), S(2, 0) - S(0, 2), S(0, 1) - S(1, 0)); }
+Vec3 moment_of(const Mat3& S) {
+  return Vec3(S(1, 2) - S(2, 1), S(2, 0) - S(0, 2), S(0, 1) - S(1, 0));
+}
 
 // 1 if bone b carries support 1 and not support 0, -1 the other way round, else 0: the
 // sign c_d with which the couple between two feet loads a dof of bone b.
@@ -187,10 +189,9 @@ void free_body_terms(const Skeleton& model, const Workspace& ws, const TorqueGra
 // about p_t (static_torques.cpp), which adds to the load torque of dof d
 //   X_d = c_d t (1 - t) a_d . (Delta x R),  Delta = p_S1 - p_S0,  R = -F_tot,
 // c_d = [S1 in subtree(d)] - [S0 in subtree(d)] (the extras cancel when both are in).
-void two_support_couple_terms(const Skeleton& model, const Workspace& ws,
-                              const LoadCase& load_case, const TorqueGradientScratch& s,
-                              const BodyTotals& totals, Eigen::Ref<Eigen::MatrixXd> dtau_dq,
-                              Eigen::VectorXd* tau_load) {
+void two_support_couple_terms(const Skeleton& model, const Workspace& ws, const LoadCase& load_case,
+                              const TorqueGradientScratch& s, const BodyTotals& totals,
+                              Eigen::Ref<Eigen::MatrixXd> dtau_dq, Eigen::VectorXd* tau_load) {
   const int nd = model.dof_count();
   const auto& supports = load_case.supports;
   const double t = totals.split.share[1];
@@ -243,8 +244,7 @@ void ground_reaction_terms(const Skeleton& model, const Workspace& ws, const Loa
       double dR = a_d.dot(s.w[e]);
       if (moves_axis(model, e, d)) {
         const Vec3& a_e = ws.axis[e];
-        dR += a_e.cross(a_d).dot(m_d) -
-              a_d.dot(a_e.cross(o_d - ws.origin[e]).cross(totals.force));
+        dR += a_e.cross(a_d).dot(m_d) - a_d.dot(a_e.cross(o_d - ws.origin[e]).cross(totals.force));
       }
       dtau_dq(d, e) -= sigma * dR + (totals.share_varies ? R_d * dchi * s.dt[e] : 0.0);
     }

@@ -69,14 +69,14 @@ std::string to_string(FatigueModelKind model);
 // The formulas of MODEL.md section 4, one function each
 // ---------------------------------------------------------------------------------------
 
-constexpr double kFatigueOnset = 0.15;             // Rohmert 1960: no fatigue below 15 %
-constexpr double kFatigueFull = 0.30;              // fatigue factor reaches 1
-constexpr double kRecoveryEnd = 0.15;              // recovery factor reaches 0
-constexpr double kPaperFactorSlope = 6.6;          // the printed slope of F_f and R_F
-constexpr double kDefaultWindowRest = 120.0;       // W_rest, s (MODEL.md section 6)
-constexpr double kDefaultWindowLoad = 10.0;        // W_load, s
-constexpr double kMaxBinWidth = 0.05;              // history bins, s (MODEL.md 4.5)
-inline constexpr Range kWindowRange = open_closed(0.0, kMaxWindow);  // w_rest, w_load, s
+constexpr double kFatigueOnset = 0.15;        // Rohmert 1960: no fatigue below 15 %
+constexpr double kFatigueFull = 0.30;         // fatigue factor reaches 1
+constexpr double kRecoveryEnd = 0.15;         // recovery factor reaches 0
+constexpr double kPaperFactorSlope = 6.6;     // the printed slope of F_f and R_F
+constexpr double kDefaultWindowRest = 120.0;  // W_rest, s (MODEL.md section 6)
+constexpr double kDefaultWindowLoad = 10.0;   // W_load, s
+constexpr double kMaxBinWidth = 0.05;         // history bins, s (MODEL.md 4.5)
+inline constexpr Range kWindowRange = open_closed(0.0, kMaxWindow);          // w_rest, w_load, s
 inline constexpr Range kBinWidthRange = closed(kMinBinWidth, kMaxBinWidth);  // bin_width, s
 // A normalized torque above this (10^12 times the strength) is an input error, not a load:
 // the history integrals must stay finite (limits.hpp).
@@ -296,8 +296,7 @@ class FatigueBank {
                             double dt);
   FatigueStepResult evaluate_one(std::size_t i, double torque, double st0, double T) const;
   // dt > 0: also checks that every history has room for it.
-  void check_frame(const double* torque, const double* st0, double dt, double* st,
-                   double* T) const;
+  void check_frame(const double* torque, const double* st0, double dt, double* st, double* T) const;
   void check_index(std::size_t i, const char* what) const;
 
   std::vector<FatigueParams> params_;
