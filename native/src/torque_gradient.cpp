@@ -104,8 +104,8 @@ void support_share_derivatives(const Skeleton& model, const Workspace& ws,
                                BodyTotals& totals) {
   const int nd = model.dof_count();
   const auto& supports = load_case.supports;
-  totals.split = split_supports(model, ws, load_case);
-  const SupportShares& split = totals.split;
+  const SupportShares split = split_supports(model, ws, load_case);
+  totals.split = split;
   if (supports.size() == 2) {
     const Eigen::Vector2d pa = supports[0].point.head<2>();
     const Eigen::Vector2d u = supports[1].point.head<2>() - pa;
