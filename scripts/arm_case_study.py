@@ -12,6 +12,7 @@ The same hold is simulated with the fatigue guards of MODEL.md 5.2 off and on.
 writes DIR/arm_guards_off.csv, DIR/arm_guards_on.csv and DIR/arm_case_study.png.
 docs/ARM_CASE_STUDY.md describes the setup and the result.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -64,12 +65,35 @@ def make_arm():
     sk = hj.Skeleton()
     flex = (-1.0, 0.0, 0.0)  # positive angles flex forward: d+ = flexion, d- = extension
     l1, l2, l3 = UPPER_ARM[2], FOREARM[2], HAND[2]
-    sk.add_bone("upper_arm", -1, (0, 0, 0), (0, 0, -l1), [flex], limits=[(-60 * DEG, 180 * DEG)],
-                mass=UPPER_ARM[0] / 100 * BODY_MASS, com=UPPER_ARM[1] / 100)
-    sk.add_bone("forearm", 0, (0, 0, -l1), (0, 0, -l1 - l2), [flex], limits=[(0.0, 150 * DEG)],
-                mass=FOREARM[0] / 100 * BODY_MASS, com=FOREARM[1] / 100)
-    sk.add_bone("hand", 1, (0, 0, -l1 - l2), (0, 0, -l1 - l2 - l3), [],
-                mass=HAND[0] / 100 * BODY_MASS, com=HAND[1] / 100)
+    sk.add_bone(
+        "upper_arm",
+        -1,
+        (0, 0, 0),
+        (0, 0, -l1),
+        [flex],
+        limits=[(-60 * DEG, 180 * DEG)],
+        mass=UPPER_ARM[0] / 100 * BODY_MASS,
+        com=UPPER_ARM[1] / 100,
+    )
+    sk.add_bone(
+        "forearm",
+        0,
+        (0, 0, -l1),
+        (0, 0, -l1 - l2),
+        [flex],
+        limits=[(0.0, 150 * DEG)],
+        mass=FOREARM[0] / 100 * BODY_MASS,
+        com=FOREARM[1] / 100,
+    )
+    sk.add_bone(
+        "hand",
+        1,
+        (0, 0, -l1 - l2),
+        (0, 0, -l1 - l2 - l3),
+        [],
+        mass=HAND[0] / 100 * BODY_MASS,
+        com=HAND[1] / 100,
+    )
     return sk
 
 
@@ -88,9 +112,16 @@ def make_strength(sk):
     return st
 
 
-def run(guards, load_kg=DEFAULTS["load_kg"], hand_height=DEFAULTS["hand_height"],
-        start_deg=DEFAULTS["start_deg"], minutes=DEFAULTS["minutes"],
-        dt_sim=DEFAULTS["dt_sim"], fps=DEFAULTS["fps"], **options):
+def run(
+    guards,
+    load_kg=DEFAULTS["load_kg"],
+    hand_height=DEFAULTS["hand_height"],
+    start_deg=DEFAULTS["start_deg"],
+    minutes=DEFAULTS["minutes"],
+    dt_sim=DEFAULTS["dt_sim"],
+    fps=DEFAULTS["fps"],
+    **options,
+):
     """Simulates the hold; returns a dict of per-frame numpy arrays."""
     sk = make_arm()
     options.setdefault("comfort", False)
@@ -99,8 +130,9 @@ def run(guards, load_kg=DEFAULTS["load_kg"], hand_height=DEFAULTS["hand_height"]
     sim.set_loads(loads=[("hand", p, (0.0, 0.0, -9.81 * load_kg))])
     sim.set_angles(np.array(start_deg) * DEG)
     # One row: the hand's height. Its forward distance is free (the redundancy).
-    reach = sim.add_position_task("hand", p, 0, target=(0.0, 0.0, hand_height),
-                                  axes=(False, False, True), tolerance=1e-3)
+    reach = sim.add_position_task(
+        "hand", p, 0, target=(0.0, 0.0, hand_height), axes=(False, False, True), tolerance=1e-3
+    )
     # Reach the posture first (no time passes to speak of), then hold.
     for _ in range(int(2 * fps)):
         sim.step(1.0 / fps, 1e-6)
@@ -144,8 +176,9 @@ def summary(r):
     peaks = r["fatigue"].max(axis=0)
     h = int(np.argmax(peaks))
     i = int(np.argmax(r["fatigue"][:, h] >= peaks[h] - 1e-12))
-    return dict(half_joint=HALF_JOINTS[h], peak=float(peaks[h]), time=float(r["time"][i]),
-                peaks=peaks)
+    return dict(
+        half_joint=HALF_JOINTS[h], peak=float(peaks[h]), time=float(r["time"][i]), peaks=peaks
+    )
 
 
 def write_csv(path, r):
@@ -153,16 +186,27 @@ def write_csv(path, r):
         w = csv.writer(f)
         header = ["time_s", "shoulder_deg", "elbow_deg"]
         for name in HALF_JOINTS:
-            header += [f"torque_{name}", f"strength_{name}", f"normalized_torque_{name}",
-                       f"fatigue_{name}"]
+            header += [
+                f"torque_{name}",
+                f"strength_{name}",
+                f"normalized_torque_{name}",
+                f"fatigue_{name}",
+            ]
         header += ["reach_error_m", "active_guards"]
         w.writerow(header)
         for i in range(len(r["time"])):
-            row = [f"{r['time'][i]:.3f}", f"{r['angles'][i, 0] / DEG:.4f}",
-                   f"{r['angles'][i, 1] / DEG:.4f}"]
+            row = [
+                f"{r['time'][i]:.3f}",
+                f"{r['angles'][i, 0] / DEG:.4f}",
+                f"{r['angles'][i, 1] / DEG:.4f}",
+            ]
             for h in range(4):
-                row += [f"{r['torque'][i, h]:.5f}", f"{r['strength'][i, h]:.5f}",
-                        f"{r['normalized_torque'][i, h]:.6f}", f"{r['fatigue'][i, h]:.6f}"]
+                row += [
+                    f"{r['torque'][i, h]:.5f}",
+                    f"{r['strength'][i, h]:.5f}",
+                    f"{r['normalized_torque'][i, h]:.6f}",
+                    f"{r['fatigue'][i, h]:.6f}",
+                ]
             row += [f"{r['reach_error'][i]:.3e}", str(int(r["guards"][i]))]
             w.writerow(row)
 
@@ -180,11 +224,20 @@ def plot(path, off, on):
         for h, name in enumerate(HALF_JOINTS):
             a.plot(r["time"] / 60, r["fatigue"][:, h], color=colours[h], label=name)
         s = summary(r)
-        a.plot([s["time"] / 60], [s["peak"]], "k*", ms=12,
-               label=f"peak {s['peak']:.2f} at {s['time'] / 60:.1f} min")
+        a.plot(
+            [s["time"] / 60],
+            [s["peak"]],
+            "k*",
+            ms=12,
+            label=f"peak {s['peak']:.2f} at {s['time'] / 60:.1f} min",
+        )
         a.axhline(0.6, color="grey", ls=":", lw=1, label="f_guard 0.6")
-        a.set(title=f"Half-joint fatigue, {title}", xlabel="simulated time (min)",
-              ylabel="fatigue level f", ylim=(-0.02, 1.05))
+        a.set(
+            title=f"Half-joint fatigue, {title}",
+            xlabel="simulated time (min)",
+            ylabel="fatigue level f",
+            ylim=(-0.02, 1.05),
+        )
         a.legend(fontsize=8, loc="upper left")
     a = ax[1, 0]
     for r, ls, title in ((off, "--", "off"), (on, "-", "on")):
@@ -194,18 +247,26 @@ def plot(path, off, on):
     a.legend(fontsize=8)
     a = ax[1, 1]
     n = len(on["time"])
-    for i, shade in zip(np.linspace(0, n - 1, 5).astype(int), np.linspace(0.25, 1.0, 5), strict=True):
+    for i, shade in zip(
+        np.linspace(0, n - 1, 5).astype(int), np.linspace(0.25, 1.0, 5), strict=True
+    ):
         for r, c in ((off, (0.6, 0.6, 0.6)), (on, (0.1, 0.3, 0.9))):
             pts = hand_xy(r["angles"][i])
             a.plot(pts[:, 0], pts[:, 1], "-o", color=c, alpha=shade, ms=3)
     a.axhline(DEFAULTS["hand_height"], color="green", ls=":", lw=1, label="reach task: hand height")
     a.plot([], [], color=(0.6, 0.6, 0.6), label="guards off")
     a.plot([], [], color=(0.1, 0.3, 0.9), label="guards on (darker = later)")
-    a.set(title="Arm posture over the hold (sagittal plane)", xlabel="forward (m)", ylabel="up (m)",
-          aspect="equal")
+    a.set(
+        title="Arm posture over the hold (sagittal plane)",
+        xlabel="forward (m)",
+        ylabel="up (m)",
+        aspect="equal",
+    )
     a.legend(fontsize=8, loc="lower left")
-    fig.suptitle(f"Arm case study: {DEFAULTS['load_kg']:.0f} kg in the hand, hand height held, "
-                 "Chaffin shoulder / Tsunoda elbow strengths")
+    fig.suptitle(
+        f"Arm case study: {DEFAULTS['load_kg']:.0f} kg in the hand, hand height held, "
+        "Chaffin shoulder / Tsunoda elbow strengths"
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -227,11 +288,13 @@ def main(argv=None):
         write_csv(os.path.join(args.out, f"arm_guards_{name}.csv"), r)
         runs[name] = r
         s = summary(r)
-        print(f"guards {name:3s}: most fatigued {s['half_joint']}, peak {s['peak']:.3f} at "
-              f"{s['time'] / 60:.2f} min; final angles "
-              f"{r['angles'][-1, 0] / DEG:.1f} / {r['angles'][-1, 1] / DEG:.1f} deg; "
-              f"max reach error while no dof is at a limit: "
-              f"{r['reach_error'][feasible(r)].max():.2e} m")
+        print(
+            f"guards {name:3s}: most fatigued {s['half_joint']}, peak {s['peak']:.3f} at "
+            f"{s['time'] / 60:.2f} min; final angles "
+            f"{r['angles'][-1, 0] / DEG:.1f} / {r['angles'][-1, 1] / DEG:.1f} deg; "
+            f"max reach error while no dof is at a limit: "
+            f"{r['reach_error'][feasible(r)].max():.2e} m"
+        )
     if not args.no_plot:
         plot(os.path.join(args.out, "arm_case_study.png"), runs["off"], runs["on"])
     return runs

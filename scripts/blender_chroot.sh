@@ -340,7 +340,7 @@ build() {
         -DHALFJOINT_BUILD_TESTS=OFF -DHALFJOINT_BUILD_BENCHMARKS=OFF -DHALFJOINT_BUILD_PYTHON=ON &&
       cmake --build "$2" -j"$3"' sh "$INNER_SRC" "$CHROOT_BUILD" "$(nproc 2>/dev/null || echo 2)" ||
     die "building the module in the chroot failed"
-  say "module built in $(hj_fmt_secs $(($(hj_now) - t0))): $(cd "$HALFJOINT_ROOT/$CHROOT_BUILD/python" 2>/dev/null && ls halfjoint*.so 2>/dev/null | tr '\n' ' ')"
+  say "module built in $(hj_fmt_secs $(($(hj_now) - t0))): $(cd "$HALFJOINT_ROOT/$CHROOT_BUILD/python" 2>/dev/null && printf '%s ' halfjoint*.so)"
 }
 
 blender_in_chroot() {

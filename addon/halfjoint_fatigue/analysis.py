@@ -43,8 +43,8 @@ import numpy as np
 from mathutils import Matrix, Quaternion, Vector
 
 from . import compat, native, rig_mapping, scene_inputs, simulation_builder
-from .core import contacts as contact_rules
 from .core import anatomical_rotation, euler, naming
+from .core import contacts as contact_rules
 from .core.reports import BakeRecord
 
 SUPPORT_PROP = "halfjoint_support"  # custom property of a pose bone (keyable)

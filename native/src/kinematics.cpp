@@ -11,9 +11,8 @@ namespace {
 void check_jacobian_shape(const Skeleton& model, const Eigen::Ref<Eigen::MatrixXd>& J,
                           const char* what) {
   if (J.rows() != 3 || J.cols() != model.dof_count()) {
-    throw Error(std::string(what) + ": Jacobian must be 3 x " +
-                std::to_string(model.dof_count()) + ", got " + std::to_string(J.rows()) +
-                " x " + std::to_string(J.cols()));
+    throw Error(std::string(what) + ": Jacobian must be 3 x " + std::to_string(model.dof_count()) +
+                ", got " + std::to_string(J.rows()) + " x " + std::to_string(J.cols()));
   }
 }
 
@@ -38,8 +37,7 @@ void forward_kinematics(const Skeleton& model, const Eigen::VectorXd& q, Workspa
   for (int b = 0; b < model.bone_count(); ++b) {
     const Bone& bone = model.bone(b);
     const Mat3 parent_rotation = bone.parent >= 0 ? ws.rotation[bone.parent] : Mat3::Identity();
-    const Vec3 parent_translation =
-        bone.parent >= 0 ? ws.translation[bone.parent] : Vec3::Zero();
+    const Vec3 parent_translation = bone.parent >= 0 ? ws.translation[bone.parent] : Vec3::Zero();
     const Vec3 head = parent_rotation * bone.head + parent_translation;
     // Rot(a1,q1)*Rot(a2,q2)*... about the rest head; each dof's world axis is its rest
     // axis carried by the parent's motion and the outer axes of the same bone.
@@ -116,8 +114,7 @@ void center_of_mass_jacobian(const Skeleton& model, const Workspace& ws,
   if (total <= 0.0) return;
   for (int d = 0; d < model.dof_count(); ++d) {
     const int b = model.dof(d).bone;
-    const Vec3 moment_about_origin =
-        ws.subtree_mass_moment[b] - ws.subtree_mass[b] * ws.origin[d];
+    const Vec3 moment_about_origin = ws.subtree_mass_moment[b] - ws.subtree_mass[b] * ws.origin[d];
     J.col(d) = ws.axis[d].cross(moment_about_origin) / total;
   }
 }

@@ -107,9 +107,9 @@ def test_read_write_read_round_trip_is_exact(mode):
         r2 = ar.local_from_angles(m, q)
         assert np.allclose(r2, r, atol=1e-12)
         back = {
-            "QUATERNION": lambda: ar.matrix_to_quaternion(r2),
-            "AXIS_ANGLE": lambda: ar.quaternion_to_axis_angle(ar.matrix_to_quaternion(r2)),
-        }.get(mode, lambda: ar.matrix_to_euler(r2, mode, ch))()
+            "QUATERNION": lambda r2=r2: ar.matrix_to_quaternion(r2),
+            "AXIS_ANGLE": lambda r2=r2: ar.quaternion_to_axis_angle(ar.matrix_to_quaternion(r2)),
+        }.get(mode, lambda r2=r2, ch=ch: ar.matrix_to_euler(r2, mode, ch))()
         q2 = ar.angles_from_local(m, ar.channel_matrices(mode, back), q)
         assert np.max(np.abs(q2 - q)) < 1e-9, (mode, k, q, q2)
         if mode in ORDERS:  # Euler written back continuous with the value it replaces

@@ -1,6 +1,7 @@
 """The paper's arm case study (scripts/arm_case_study.py) shows the expected shape: with the
 fatigue guards on, the most fatigued half-joint peaks lower and later, the posture differs,
 and the reach task holds while it is feasible."""
+
 import os
 import sys
 

@@ -103,12 +103,15 @@ def test_simulate_positional_and_keyword_defaults_agree():
     rng = np.random.default_rng(1)
     torque = rng.uniform(0.0, 30.0, 300)
     a = halfjoint.simulate_half_joint(torque, 60.0, 0.05)
-    b = halfjoint.simulate_half_joint(
-        torque, 60.0, 0.05, "continuous", "exact", 120.0, 10.0
-    )
+    b = halfjoint.simulate_half_joint(torque, 60.0, 0.05, "continuous", "exact", 120.0, 10.0)
     c = halfjoint.simulate_half_joint(
-        torque=torque, strength=np.full(300, 60.0), dt=np.full(300, 0.05),
-        factors="continuous", integrator="exact", w_rest=120.0, w_load=10.0,
+        torque=torque,
+        strength=np.full(300, 60.0),
+        dt=np.full(300, 0.05),
+        factors="continuous",
+        integrator="exact",
+        w_rest=120.0,
+        w_load=10.0,
     )
     for key in SECTION8_KEYS:
         np.testing.assert_array_equal(a[key], b[key])
@@ -239,7 +242,11 @@ def test_three_compartment_rest_recovery_is_r_times_R():
     # From MF = f0 at rest, MF decays at r R (Looft 2018): knee r R = 15 * 0.00149 / s.
     f0, dt, n = 0.6, 0.1, 1000
     out = halfjoint.simulate_half_joint(
-        np.zeros(n), 50.0, dt, initial_fatigue=f0, model="three_compartment",
+        np.zeros(n),
+        50.0,
+        dt,
+        initial_fatigue=f0,
+        model="three_compartment",
         three_compartment="knee",
     )
     t = dt * np.arange(1, n + 1)
@@ -253,9 +260,12 @@ def test_bank_matches_simulate_and_restores_bit_for_bit():
     rng = np.random.default_rng(3)
     n, steps = 4, 2000
     torque = rng.uniform(0.0, 25.0, (steps, n))
-    bank = halfjoint.FatigueBank(n, integrator=["exact", "paper_euler", "exact", "exact"],
-                                 curve=["manenica", "manenica", "frey_law", "manenica"],
-                                 model=["paper", "paper", "paper", "three_compartment"])
+    bank = halfjoint.FatigueBank(
+        n,
+        integrator=["exact", "paper_euler", "exact", "exact"],
+        curve=["manenica", "manenica", "frey_law", "manenica"],
+        model=["paper", "paper", "paper", "three_compartment"],
+    )
     assert len(bank) == n
     history = [bank.step(torque[k], 50.0, 1 / 24)["fatigue"] for k in range(steps // 2)]
     single = halfjoint.simulate_half_joint(torque[: steps // 2, 0], 50.0, 1 / 24)

@@ -1,4 +1,5 @@
 """halfjoint.Simulation: the Python API of the per-frame loop (MODEL.md 5) and its errors."""
+
 import math
 
 import numpy as np
@@ -8,17 +9,43 @@ import halfjoint as hj  # conftest.py finds build/python or says how to build it
 
 DEG = math.pi / 180
 HAND = (0.0, 0.0, -0.59)
-KEYS_2N = ("torque", "st0", "strength", "normalized_torque", "mht", "fatigue_factor",
-           "recovery_factor", "mean_normalized_torque", "mdr", "fatigue")
+KEYS_2N = (
+    "torque",
+    "st0",
+    "strength",
+    "normalized_torque",
+    "mht",
+    "fatigue_factor",
+    "recovery_factor",
+    "mean_normalized_torque",
+    "mdr",
+    "fatigue",
+)
 
 
 def arm():
     sk = hj.Skeleton()
     flex = (-1.0, 0.0, 0.0)
-    sk.add_bone("upper_arm", -1, (0, 0, 0), (0, 0, -0.2817), [flex],
-                limits=[(-60 * DEG, 180 * DEG)], mass=1.98, com=0.5772)
-    sk.add_bone("forearm", 0, (0, 0, -0.2817), (0, 0, -0.5506), [flex],
-                limits=[(0.0, 150 * DEG)], mass=1.18, com=0.4574)
+    sk.add_bone(
+        "upper_arm",
+        -1,
+        (0, 0, 0),
+        (0, 0, -0.2817),
+        [flex],
+        limits=[(-60 * DEG, 180 * DEG)],
+        mass=1.98,
+        com=0.5772,
+    )
+    sk.add_bone(
+        "forearm",
+        0,
+        (0, 0, -0.2817),
+        (0, 0, -0.5506),
+        [flex],
+        limits=[(0.0, 150 * DEG)],
+        mass=1.18,
+        com=0.4574,
+    )
     sk.add_bone("hand", 1, (0, 0, -0.5506), (0, 0, -0.6368), [], mass=0.45, com=0.79)
     return sk
 
@@ -127,20 +154,26 @@ def test_guards_relieve_the_tired_half_joint():
     assert 0 in out["active_guards"].tolist() or out["torque"][0] < 0.9 * tau0
 
 
-@pytest.mark.parametrize("call, match", [
-    (lambda s: s.add_position_task("nope", HAND, 0), "unknown bone"),
-    (lambda s: s.add_position_task("hand", HAND, 1, target=(0, float("nan"), 0)), "finite"),
-    (lambda s: s.add_position_task("hand", HAND, 1, axes=(False, False, False)), "no rows|no axes"),
-    (lambda s: s.add_position_task("hand", HAND, 2), "more than"),
-    (lambda s: s.step(0.0, 1.0), "dt_anim"),
-    (lambda s: s.step(1.0, -1.0), "dt_sim"),
-    (lambda s: s.set_angles([0.0]), "angles"),
-    (lambda s: s.set_fatigue([0.0, 0.0]), "fatigue"),
-    (lambda s: s.set_target(99, (0, 0, 0)), "task id"),
-    (lambda s: s.set_loads(loads=[("nope", (0, 0, 0), (0, 0, -1))]), "unknown bone"),
-    (lambda s: s.set_loads(supports=[(0, (0, 0, 0))] * 3), "two supports"),
-    (lambda s: s.add_orientation_task("hand", 1, target=np.ones((3, 3))), "rotation"),
-])
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda s: s.add_position_task("nope", HAND, 0), "unknown bone"),
+        (lambda s: s.add_position_task("hand", HAND, 1, target=(0, float("nan"), 0)), "finite"),
+        (
+            lambda s: s.add_position_task("hand", HAND, 1, axes=(False, False, False)),
+            "no rows|no axes",
+        ),
+        (lambda s: s.add_position_task("hand", HAND, 2), "more than"),
+        (lambda s: s.step(0.0, 1.0), "dt_anim"),
+        (lambda s: s.step(1.0, -1.0), "dt_sim"),
+        (lambda s: s.set_angles([0.0]), "angles"),
+        (lambda s: s.set_fatigue([0.0, 0.0]), "fatigue"),
+        (lambda s: s.set_target(99, (0, 0, 0)), "task id"),
+        (lambda s: s.set_loads(loads=[("nope", (0, 0, 0), (0, 0, -1))]), "unknown bone"),
+        (lambda s: s.set_loads(supports=[(0, (0, 0, 0))] * 3), "two supports"),
+        (lambda s: s.add_orientation_task("hand", 1, target=np.ones((3, 3))), "rotation"),
+    ],
+)
 def test_bad_input_raises_value_error(call, match):
     sim, tid = make_sim()
     with pytest.raises(ValueError, match=match):
@@ -159,8 +192,9 @@ def test_bad_options():
 def test_strength_model_is_used():
     sk = arm()
     st = hj.StrengthModel(sk)
-    for h, action in enumerate(("shoulder_flexion", "shoulder_extension", "elbow_flexion",
-                                "elbow_extension")):
+    for h, action in enumerate(
+        ("shoulder_flexion", "shoulder_extension", "elbow_flexion", "elbow_extension")
+    ):
         st.assign(h, action)
     sim = hj.Simulation(sk, st)
     sim.set_angles(np.radians([90.0, 0.0]))
@@ -173,8 +207,9 @@ def test_per_half_joint_fatigue_parameters():
     alt, _ = make_sim()
     # Elbow half-joints (dof 1): the 3CC-r elbow flexor fit of Rakshit et al. 2021.
     for h in (2, 3):
-        alt.set_half_joint_fatigue(h, model="three_compartment",
-                                   three_compartment=dict(F=0.01302, R=0.00188, r=8.99))
+        alt.set_half_joint_fatigue(
+            h, model="three_compartment", three_compartment=dict(F=0.01302, R=0.00188, r=8.99)
+        )
     assert alt.half_joint_fatigue(2)["model"] == "three_compartment"
     assert alt.half_joint_fatigue(3)["three_compartment"]["F"] == 0.01302
     assert alt.half_joint_fatigue(0)["model"] == "paper"

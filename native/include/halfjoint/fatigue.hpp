@@ -290,10 +290,10 @@ class FatigueBank {
     std::size_t ring_offset;
     detail::HistoryGrid grid;
   };
-  // st: st0 S(f) at the step start; T: torque / st (both from check_frame).
-  FatigueStepResult advance(std::size_t i, double torque, double st0, double st, double T,
-                            double dt);
-  FatigueStepResult evaluate_one(std::size_t i, double torque, double st0, double T) const;
+  // tau: the half-joint's torque; st: st0 S(f) at the step start; T: tau / st (both from
+  // check_frame).
+  FatigueStepResult advance(std::size_t i, double tau, double st0, double st, double T, double dt);
+  FatigueStepResult evaluate_one(std::size_t i, double tau, double st0, double T) const;
   // dt > 0: also checks that every history has room for it.
   void check_frame(const double* torque, const double* st0, double dt, double* st, double* T) const;
   void check_index(std::size_t i, const char* what) const;
