@@ -10,20 +10,20 @@ contacts_overlay.py marks the feet in contact in the viewport.
 import bpy
 
 from . import analysis, native
+from .core import armature_choice
 from .modal_job import ModalJob
 
 last_jobs: dict = {}  # armature name -> finished AnalysisJob (export, panel)
 
 
 def _armature(context):
+    """The active armature (the operator analyses it), else the add-on's one rule
+    (core/armature_choice.py: the armature named in the settings, the scene's only one)."""
     obj = context.active_object
     if obj is not None and obj.type == "ARMATURE":
         return obj
     props = getattr(context.scene, "halfjoint", None)
-    if getattr(props, "armature", None) is not None:
-        return props.armature
-    arms = [o for o in context.scene.objects if o.type == "ARMATURE"]
-    return arms[0] if len(arms) == 1 else None  # the scene's only armature
+    return armature_choice.choose_armature(context.scene.objects, getattr(props, "armature", None))
 
 
 class HALFJOINT_OT_analyse_animation(ModalJob, bpy.types.Operator):

@@ -137,90 +137,22 @@ def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigMo
 
     ``com_priority``: an int adds a centre-of-mass task (CoM over the supports) at that
     priority level when the rig has supports; None: no CoM task.
+
+    Four steps: check the armature; the body map and de Leva's masses over it (who is
+    which segment); each bone's dofs and their anatomical actions (``_model_bone``); the
+    scene's loads, supports and goals.
     """
     if obj is None or obj.type != "ARMATURE":
         raise ValueError(f"{getattr(obj, 'name', obj)!r} is not an armature")
     scene_inputs.check_armature(obj)  # 0 dofs, bad bone settings: an error before any frame
     s = armature_scale(obj, scene)
-    bones, mass_in, body = read_body_map(obj, scene)
+    bones, rest, body = read_body_map(obj, scene)
     index = {b.name: i for i, b in enumerate(bones)}
-    masses = anthropometry.map_masses(mass_in, body, body_mass, sex)
-    model_bones = []
-    for i, (b, bi, bm) in enumerate(zip(bones, mass_in, masses.bones, strict=True)):
-        pb = obj.pose.bones[b.name]
-        props = _bone_props(pb)
-        letters = _axis_letters(pb) if (props is None or props.enabled) else []
-        frame = b.matrix_local.to_3x3()
-        axes = [tuple(frame.col[euler.AXIS_INDEX[a]].normalized()) for a in letters]
-        mass, com, note = bm.mass, bm.com, bm.note
-        if props is not None and props.mass_override:
-            mass, com, note = props.mass, props.com, "set by user"
-        override = _parse_actions(props.strength_actions) if props is not None else {}
-        part = body.bones[i]
-        where = dict(
-            first_of_segment=_first_of_segment(body, mass_in, i),
-            attached=part.attached,
-            helper=part.role == "helper",
-        )
-        rest_dir = np.subtract(bi.tail, bi.head)
-        limits = _limits(pb, letters)
-        ball = None
-        if len(letters) == 3:
-            cols = [tuple(frame.col[k].normalized()) for k in range(3)]
-            parent_dir = None
-            if bi.parent >= 0:
-                pa = mass_in[bi.parent]
-                parent_dir = np.subtract(pa.tail, pa.head)
-            ball = joint_actions.ball_joint_dofs(
-                part.part,
-                body.frame,
-                part.side,
-                rest_dir,
-                cols,
-                parent_direction=parent_dir,
-                **where,
-            )
-        if ball is not None:
-            # Anatomical dofs: each takes the limit of its nearest channel when within
-            # ~25 deg of it (docs/STRENGTH.md, "Anatomical dofs"), else none.
-            letters, axes, pairs = ball["letters"], ball["axes"], ball["actions"]
-            limits = _limits(pb, letters)
-            limits = [
-                lim if c >= joint_actions.CONFIDENT else UNLIMITED
-                for lim, c in zip(limits, ball["cos"], strict=True)
-            ]
-            action_notes = list(ball["notes"])
-        else:
-            pairs, action_notes = joint_actions.dof_actions(
-                part.part, body.frame, part.side, rest_dir, axes, **where
-            )
-        actions = [
-            (override.get((a, "+"), plus), override.get((a, "-"), minus))
-            for a, (plus, minus) in zip(letters, pairs, strict=True)
-        ]
-        model_bones.append(
-            ModelBone(
-                name=b.name,
-                parent=bi.parent,
-                head=bi.head,
-                tail=bi.tail,
-                rotation_mode=pb.rotation_mode,
-                axis_labels=letters,
-                axes=axes,
-                limits=limits,
-                mass=mass,
-                com=com,
-                segment=bm.segment,
-                role=bm.role,
-                joint=part.joint,
-                actions=actions,
-                mass_note=note,
-                part=part.part,
-                side=part.side,
-                action_notes=action_notes,
-                dof_frame=ball["frame"] if ball is not None else None,
-            )
-        )
+    masses = anthropometry.map_masses(rest, body, body_mass, sex)
+    model_bones = [
+        _model_bone(obj, b, i, rest, body, bm)
+        for i, (b, bm) in enumerate(zip(bones, masses.bones, strict=True))
+    ]
     rig = RigModel(
         armature=obj.name,
         scale=s,
@@ -238,19 +170,108 @@ def read_rig(obj, scene, body_mass=75.0, sex="male", com_priority=None) -> RigMo
     rig.supports = _supports(obj, bones, s)
     rig.tasks = _tasks(obj, scene, index, s, bones)
     if com_priority is not None and rig.supports:
-        rig.tasks.append(
-            TaskSpec(
-                name="centre_of_mass",
-                bone=-1,
-                rest_point=(0.0, 0.0, 0.0),
-                priority=int(com_priority),
-                weight=1.0,
-                target_object="",
-                source="com",
-                kind="com",
-            )
-        )
+        rig.tasks.append(_com_task(com_priority))
     return rig
+
+
+def _model_bone(obj, b, i, rest, body, bm) -> ModelBone:
+    """Bone ``i``: its mass (de Leva's share, or the user's), its dofs and their actions."""
+    pb = obj.pose.bones[b.name]
+    props = _bone_props(pb)
+    mass, com, note = bm.mass, bm.com, bm.note
+    if props is not None and props.mass_override:
+        mass, com, note = props.mass, props.com, "set by user"
+    override = _parse_actions(props.strength_actions) if props is not None else {}
+    part = body.bones[i]
+    letters, axes, limits, pairs, action_notes, dof_frame = _dofs(pb, b, i, rest, body, props)
+    actions = [
+        (override.get((a, "+"), plus), override.get((a, "-"), minus))
+        for a, (plus, minus) in zip(letters, pairs, strict=True)
+    ]
+    bi = rest[i]
+    return ModelBone(
+        name=b.name,
+        parent=bi.parent,
+        head=bi.head,
+        tail=bi.tail,
+        rotation_mode=pb.rotation_mode,
+        axis_labels=letters,
+        axes=axes,
+        limits=limits,
+        mass=mass,
+        com=com,
+        segment=bm.segment,
+        role=bm.role,
+        joint=part.joint,
+        actions=actions,
+        mass_note=note,
+        part=part.part,
+        side=part.side,
+        action_notes=action_notes,
+        dof_frame=dof_frame,
+    )
+
+
+def _dofs(pb, b, i, rest, body, props) -> tuple:
+    """(letters, axes, limits, action pairs, notes, dof frame) of bone ``i``.
+
+    A bone with three free channels of an anatomical joint turns about the joint's
+    anatomical axes (joint_actions.ball_joint_dofs); each dof takes the limit of its
+    nearest channel when within ~25 deg of it (docs/STRENGTH.md, "Anatomical dofs"), else
+    none. Other bones keep their channel axes, each labelled by its nearest anatomical axis.
+    """
+    letters = _axis_letters(pb) if (props is None or props.enabled) else []
+    frame = b.matrix_local.to_3x3()
+    axes = [tuple(frame.col[euler.AXIS_INDEX[a]].normalized()) for a in letters]
+    part = body.bones[i]
+    where = dict(
+        first_of_segment=_first_of_segment(body, rest, i),
+        attached=part.attached,
+        helper=part.role == "helper",
+    )
+    bi = rest[i]
+    rest_dir = np.subtract(bi.tail, bi.head)
+    ball = None
+    if len(letters) == 3:
+        cols = [tuple(frame.col[k].normalized()) for k in range(3)]
+        parent_dir = None
+        if bi.parent >= 0:
+            pa = rest[bi.parent]
+            parent_dir = np.subtract(pa.tail, pa.head)
+        ball = joint_actions.ball_joint_dofs(
+            part.part,
+            body.frame,
+            part.side,
+            rest_dir,
+            cols,
+            parent_direction=parent_dir,
+            **where,
+        )
+    if ball is None:
+        pairs, notes = joint_actions.dof_actions(
+            part.part, body.frame, part.side, rest_dir, axes, **where
+        )
+        return letters, axes, _limits(pb, letters), pairs, notes, None
+    letters = ball["letters"]
+    limits = [
+        lim if c >= joint_actions.CONFIDENT else UNLIMITED
+        for lim, c in zip(_limits(pb, letters), ball["cos"], strict=True)
+    ]
+    return letters, ball["axes"], limits, ball["actions"], list(ball["notes"]), ball["frame"]
+
+
+def _com_task(priority) -> TaskSpec:
+    """The centre-of-mass task: the CoM over the supports, at ``priority``."""
+    return TaskSpec(
+        name="centre_of_mass",
+        bone=-1,
+        rest_point=(0.0, 0.0, 0.0),
+        priority=int(priority),
+        weight=1.0,
+        target_object="",
+        source="com",
+        kind="com",
+    )
 
 
 def _first_of_segment(body, bones, i) -> bool:
