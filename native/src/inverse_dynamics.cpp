@@ -96,6 +96,7 @@ void body_wrenches(const Skeleton& model, const LoadCase& lc, DynamicsWorkspace&
   Vec6 total = Vec6::Zero();
   double fz = 0.0, fz_abs = 0.0;
   Eigen::Vector2d fz_moment = Eigen::Vector2d::Zero();
+  const FloorFrame floor = floor_frame(lc.gravity);  // "vertical" is along gravity
   for (int b = 0; b < model.bone_count(); ++b) {
     const Bone& bone = model.bone(b);
     const Mat3& R = ws.rotation[b];
@@ -110,16 +111,17 @@ void body_wrenches(const Skeleton& model, const LoadCase& lc, DynamicsWorkspace&
     const Vec3 v_c = lin(V) + ang(V).cross(c);
     const Vec3 a_c_minus_g = lin(A) + ang(A).cross(c) + ang(V).cross(v_c);
     dws.com_acceleration[b] = a_c_minus_g + lc.gravity;
-    const double w = -bone.mass * a_c_minus_g.z();
+    const double w = -bone.mass * a_c_minus_g.dot(floor.up);
     fz += w;
     fz_abs += std::abs(w);
-    fz_moment += w * c.head<2>();
+    fz_moment += w * floor.coordinates(c);
   }
   for (const PointLoad& load : lc.loads) {
     dws.force[load.bone] -= spatial(load.point.cross(load.force), load.force);
-    fz += load.force.z();
-    fz_abs += std::abs(load.force.z());
-    fz_moment += load.force.z() * load.point.head<2>();
+    const double f_up = load.force.dot(floor.up);
+    fz += f_up;
+    fz_abs += std::abs(f_up);
+    fz_moment += f_up * floor.coordinates(load.point);
   }
   dws.ground_force.setZero();
   dws.ground_moment.setZero();
@@ -134,7 +136,7 @@ void body_wrenches(const Skeleton& model, const LoadCase& lc, DynamicsWorkspace&
   dws.ground_force = lin(total);
   // Eq. D6: t as in MODEL.md 2, the vertical resultant now including the inertial forces.
   if (lc.split == SupportSplit::SegmentMass) {
-    dws.split = split_supports_at(lc, ws.center_of_mass.head<2>(), true);
+    dws.split = split_supports_at(lc, floor.coordinates(ws.center_of_mass), true);
   } else {
     const bool defined = std::abs(fz) > 1e-12 * fz_abs;
     dws.split = split_supports_at(

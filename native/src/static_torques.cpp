@@ -56,26 +56,42 @@ SupportSplit parse_support_split(const std::string& name) {
   throw Error("support_split: unknown value '" + name + "' (" + names + ")");
 }
 
+FloorFrame floor_frame(const Vec3& gravity) {
+  FloorFrame frame;
+  const double g = gravity.norm();
+  if (!(g > 0.0)) return frame;  // no gravity: the armature's z stays "up"
+  frame.up = -gravity / g;
+  // u: the armature axis least aligned with up, made normal to it (x unless up is near x).
+  // For up = (0, 0, 1) this is x itself and v = up x u = y, exactly.
+  const Vec3 seed = std::abs(frame.up.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
+  frame.u = (seed - seed.dot(frame.up) * frame.up).normalized();
+  frame.v = frame.up.cross(frame.u);
+  return frame;
+}
+
 namespace {
 
-// MODEL.md 2: the point where the resultant of the vertical (z) components of all forces
-// meets the floor plane, c = sum f_z,k p_k / sum f_z,k over the segment weights (at their
+// MODEL.md 2: the point where the resultant of the vertical components of all forces
+// ("vertical": along the gravity direction, FloorFrame) meets the floor plane,
+// c = sum f_up,k p_k / sum f_up,k over the segment weights (at their
 // centres of mass) and the point loads. Horizontal components do not move it (the spec's
 // reading: a vertical resultant). false when there is no vertical force to speak of.
 bool vertical_resultant_point(const Skeleton& model, const Workspace& ws, const LoadCase& load_case,
-                              Eigen::Vector2d* point) {
+                              const FloorFrame& frame, Eigen::Vector2d* point) {
   double fz = 0.0, fz_abs = 0.0;
   Eigen::Vector2d moment = Eigen::Vector2d::Zero();
+  const double g_up = load_case.gravity.dot(frame.up);
   for (int b = 0; b < model.bone_count(); ++b) {
-    const double w = model.bone(b).mass * load_case.gravity.z();
+    const double w = model.bone(b).mass * g_up;
     fz += w;
     fz_abs += std::abs(w);
-    moment += w * ws.com[b].head<2>();
+    moment += w * frame.coordinates(ws.com[b]);
   }
   for (const PointLoad& load : load_case.loads) {
-    fz += load.force.z();
-    fz_abs += std::abs(load.force.z());
-    moment += load.force.z() * load.point.head<2>();
+    const double f_up = load.force.dot(frame.up);
+    fz += f_up;
+    fz_abs += std::abs(f_up);
+    moment += f_up * frame.coordinates(load.point);
   }
   if (!(std::abs(fz) > 1e-12 * fz_abs)) return false;
   *point = moment / fz;
@@ -93,10 +109,11 @@ SupportShares split_supports_at(const LoadCase& load_case, const Eigen::Vector2d
     out.t = out.t_unclamped = std::numeric_limits<double>::quiet_NaN();
     return out;
   }
-  // Floor plane is (x, y): Blender is Z up.
+  // The floor plane is normal to gravity (FloorFrame; (x, y) on a Z-up armature).
+  const FloorFrame frame = floor_frame(load_case.gravity);
   out.floor_point = floor_point;
-  const Eigen::Vector2d a = s[0].point.head<2>();
-  const Eigen::Vector2d ab = s[1].point.head<2>() - a;
+  const Eigen::Vector2d a = frame.coordinates(s[0].point);
+  const Eigen::Vector2d ab = frame.coordinates(s[1].point) - a;
   const Eigen::Vector2d ac = out.floor_point - a;
   const double len2 = ab.squaredNorm();
   // The same expression as the first core's, so that SegmentMass reproduces its bits.
@@ -115,9 +132,10 @@ SupportShares split_supports(const Skeleton& model, const Workspace& ws,
   if (load_case.supports.size() < 2) {
     // nothing to split
   } else if (load_case.split == SupportSplit::SegmentMass) {
-    point = ws.center_of_mass.head<2>();
+    point = floor_frame(load_case.gravity).coordinates(ws.center_of_mass);
   } else {
-    defined = vertical_resultant_point(model, ws, load_case, &point);
+    defined =
+        vertical_resultant_point(model, ws, load_case, floor_frame(load_case.gravity), &point);
   }
   return split_supports_at(load_case, point, defined);
 }

@@ -81,16 +81,18 @@ void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const Lo
   const std::array<double, 2>& shares = split.share;
   bool share_varies = false;
   if (supports.size() == 2) {
-    const Eigen::Vector2d pa = supports[0].point.head<2>();
-    const Eigen::Vector2d u = supports[1].point.head<2>() - pa;
+    // The floor plane is normal to gravity (FloorFrame; (x, y) on a Z-up armature).
+    const FloorFrame floor = floor_frame(load_case.gravity);
+    const Eigen::Vector2d pa = floor.coordinates(supports[0].point);
+    const Eigen::Vector2d u = floor.coordinates(supports[1].point) - pa;
     const Eigen::Vector2d v = split.floor_point - pa;
     const double len2 = u.squaredNorm();
     const double t_raw = split.t_unclamped;
     const bool resultant = load_case.split == SupportSplit::Resultant;
-    // Resultant (MODEL.md 2): c = sum f_z,k p_k / F_z, so
+    // Resultant (MODEL.md 2): c = sum f_z,k p_k / F_z (z: along up, against gravity), so
     // d c / d q_e = a_e x (sum_{k in subtree(bone(e))} f_z,k p_k - o_e F_z,sub) / F_z, the
-    // subtree sums being column z of S_b and the z of F_b.
-    const double fz_total = force_total.z();
+    // subtree sums being S_b up and F_b . up (column z of S_b and the z of F_b, Z up).
+    const double fz_total = force_total.dot(floor.up);
     const bool defined = resultant ? !split.degenerate : model.total_mass() > 0.0;
     if (len2 > 1e-18 && t_raw > 0.0 && t_raw < 1.0 && defined) {
       share_varies = true;
@@ -102,12 +104,13 @@ void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const Lo
         Vec3 d0 = Vec3::Zero(), d1 = Vec3::Zero();
         if (model.in_subtree(be, supports[0].bone)) d0 = a.cross(supports[0].point - o);
         if (model.in_subtree(be, supports[1].bone)) d1 = a.cross(supports[1].point - o);
-        const Eigen::Vector2d du = (d1 - d0).head<2>();
+        const Eigen::Vector2d du = floor.coordinates(d1 - d0);
         const Eigen::Vector2d dc =
-            resultant ? Eigen::Vector2d(
-                            a.cross(s.outer[be].col(2) - o * s.force[be].z()).head<2>() / fz_total)
-                      : Eigen::Vector2d(s.com_jacobian.col(e).head<2>());
-        const Eigen::Vector2d dv = dc - d0.head<2>();
+            resultant ? Eigen::Vector2d(floor.coordinates(a.cross(s.outer[be] * floor.up -
+                                                                  o * s.force[be].dot(floor.up))) /
+                                        fz_total)
+                      : floor.coordinates(s.com_jacobian.col(e));
+        const Eigen::Vector2d dv = dc - floor.coordinates(d0);
         s.dt[e] = (du.dot(v) + u.dot(dv)) / len2 - 2.0 * t_raw * u.dot(du) / len2;
       }
     }

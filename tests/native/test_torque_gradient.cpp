@@ -146,6 +146,28 @@ TEST(TorqueGradient, TwoSupportsMatchFiniteDifferencesIncludingTheShare) {
   }
 }
 
+TEST(TorqueGradient, TwoSupportsUnderAnyGravityDirection) {
+  // "Vertical" for t is the gravity direction in armature space (a Y-up armature has
+  // gravity along -y): d t / d q in the plane normal to it, for tilted gravity vectors.
+  for (const SupportSplitEntry& rule : kSupportSplits) {
+    Rng rng(16);
+    int interior = 0;
+    for (int trial = 0; trial < 40; ++trial) {
+      RandomSkeletonOptions opt;
+      opt.bones = uniform_int(rng, 3, 10);
+      const Skeleton sk = random_skeleton(rng, opt);
+      RestLoadCase rlc = random_loads(rng, sk, 2, 2);
+      rlc.split = rule.value;
+      rlc.gravity = trial % 2 ? Vec3(0, -9.81, 0) : Vec3(9.81 * random_unit_vector(rng));
+      double t = 0.0;
+      const double err = compare(sk, rlc, random_pose(rng, sk), &t);
+      EXPECT_LT(err, 1e-6) << rule.name << " trial " << trial << " t " << t;
+      if (t > 1e-3 && t < 1 - 1e-3) ++interior;
+    }
+    EXPECT_GT(interior, 5) << rule.name << ": too few cases exercise d t / d q";
+  }
+}
+
 TEST(TorqueGradient, HumanoidStandingOnTwoFeetHoldingLoads) {
   Humanoid h = make_humanoid();
   const Skeleton& sk = h.skeleton;

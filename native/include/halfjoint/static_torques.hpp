@@ -57,7 +57,8 @@ struct LoadCase {
 struct SupportShares {
   int count = 0;                            // supports (0, 1 or 2)
   std::array<double, 2> share{{1.0, 0.0}};  // of the reaction, per support (1 with one)
-  // Two supports: the floor point (x, y) t comes from, and its projection onto the segment
+  // Two supports: the floor point t comes from, in floor coordinates (FloorFrame: (x, y)
+  // when gravity is along -z), and its projection onto the segment
   // from the first support point to the second, before (t_unclamped) and after clamping
   // to [0, 1]. tipping: t_unclamped is outside [0, 1], i.e. the point is beyond a foot and
   // the pose would tip over; the core then clamps (one foot carries everything). With
@@ -69,20 +70,32 @@ struct SupportShares {
   bool degenerate = false;  // two supports split evenly for want of a point or a segment
 };
 
+// The floor plane (MODEL.md 2): "vertical" is the gravity direction in armature space, so
+// a Y-up armature (gravity along -y) splits like the same pose on a Z-up one. up is -g/|g|
+// (+z when gravity is zero); u, v an orthonormal basis of the plane normal to up, chosen so
+// that gravity along -z gives up = z, u = x, v = y exactly (the z-up results keep their
+// bits). floor_coordinates(p) = (p.u, p.v), the point's projection along up.
+struct FloorFrame {
+  Vec3 up = Vec3::UnitZ(), u = Vec3::UnitX(), v = Vec3::UnitY();
+  Eigen::Vector2d coordinates(const Vec3& p) const { return {p.dot(u), p.dot(v)}; }
+};
+FloorFrame floor_frame(const Vec3& gravity);
+
 // Throws Error naming the load or support (index and bone) when a bone index is out of
 // range, a vector is not finite, or there are more than two supports.
 void validate(const Skeleton& model, const LoadCase& load_case);
 
 // Share of the ground reaction carried by each support (MODEL.md 2): one support takes
 // everything; with two, t is where the floor point (load_case.split: the resultant of all
-// vertical forces, or the segments' centre of mass) projects in the floor plane (x, y)
-// onto the segment from the first support point to the second, clamped to [0, 1], and the
-// shares are (1 - t, t). Needs forward_kinematics() and center_of_mass() to have run.
-// Does not allocate.
+// vertical forces, or the segments' centre of mass) projects in the floor plane
+// (FloorFrame of load_case.gravity) onto the segment from the first support point to the second,
+// clamped to [0, 1], and the shares are (1 - t, t). Needs forward_kinematics() and center_of_mass()
+// to have run. Does not allocate.
 SupportShares split_supports(const Skeleton& model, const Workspace& ws, const LoadCase& load_case);
 
-// The same split for a given floor point (x, y) (the inverse dynamics adds the inertial
-// forces to the resultant); defined = false splits evenly (SupportShares::degenerate).
+// The same split for a given floor point in floor coordinates (floor_frame(gravity)) (the inverse
+// dynamics adds the inertial forces to the resultant); defined = false splits evenly
+// (SupportShares::degenerate).
 SupportShares split_supports_at(const LoadCase& load_case, const Eigen::Vector2d& floor_point,
                                 bool defined);
 
