@@ -542,7 +542,12 @@ def test_knee_and_elbow_ab_adduction_are_passive(rig):
     p.done()
 
 
-@pytest.mark.parametrize("rig", DOWN_RIGS, ids=_ids)
+# A Y-up armature holding the side load: "vertical" for the two-foot split is the gravity
+# direction in armature space (-y there), so its shares and leg torques are the base rig's.
+YUP_DOWN_RIGS = [("mixamo", "down", "yup")]
+
+
+@pytest.mark.parametrize("rig", DOWN_RIGS + YUP_DOWN_RIGS, ids=_ids)
 def test_two_feet_share_a_side_load_without_free_moments(rig):
     """MODEL.md section 2: t from where the resultant of all vertical forces meets the
     floor; each foot's reaction then sits under its ankle in the frontal plane, so neither
@@ -596,7 +601,9 @@ def _compare(rig, ref_rig, poses):
 DOWN_POSES_COMPARED = ("front_load", "front_load_bent", "arm_out", "side_load")
 
 
-@pytest.mark.parametrize("rig", [r for r in T_RIGS + DOWN_RIGS if r[2] != "base"], ids=_ids)
+@pytest.mark.parametrize(
+    "rig", [r for r in T_RIGS + DOWN_RIGS + YUP_DOWN_RIGS if r[2] != "base"], ids=_ids
+)
 def test_variant_gives_the_numbers_of_its_base_rig(rig):
     poses = POSES_COMPARED if rig[1] == "T" else DOWN_POSES_COMPARED
     _compare(rig, (rig[0], rig[1], "base"), poses)

@@ -34,6 +34,16 @@ DE_LEVA = {
 }
 
 
+# de Leva's trunk parts along the trunk, male / female (mm; de Leva 1996, Table 1; the
+# whole trunk, C7 -> mid-hip, is 603.3 / 614.8 mm, shared/data/anthropometry.md): lower trunk
+# navel -> mid-hip, mid trunk xiphoid -> navel, upper trunk suprasternale -> xiphoid.
+TRUNK_LENGTH = (603.3, 614.8)
+TRUNK_PART_LENGTHS = {
+    "lower_trunk": (145.7, 181.5),
+    "mid_trunk": (215.5, 205.3),
+    "upper_trunk": (170.7, 142.5),
+}
+
 # de Leva's hand (wrist joint centre to the 3rd metacarpale) over his forearm (elbow to
 # wrist), male / female: 86.2 / 268.9 mm and 78.0 / 264.3 mm (shared/data/anthropometry.md).
 HAND_TO_FOREARM = (0.0862 / 0.2689, 0.0780 / 0.2643)
@@ -97,7 +107,10 @@ def map_masses(bones: list, body: BodyMap, body_mass: float, sex: str = "male") 
         if bm.role == "primary" and bm.segment not in ("trunk", None):
             groups.setdefault((bm.segment, bm.side), []).append(i)
     spine = [i for i in body.spine if out[i].role == "primary"]
-    if spine:
+    mid_hip = _mid_hip(bones, body)
+    if spine and mid_hip is not None:
+        _place_trunk(bones, out, spine, mid_hip, body_mass_pct * 100.0, col, up)
+    elif spine:
         _share_trunk(bones, out, spine, body_mass_pct * 100.0, col, up)
     for (seg, _side), idx in groups.items():
         c_m, c_f, from_top = DE_LEVA[seg][2:5]
@@ -109,6 +122,8 @@ def map_masses(bones: list, body: BodyMap, body_mass: float, sex: str = "male") 
             out[i].com = 1.0 - com if from_top and _up(bones[i], up) else com
             continue
         _split_segment(bones, out, idx, seg_mass, com, from_top, up)
+    if spine:
+        _place_head(bones, out, body, spine, col)
     for (seg, side), idx in groups.items():
         if seg == "hand" and len(idx) == 1:
             _place_hand(bones, out, idx[0], side, col)
@@ -196,9 +211,122 @@ def _up(b: BoneIn, up) -> bool:
     return float(d @ up) >= 0.0
 
 
+def _mid_hip(bones, body):
+    """de Leva's lower trunk end: the midpoint of the hip joint centres (the heads of the
+    two thighs' first bones); None without both thighs."""
+    hips = []
+    for side in ("L", "R"):
+        thigh = [
+            i
+            for i, p in enumerate(body.bones)
+            if p.role == "primary" and p.segment == "thigh" and p.side == side
+        ]
+        if not thigh:
+            return None
+        hips.append(np.asarray(bones[min(thigh, key=lambda i: _depth(bones, i))].head, float))
+    return 0.5 * (hips[0] + hips[1])
+
+
+def _place_trunk(bones, out, idx, mid_hip, body_mass, col, up):
+    """de Leva's trunk parts (lower, mid, upper trunk) at their centres of mass along the
+    body's trunk, whatever the rig's spine bones: the trunk runs from the mid-hip point to
+    the top of the spine chain (the last spine bone's tail, at C7 where the neck starts),
+    each part's centre of mass lies at de Leva's distance above the mid-hip point
+    (TRUNK_PART_LENGTHS, his CoM fractions from each part's upper end) scaled to this
+    trunk's length, and its mass goes on the spine bone whose span along the trunk holds
+    that height, at its place on that bone. So a Mixamo spine of three bones and an MPFB
+    spine of five put the same weights at the same body points."""
+    c7 = np.asarray(bones[idx[-1]].tail, dtype=float)
+    axis = c7 - mid_hip
+    length = float(np.linalg.norm(axis))
+    if not length > 0.0:
+        _share_trunk(bones, out, idx, body_mass, col, up)
+        return
+    axis /= length
+    scale = length / TRUNK_LENGTH[col]
+    below = 0.0  # mm of de Leva's trunk below the current part, from the mid-hip point
+    placed = {}  # bone index -> [mass, mass * fraction]
+    for part in ("lower_trunk", "mid_trunk", "upper_trunk"):
+        part_len = TRUNK_PART_LENGTHS[part][col]
+        from_top = DE_LEVA[part][2 + col] / 100.0
+        height = (below + part_len * (1.0 - from_top)) * scale
+        below += part_len
+        i, frac = _spine_place(bones, idx, mid_hip, axis, height)
+        m = body_mass * DE_LEVA[part][col] / 100.0
+        acc = placed.setdefault(i, [0.0, 0.0])
+        acc[0] += m
+        acc[1] += m * frac
+    carriers = ", ".join(bones[i].name for i in idx if i in placed)
+    for i in idx:
+        mass, moment = placed.get(i, (0.0, 0.0))
+        out[i].mass = mass
+        out[i].com = moment / mass if mass else 0.5
+        if not mass:
+            # no part's centre of mass lies on this bone: its share of the trunk is in the
+            # parts carried by the others (counted there, as a clavicle's is)
+            out[i].role = "auxiliary"
+            out[i].note = f"mass counted in the trunk parts on {carriers}"
+
+
+def _place_head(bones, out, body, spine, col):
+    """de Leva's head (and neck) runs from C7 (the top of the spine chain) to the vertex
+    (the top of the head chain), its centre of mass 50.02 % / 48.41 % of that from the
+    vertex: the head's mass goes on the neck or head bone holding that point, at its place
+    there, however the rig splits neck and head (an unnamed end bone above the skull only
+    lengthens the head to its tail)."""
+    chain = [
+        i
+        for i, p in enumerate(body.bones)
+        if p.part in ("neck", "head") and out[i].role in ("primary", "auxiliary")
+    ]
+    heads = [i for i in chain if body.bones[i].part == "head"]
+    mass = sum(out[i].mass for i in chain)
+    if not heads or not mass > 0.0:
+        return
+    chain.sort(key=lambda i: _depth(bones, i))
+    c7 = np.asarray(bones[spine[-1]].tail, dtype=float)
+    vertex = np.asarray(bones[max(heads, key=lambda i: _depth(bones, i))].tail, dtype=float)
+    axis = vertex - c7
+    length = float(np.linalg.norm(axis))
+    if not length > 0.0:
+        return
+    axis /= length
+    from_vertex = DE_LEVA["head"][2 + col] / 100.0
+    height = (1.0 - from_vertex) * length
+    i, frac = _spine_place(bones, chain, c7, axis, height)
+    for j in chain:
+        if out[j].mass > 0.0 and j != i:
+            out[j].role = "auxiliary"
+            out[j].note = f"mass counted in {bones[i].name} (same segment)"
+        out[j].mass = 0.0 if j != i else mass
+    out[i].role = "primary"
+    out[i].com = frac
+    out[i].note = ""
+
+
+def _spine_place(bones, idx, mid_hip, axis, height):
+    """(bone index, fraction head -> tail) of the spine bone whose span along ``axis``
+    (heights above ``mid_hip``) holds ``height``; below the first bone, the first (a
+    fraction < 0), above the last, the last."""
+    spans = []
+    for i in idx:
+        h0 = float((np.asarray(bones[i].head, dtype=float) - mid_hip) @ axis)
+        h1 = float((np.asarray(bones[i].tail, dtype=float) - mid_hip) @ axis)
+        spans.append((i, h0, h1))
+    pick = spans[0] if height < max(spans[0][1], spans[0][2]) else spans[-1]
+    for span in spans:
+        lo, hi = min(span[1], span[2]), max(span[1], span[2])
+        if lo <= height <= hi:
+            pick = span
+            break
+    i, h0, h1 = pick
+    frac = (height - h0) / (h1 - h0) if abs(h1 - h0) > 1e-9 else 0.5
+    return i, frac
+
+
 def _share_trunk(bones, out, idx, body_mass, col, up):
     """Shares de Leva's trunk over the spine chain (``idx``: pelvis first): lower, mid and
-    upper trunk parts."""
+    upper trunk parts (a rig without two thighs, where the trunk's lower end is unknown)."""
     parts = ["upper_trunk", "mid_trunk", "lower_trunk"]
     n = len(idx)
     if n == 1:
