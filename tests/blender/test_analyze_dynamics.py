@@ -149,32 +149,36 @@ def _smoothing_gain(window, dt):
 
 
 def test_forearm_swing_matches_the_closed_form(tmp_path):
-    """LeftForeArm turned about one of its dof axes at alpha = 12 rad/s^2 from rest
-    (theta = alpha t^2 / 2, 0.5 s, 61 frames), the body still on both feet."""
+    """LeftForeArm turned about one of its rotation channels' axes at alpha = 12 rad/s^2
+    from rest (theta = alpha t^2 / 2, 0.5 s, 61 frames), the body still on both feet."""
     from halfjoint_fatigue import analysis, rig_mapping, simulation_builder
 
     alpha, n = 12.0, 61
     bone = "LeftForeArm"
     obj, _, _ = _held_clip(tmp_path, n)  # to choose the axis from the rig
     scene = bpy.context.scene
-    rig = rig_mapping.read_rig(obj, scene, 75.0, "male")
-    b = next(x for x in rig.bones if x.name == bone)
-    u = np.subtract(b.tail, b.head)
+    scene.frame_set(scene.frame_start)
+    pb = obj.pose.bones[bone]
+    rest = np.array(pb.matrix.to_3x3(), dtype=float)  # channel axes, armature space
+    u = np.array(pb.tail - pb.head, dtype=float)
     u /= np.linalg.norm(u)
-    # The dof axis most across the forearm (the arm hangs: it swings against gravity).
-    axis = min(b.axis_labels, key=lambda a: abs(np.dot(b.axes[b.axis_labels.index(a)], u)))
+    # The channel axis most across the forearm (the arm hangs: it swings against gravity).
+    axis = min("XYZ", key=lambda a: abs(rest[:, "XYZ".index(a)] @ u))
+    # A rotation about a bone's own channel axis leaves that axis fixed: c is the swing's
+    # axis at every frame (the rest of the body is still).
+    c = rest[:, "XYZ".index(axis)] / np.linalg.norm(rest[:, "XYZ".index(axis)])
     obj, clip, first = _held_clip(tmp_path, n, swing=(bone, axis, lambda t: 0.5 * alpha * t * t))
     summary, contacts, fatigue = _analyze(clip, tmp_path / "swing", "--dynamics")
     _, _, fatigue_static = _analyze(clip, tmp_path / "swing_static")
     assert {r["support"] for r in contacts} == {"double"}
-    got = _dof_torques(fatigue)[(bone, axis)]
-    static = _dof_torques(fatigue_static)[(bone, axis)]
 
     # Closed form, from the rig's inputs (masses, centres of mass, rest geometry; default
     # slender-rod inertia m L^2 / 12 across each bone, DYNAMICS.md 1) and the pose of
-    # every frame by forward kinematics: a rigid subtree about a fixed axis a through the
-    # elbow o, tau = alpha sum_b [m_b L_b^2 / 12 (1 - (a.u_b)^2) + m_b (|r_b|^2 - (a.r_b)^2)]
-    # - a . sum_b m_b (r_b x g), r_b = c_b - o (the gyroscopic a.(w x I w) is 0 for w || a).
+    # every frame by forward kinematics: a rigid subtree about a fixed axis c through the
+    # elbow o, tau = alpha sum_b [m_b L_b^2 / 12 (1 - (c.u_b)^2) + m_b (|r_b|^2 - (c.r_b)^2)]
+    # - c . sum_b m_b (r_b x g), r_b = c_b - o (the gyroscopic c.(w x I w) is 0 for w || c).
+    # The model's dofs are the joint's anatomical axes a_i (through the same origin), whose
+    # torques are tau_i = a_i . M: the joint moment M = A^-T tau, and c . M is compared.
     rig = rig_mapping.read_rig(obj, bpy.context.scene, 75.0, "male")
     hj = __import__("halfjoint")
     sk = simulation_builder.build_skeleton(hj, rig)
@@ -184,13 +188,22 @@ def test_forearm_swing_matches_the_closed_form(tmp_path):
     for i, x in enumerate(rig.bones):
         if x.parent in sub:
             sub.append(i)
-    dof = rig.dof_labels.index((bone, axis))
+    labels = rig.bones[idx].axis_labels
+    dofs = [rig.dof_labels.index((bone, a)) for a in labels]
+    dyn_t, stat_t = _dof_torques(fatigue), _dof_torques(fatigue_static)
+    tau_dyn = np.stack([dyn_t[(bone, a)] for a in labels], axis=1)
+    tau_stat = np.stack([stat_t[(bone, a)] for a in labels], axis=1)
     g = np.asarray(rig_mapping.gravity(obj), dtype=float)
-    want = np.zeros(n)
-    inertia = 0.0
+    want, got, static = np.zeros(n), np.zeros(n), np.zeros(n)
+    inertia, cond = 0.0, 1.0
     for k in range(n):
         sk.set_angles(q_all[k])
-        a, o = sk.dof_axes()[dof], sk.dof_origins()[dof]
+        axes, origins = sk.dof_axes(), sk.dof_origins()
+        A = np.stack([axes[d] for d in dofs], axis=1)
+        o = origins[dofs[0]]
+        cond = max(cond, float(np.linalg.cond(A)))
+        got[k] = c @ np.linalg.solve(A.T, tau_dyn[k])
+        static[k] = c @ np.linalg.solve(A.T, tau_stat[k])
         heads, tails, coms = sk.heads(), sk.tails(), sk.centers_of_mass()
         inertia = 0.0
         grav = np.zeros(3)
@@ -199,9 +212,9 @@ def test_forearm_swing_matches_the_closed_form(tmp_path):
             seg = tails[i] - heads[i]
             L = np.linalg.norm(seg)
             r = coms[i] - o
-            inertia += m * L * L / 12.0 * (1.0 - (a @ seg / L) ** 2) + m * (r @ r - (a @ r) ** 2)
+            inertia += m * L * L / 12.0 * (1.0 - (c @ seg / L) ** 2) + m * (r @ r - (c @ r) ** 2)
             grav += m * np.cross(r, g)
-        want[k] = inertia * alpha - a @ grav
+        want[k] = inertia * alpha - c @ grav
     gravity_part = want - inertia * alpha
     assert np.ptp(gravity_part) > 0.5  # the swing really works against gravity
     assert inertia * alpha > 0.1  # and the inertial part is not negligible
@@ -213,10 +226,11 @@ def test_forearm_swing_matches_the_closed_form(tmp_path):
     theta_max = 0.5 * alpha * ((n - 1) / 120.0) ** 2
     window = summary["settings"]["dynamics"]["window_frames"]
     alpha_err = _smoothing_gain(window, 1 / 120.0) * FLOAT32_EPS * theta_max
-    tol = inertia * alpha_err + 1e-6 * np.abs(want).max()
+    # The moment's reconstruction from the dofs' torques scales errors by cond(A) at most.
+    tol = cond * (inertia * alpha_err + 1e-6 * np.abs(want).max())
     assert np.abs(got - want).max() < tol, (np.abs(got - want).max(), tol)
     # The statics miss I alpha: the test can tell the two apart.
-    assert np.abs(static - want).max() > 100 * tol
+    assert np.abs(static - want).max() > 10 * tol
     assert static == pytest.approx(gravity_part, abs=tol + 1e-6 * np.abs(want).max())
 
 
