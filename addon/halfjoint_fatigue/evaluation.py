@@ -341,6 +341,7 @@ class InputWatch:
         return [ob for name in self.objects if (ob := scene.objects.get(name)) is not None]
 
     def snapshot(self, scene) -> None:
+        self.frame = scene.frame_current
         self.matrices = {ob.name: _matrix_key(ob) for ob in self._objects(scene)}
         arm = scene.objects.get(self.armature)
         self.unkeyed = rig_mapping.read_unkeyed_channels(arm, self.rig) if arm else {}
@@ -370,6 +371,12 @@ class InputWatch:
             first = frame if first is None else min(first, frame)
 
         names = {getattr(i, "name", None) for i in updated_ids}
+        if current != self.frame:
+            # The frame changed since the snapshot: keyed goals and loads moved with it
+            # (Blender 4.x sends that as a depsgraph update too), which is no edit. A move by
+            # hand happens at one frame, so it is still told apart at the next update.
+            self.frame = current
+            self.matrices = {ob.name: _matrix_key(ob) for ob in self._objects(scene)}
         for ob in self._objects(scene):
             act = _action_of(ob)
             old_name, old_fp = self.actions.get(ob.name, (None, {}))
