@@ -373,10 +373,12 @@ class InputWatch:
         names = {getattr(i, "name", None) for i in updated_ids}
         if current != self.frame:
             # The frame changed since the snapshot: keyed goals and loads moved with it
-            # (Blender 4.x sends that as a depsgraph update too), which is no edit. A move by
-            # hand happens at one frame, so it is still told apart at the next update.
+            # (Blender 4.x sends that as a depsgraph update too), which is no edit. Objects
+            # without keys do not move with the frame: their snapshot still tells a hand move.
             self.frame = current
-            self.matrices = {ob.name: _matrix_key(ob) for ob in self._objects(scene)}
+            for ob in self._objects(scene):
+                if _action_of(ob) is not None:
+                    self.matrices[ob.name] = _matrix_key(ob)
         for ob in self._objects(scene):
             act = _action_of(ob)
             old_name, old_fp = self.actions.get(ob.name, (None, {}))
