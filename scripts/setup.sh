@@ -31,8 +31,6 @@ PACKAGES=(
   clang-format clang libclang-rt-14-dev
   # the lint and coverage stages: shell lint, C++ static analysis, line coverage
   shellcheck clang-tidy gcovr python3-coverage
-  # ruff (format and lint) runs as WebAssembly under Node.js, installed from npm (format.sh)
-  nodejs npm
   # real motion for the rig-zoo and analysis tests: CMU clips as BVH (assimp-testmodels)
   assimp-testmodels
   # the Debian 13 and sid chroots for the Blender 4.3 and 5.2 tests (scripts/blender_chroot.sh)
