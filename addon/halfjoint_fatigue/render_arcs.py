@@ -172,12 +172,12 @@ def _curve(name, pts, depth, cyclic=False):
     return cu
 
 
-def _material(name, rgb, emission=EMISSION):
-    """Shaded and emissive: lit by the scene (a tube reads as round) and glowing enough to
-    keep its keyed colour in a dark corner. Workbench uses ``diffuse_color`` (MATERIAL
-    colour mode); Eevee and Cycles the node tree: Diffuse + Emission of the same colour."""
+def emissive_material(name, rgb, tag):
+    """(material, node tree, output, emission) of a new material tagged ``tag`` (so the
+    removers find it): ``diffuse_color`` for Workbench (MATERIAL colour mode), an Emission
+    node of the same colour into the output for Eevee and Cycles, casting no shadow."""
     mat = bpy.data.materials.new(name)
-    mat[ARC_TAG] = 1
+    mat[tag] = 1
     mat.diffuse_color = (*rgb, 1.0)
     nt = compat.ensure_node_tree(mat)
     nt.nodes.clear()
@@ -185,6 +185,16 @@ def _material(name, rgb, emission=EMISSION):
     em = nt.nodes.new("ShaderNodeEmission")
     em.name = "Emission"
     em.inputs["Color"].default_value = (*rgb, 1.0)
+    nt.links.new(em.outputs["Emission"], out.inputs["Surface"])
+    compat.cast_no_shadow(mat)
+    return mat, nt, out, em
+
+
+def _material(name, rgb, emission=EMISSION):
+    """Shaded and emissive: lit by the scene (a tube reads as round) and glowing enough to
+    keep its keyed colour in a dark corner. Workbench uses ``diffuse_color`` (MATERIAL
+    colour mode); Eevee and Cycles the node tree: Diffuse + Emission of the same colour."""
+    mat, nt, out, em = emissive_material(name, rgb, ARC_TAG)
     em.inputs["Strength"].default_value = emission
     shade = nt.nodes.new("ShaderNodeBsdfDiffuse")
     shade.name = "Shade"
@@ -192,8 +202,7 @@ def _material(name, rgb, emission=EMISSION):
     add = nt.nodes.new("ShaderNodeAddShader")
     nt.links.new(shade.outputs["BSDF"], add.inputs[0])
     nt.links.new(em.outputs["Emission"], add.inputs[1])
-    nt.links.new(add.outputs["Shader"], out.inputs["Surface"])
-    compat.cast_no_shadow(mat)
+    nt.links.new(add.outputs["Shader"], out.inputs["Surface"])  # replaces Emission's link
     return mat
 
 

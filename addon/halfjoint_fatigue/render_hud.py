@@ -63,18 +63,7 @@ class _Frame:
 
 
 def _material(name, rgb):
-    mat = bpy.data.materials.new(name)
-    mat[HUD_TAG] = 1
-    mat.diffuse_color = (*rgb, 1.0)
-    nt = compat.ensure_node_tree(mat)
-    nt.nodes.clear()
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
-    em = nt.nodes.new("ShaderNodeEmission")
-    em.name = "Emission"
-    em.inputs["Color"].default_value = (*rgb, 1.0)
-    nt.links.new(em.outputs["Emission"], out.inputs["Surface"])
-    compat.cast_no_shadow(mat)
-    return mat
+    return render_arcs.emissive_material(name, rgb, HUD_TAG)[0]  # flat: unlit, no shadow
 
 
 def _tag(ob, col, parent):
