@@ -4,8 +4,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <iterator>
 #include <limits>
 #include <utility>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "halfjoint/errors.hpp"
 #include "halfjoint/limits.hpp"
@@ -150,10 +156,119 @@ std::string to_string(Integrator integrator) { return enum_name(kIntegratorNames
 std::string to_string(FatigueModelKind model) { return enum_name(kFatigueModelNames, model); }
 
 // ---------------------------------------------------------------------------------------
+// Eq. (1) for many half-joints: exp as a polynomial, two lanes at a time
+// ---------------------------------------------------------------------------------------
+
+namespace {
+
+// exp(x) = 2^k exp(r), k = round(x / ln 2) and r = x - k ln 2 with ln 2 split in two
+// (fdlibm's constants: k ln2_hi is exact for |k| < 2^20, so r carries no error worth the
+// name), exp(r) by its Taylor series to r^13: on |r| <= ln 2 / 2 the remainder is below
+// (ln 2 / 2)^14 / 14! = 4e-18, so the result is within 1 ulp of the exact value. Adding
+// 1.5 * 2^52 rounds x / ln 2 to the integer k and leaves k in the low mantissa bits, from
+// which (k + 1023) << 52 is the bit pattern of 2^k. x is first raised to -708 (where 2^k
+// stays a normal number). The scalar and the SSE2 versions are the same IEEE operations
+// in the same order, so they give the same bits.
+constexpr double kExpMinArgument = -708.0;
+constexpr double kInvLn2 = 1.4426950408889634074;
+constexpr double kRoundShift = 6755399441055744.0;  // 1.5 * 2^52
+constexpr double kLn2Hi = 6.93147180369123816490e-01;
+constexpr double kLn2Lo = 1.90821492927058770002e-10;
+// 1/13!, 1/12!, ..., 1/2!, 1, 1: Horner from the highest power.
+constexpr double kExpTaylor[] = {1.0 / 6227020800.0,
+                                 1.0 / 479001600.0,
+                                 1.0 / 39916800.0,
+                                 1.0 / 3628800.0,
+                                 1.0 / 362880.0,
+                                 1.0 / 40320.0,
+                                 1.0 / 5040.0,
+                                 1.0 / 720.0,
+                                 1.0 / 120.0,
+                                 1.0 / 24.0,
+                                 1.0 / 6.0,
+                                 0.5,
+                                 1.0,
+                                 1.0};
+constexpr std::uint64_t kExponentBias = 1023;
+// Eq. (1) with T in percent, converted to seconds: 60 exp(2.70 - 0.0448 * 100 T).
+constexpr double kManenicaA = 2.70;
+constexpr double kManenicaB = 0.0448 * 100.0;
+constexpr double kSecondsPerMinute = 60.0;
+
+inline double exp_polynomial(double x) {
+  x = std::max(x, kExpMinArgument);
+  const double shifted = x * kInvLn2 + kRoundShift;
+  std::uint64_t bits;
+  std::memcpy(&bits, &shifted, sizeof bits);
+  const double k = shifted - kRoundShift;
+  const double r = (x - k * kLn2Hi) - k * kLn2Lo;
+  double p = kExpTaylor[0];
+  for (std::size_t j = 1; j < std::size(kExpTaylor); ++j) p = p * r + kExpTaylor[j];
+  const std::uint64_t scale_bits = (bits + kExponentBias) << 52;
+  double scale;
+  std::memcpy(&scale, &scale_bits, sizeof scale);
+  return scale * p;
+}
+
+#if defined(__SSE2__)
+inline __m128d exp_polynomial(__m128d x) {
+  x = _mm_max_pd(x, _mm_set1_pd(kExpMinArgument));
+  const __m128d shift = _mm_set1_pd(kRoundShift);
+  const __m128d shifted = _mm_add_pd(_mm_mul_pd(x, _mm_set1_pd(kInvLn2)), shift);
+  const __m128d k = _mm_sub_pd(shifted, shift);
+  const __m128d r = _mm_sub_pd(_mm_sub_pd(x, _mm_mul_pd(k, _mm_set1_pd(kLn2Hi))),
+                               _mm_mul_pd(k, _mm_set1_pd(kLn2Lo)));
+  __m128d p = _mm_set1_pd(kExpTaylor[0]);
+  for (std::size_t j = 1; j < std::size(kExpTaylor); ++j) {
+    p = _mm_add_pd(_mm_mul_pd(p, r), _mm_set1_pd(kExpTaylor[j]));
+  }
+  const __m128i scale_bits =
+      _mm_slli_epi64(_mm_add_epi64(_mm_castpd_si128(shifted),
+                                   _mm_set1_epi64x(static_cast<long long>(kExponentBias))),
+                     52);
+  return _mm_mul_pd(_mm_castsi128_pd(scale_bits), p);
+}
+#endif
+
+inline double manenica_argument(double T) { return kManenicaA - kManenicaB * T; }
+
+}  // namespace
+
+namespace detail {
+
+double manenica_max_holding_time_fast(double T) {
+  return kSecondsPerMinute * exp_polynomial(manenica_argument(T));
+}
+
+void manenica_max_holding_times(const double* T, double* mht, std::size_t n) {
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  const __m128d a = _mm_set1_pd(kManenicaA), b = _mm_set1_pd(kManenicaB);
+  const __m128d minute = _mm_set1_pd(kSecondsPerMinute);
+  for (; i + 2 <= n; i += 2) {
+    const __m128d x = _mm_sub_pd(a, _mm_mul_pd(b, _mm_loadu_pd(T + i)));
+    _mm_storeu_pd(mht + i, _mm_mul_pd(minute, exp_polynomial(x)));
+  }
+#endif
+  for (; i < n; ++i) mht[i] = manenica_max_holding_time_fast(T[i]);
+}
+
+}  // namespace detail
+
+// ---------------------------------------------------------------------------------------
 // Formulas
 // ---------------------------------------------------------------------------------------
 
 namespace {
+
+// MODEL.md 4.2 as the update evaluates it: eq. (1) by the polynomial exp above (the
+// batched step's), the other curves as max_holding_time() has them.
+HALFJOINT_HOT_INLINE double holding_time(const EnduranceCurve& curve, double T) {
+  if (curve.kind == EnduranceCurveKind::Manenica && T >= 0.0 && T <= 1e300) {
+    return detail::manenica_max_holding_time_fast(T);
+  }
+  return max_holding_time(curve, T);
+}
 
 // MODEL.md 4.7.
 HALFJOINT_HOT_INLINE double fatigue_level_after(double f, double dt, double Ff, double Rf,
@@ -359,6 +474,21 @@ FatigueBank::FatigueBank(std::vector<FatigueParams> params) : params_(std::move(
   }
   layout_ = std::move(layout);
   state_.ring.assign(offset, 0.0);
+  // The batched step takes the default model only; anything else runs advance() per
+  // half-joint.
+  const auto is_default_model = [](const FatigueParams& p) {
+    return p.model == FatigueModelKind::Paper && p.curve.kind == EnduranceCurveKind::Manenica &&
+           p.factors == FactorMode::Continuous && p.integrator == Integrator::Exact;
+  };
+  batch_.enabled = std::all_of(params_.begin(), params_.end(), is_default_model);
+  if (batch_.enabled) {
+    batch_.w_rest.resize(n);
+    batch_.w_load.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      batch_.w_rest[i] = params_[i].w_rest;
+      batch_.w_load[i] = params_[i].w_load;
+    }
+  }
   reset();
 }
 
@@ -480,7 +610,7 @@ HALFJOINT_HOT_INLINE FatigueStepResult FatigueBank::advance(std::size_t i, doubl
   r.max_strength = st0;
   r.strength = st;          // section 3, st0 S(f) with f at the step start, from the caller's check
   r.normalized_torque = T;  // 4.1, tau / st, computed by the caller while checking it
-  r.mht = max_holding_time(p.curve, T);                // 4.2
+  r.mht = holding_time(p.curve, T);                    // 4.2
   r.fatigue_factor = fatigue_factor(T, p.factors);     // 4.3
   r.recovery_factor = recovery_factor(T, p.factors);   // 4.4
   r.window = averaging_window(T, p.w_rest, p.w_load);  // 4.5, window of the current T
@@ -492,7 +622,7 @@ HALFJOINT_HOT_INLINE FatigueStepResult FatigueBank::advance(std::size_t i, doubl
   // Tbar is a mean of T >= 0; max() only removes round-off below zero. With nothing to
   // recover (f = 0) mdr is 0 whatever mht(Tbar) is, and no update uses it: skip the exp.
   const double mht_mean =
-      f0 > 0.0 ? max_holding_time(p.curve, std::max(r.mean_normalized_torque, 0.0)) : 0.0;
+      f0 > 0.0 ? holding_time(p.curve, std::max(r.mean_normalized_torque, 0.0)) : 0.0;
   r.mdr = minimum_duration_of_recovery(mht_mean, f0);  // 4.6
   if (p.model == FatigueModelKind::Paper) {
     r.fatigue = fatigue_level_after(f0, dt, r.fatigue_factor, r.recovery_factor, r.mht, mht_mean,
@@ -518,14 +648,24 @@ HALFJOINT_HOT_INLINE FatigueStepResult FatigueBank::advance(std::size_t i, doubl
 void FatigueBank::check_frame(const double* torque, const double* st0, double dt, double* st,
                               double* T) const {
   constexpr double kFiniteMax = std::numeric_limits<double>::max();
-  for (std::size_t i = 0; i < size(); ++i) {
+  // dt = 0 (evaluate) adds no history; the default model (batch_) needs no look at the
+  // parameters for S(f). The tests are combined with & (not &&): one branch per half-joint.
+  // Below the threshold S(f) is 1 whatever the division in it gives, so the default model
+  // skips that division there (most half-joints, most of the time).
+  const double grow = dt > 0.0 ? dt : 0.0;
+  const bool paper_only = batch_.enabled;
+  const std::size_t n = size();
+  for (std::size_t i = 0; i < n; ++i) {
     const double tau = torque[i], s0 = st0[i];
-    const double decrement = decrement_for(params_[i], state_.fatigue[i]);
+    const double f = state_.fatigue[i];
+    const double decrement = !paper_only                   ? decrement_for(params_[i], f)
+                             : f <= kStrengthLossThreshold ? 1.0
+                                                           : strength_decrement(f);
     st[i] = s0 * decrement;
     T[i] = normalized_torque(tau, st[i]);
-    const bool room = !(dt > 0.0) || !(state_.history[i].t_now + dt > kMaxSimulatedSeconds);
-    if (room && tau >= 0.0 && tau <= kFiniteMax && s0 > 0.0 && s0 <= kFiniteMax &&
-        T[i] <= kMaxNormalizedTorque) {
+    const bool room = !(state_.history[i].t_now + grow > kMaxSimulatedSeconds);
+    if (room & (tau >= 0.0) & (tau <= kFiniteMax) & (s0 > 0.0) & (s0 <= kFiniteMax) &
+        (T[i] <= kMaxNormalizedTorque)) {
       continue;
     }
     if (dt > 0.0) require_history_room(state_.history[i].t_now, dt, i);
@@ -544,10 +684,173 @@ void FatigueBank::step(const double* torque, const double* st0, double dt,
   // Pass 1: check everything before touching the state, so a bad frame leaves the bank as
   // it was, computing the strengths and normalized torques on the way. (Software
   // prefetching of the history samples was tried here and measured no faster.)
+  if (batch_.enabled) {
+    // A bad input makes check_frame() throw the error naming it.
+    if (!strengths_of_default_model(torque, st0, dt)) {
+      check_frame(torque, st0, dt, scratch_st_.data(), scratch_T_.data());
+    }
+    step_batch(dt, out);
+    return;
+  }
   check_frame(torque, st0, dt, scratch_st_.data(), scratch_T_.data());
   // Pass 2: the update.
   for (std::size_t i = 0; i < n; ++i) {
     write_result(out, i, advance(i, torque[i], st0[i], scratch_st_[i], scratch_T_[i], dt));
+  }
+}
+
+#if defined(__SSE2__)
+namespace {
+
+// std::clamp(v, lo, hi) = (v < lo) ? lo : (hi < v) ? hi : v in both lanes: maxpd(a, b) is
+// (a > b) ? a : b and minpd(a, b) is (a < b) ? a : b, so this is the same choice.
+inline __m128d clamp_lanes(__m128d v, double lo, double hi) {
+  return _mm_min_pd(_mm_set1_pd(hi), _mm_max_pd(_mm_set1_pd(lo), v));
+}
+// mask ? a : b lane by lane (mask all ones or all zeros, from a comparison).
+inline __m128d select_lanes(__m128d mask, __m128d a, __m128d b) {
+  return _mm_or_pd(_mm_and_pd(mask, a), _mm_andnot_pd(mask, b));
+}
+
+}  // namespace
+#endif
+
+// check_frame() for the default model as a branch-free pass: st = st0 S(f) (section 3) and
+// T = tau / st (4.1) into the scratch arrays; false if any input fails a check (the caller
+// then runs check_frame(), which names it). The SSE2 lanes are the scalar formulas
+// operation for operation.
+bool FatigueBank::strengths_of_default_model(const double* torque, const double* st0, double dt) {
+  constexpr double kFiniteMax = std::numeric_limits<double>::max();
+  constexpr double kLossSpan = 1.0 - kStrengthLossThreshold;
+  const std::size_t n = size();
+  const double* f = state_.fatigue.data();
+  const detail::HistoryCursor* history = state_.history.data();
+  double* st = scratch_st_.data();
+  double* T = scratch_T_.data();
+  std::size_t i = 0;
+  bool ok = true;
+#if defined(__SSE2__)
+  __m128d good = _mm_castsi128_pd(_mm_set1_epi32(-1));
+  const __m128d zero = _mm_setzero_pd(), finite_max = _mm_set1_pd(kFiniteMax);
+  for (; i + 2 <= n; i += 2) {
+    const __m128d tau = _mm_loadu_pd(torque + i), s0 = _mm_loadu_pd(st0 + i);
+    const __m128d x =
+        _mm_div_pd(_mm_sub_pd(_mm_loadu_pd(f + i), _mm_set1_pd(kStrengthLossThreshold)),
+                   _mm_set1_pd(kLossSpan));
+    const __m128d decrement = _mm_sub_pd(
+        _mm_set1_pd(1.0), _mm_mul_pd(_mm_set1_pd(kStrengthLossAmount), clamp_lanes(x, 0.0, 1.0)));
+    const __m128d s = _mm_mul_pd(s0, decrement);
+    const __m128d t = _mm_div_pd(tau, s);
+    _mm_storeu_pd(st + i, s);
+    _mm_storeu_pd(T + i, t);
+    const __m128d t_now = _mm_set_pd(history[i + 1].t_now, history[i].t_now);
+    __m128d m =
+        _mm_cmpngt_pd(_mm_add_pd(t_now, _mm_set1_pd(dt)), _mm_set1_pd(kMaxSimulatedSeconds));
+    m = _mm_and_pd(m, _mm_and_pd(_mm_cmpge_pd(tau, zero), _mm_cmple_pd(tau, finite_max)));
+    m = _mm_and_pd(m, _mm_and_pd(_mm_cmpgt_pd(s0, zero), _mm_cmple_pd(s0, finite_max)));
+    m = _mm_and_pd(m, _mm_cmple_pd(t, _mm_set1_pd(kMaxNormalizedTorque)));
+    good = _mm_and_pd(good, m);
+  }
+  ok = _mm_movemask_pd(good) == 3;
+#endif
+  for (; i < n; ++i) {
+    st[i] = st0[i] * strength_decrement(f[i]);
+    T[i] = normalized_torque(torque[i], st[i]);
+    ok &= !(history[i].t_now + dt > kMaxSimulatedSeconds) & (torque[i] >= 0.0) &
+          (torque[i] <= kFiniteMax) & (st0[i] > 0.0) & (st0[i] <= kFiniteMax) &
+          (T[i] <= kMaxNormalizedTorque);
+  }
+  return ok;
+}
+
+// advance() for every half-joint of the default model, pass by pass: the same formulas as
+// there (the SSE2 lanes too, operation for operation), so the results are bit for bit
+// those of step_one().
+void FatigueBank::step_batch(double dt, const FatigueOutputs& out) {
+  const std::size_t n = size();
+  scratch_W_.resize(n);
+  scratch_Tbar_.resize(n);
+  scratch_mht_.resize(2 * n);
+  const double* T = scratch_T_.data();
+  double* W = scratch_W_.data();
+  double* Tbar = scratch_Tbar_.data();
+  double* mht = scratch_mht_.data();  // mht(T), then mht(Tbar)
+  double* mht_mean = mht + n;
+  const double* w_rest = batch_.w_rest.data();
+  const double* w_load = batch_.w_load.data();
+  // 4.5: the window of the current T.
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  for (; i + 2 <= n; i += 2) {
+    const __m128d rest = _mm_loadu_pd(w_rest + i);
+    const __m128d share =
+        clamp_lanes(_mm_mul_pd(_mm_loadu_pd(T + i), _mm_set1_pd(1.0 / kFatigueOnset)), 0.0, 1.0);
+    _mm_storeu_pd(W + i,
+                  _mm_add_pd(rest, _mm_mul_pd(_mm_sub_pd(_mm_loadu_pd(w_load + i), rest), share)));
+  }
+#endif
+  for (; i < n; ++i) W[i] = averaging_window(T[i], w_rest[i], w_load[i]);
+  // The histories: the current step belongs to the average, so append first, then the
+  // mean over W. Tbar is a mean of T >= 0; max() only removes round-off below zero.
+  double* ring = state_.ring.data();
+  for (i = 0; i < n; ++i) {
+    const Layout& L = layout_[i];
+    detail::HistoryCursor& h = state_.history[i];
+    detail::append_to_history(h, ring + L.ring_offset, L.grid, T[i], dt);
+    Tbar[i] = detail::mean_of_history(h, ring + L.ring_offset, L.grid, W[i]);
+    mht_mean[i] = std::max(Tbar[i], 0.0);
+  }
+  // 4.2: eq. (1) at T and at Tbar.
+  detail::manenica_max_holding_times(T, mht, n);
+  detail::manenica_max_holding_times(mht_mean, mht_mean, n);
+  // 4.3, 4.4, 4.6, 4.7 (fatigue_level_after, the exact integrator); with f = 0 nothing uses
+  // mht(Tbar) and mdr is 0. mht_mean becomes mdr.
+  double* fatigue = state_.fatigue.data();
+  constexpr double kInvRamp = 1.0 / (kFatigueFull - kFatigueOnset);
+  i = 0;
+#if defined(__SSE2__)
+  const __m128d zero = _mm_setzero_pd(), step = _mm_set1_pd(dt);
+  for (; i + 2 <= n; i += 2) {
+    const __m128d f0 = _mm_loadu_pd(fatigue + i), t = _mm_loadu_pd(T + i);
+    const __m128d Ff = clamp_lanes(
+        _mm_mul_pd(_mm_sub_pd(t, _mm_set1_pd(kFatigueOnset)), _mm_set1_pd(kInvRamp)), 0.0, 1.0);
+    const __m128d Rf = clamp_lanes(
+        _mm_sub_pd(_mm_set1_pd(1.0), _mm_mul_pd(t, _mm_set1_pd(1.0 / kRecoveryEnd))), 0.0, 1.0);
+    const __m128d has_f = _mm_cmpgt_pd(f0, zero);
+    const __m128d mht_Tbar = _mm_and_pd(has_f, _mm_loadu_pd(mht_mean + i));
+    const __m128d loaded = _mm_add_pd(f0, _mm_div_pd(_mm_mul_pd(step, Ff), _mm_loadu_pd(mht + i)));
+    const __m128d resting = _mm_sub_pd(f0, _mm_div_pd(_mm_mul_pd(step, Rf), mht_Tbar));
+    const __m128d recovers = _mm_and_pd(_mm_cmpgt_pd(Rf, zero), has_f);
+    const __m128d f =
+        select_lanes(_mm_cmpgt_pd(Ff, zero), loaded, select_lanes(recovers, resting, f0));
+    _mm_storeu_pd(fatigue + i, clamp_lanes(f, 0.0, 1.0));
+    _mm_storeu_pd(mht_mean + i, _mm_mul_pd(mht_Tbar, f0));
+  }
+#endif
+  for (; i < n; ++i) {
+    const double f0 = fatigue[i];
+    const double mht_Tbar = f0 > 0.0 ? mht_mean[i] : 0.0;
+    fatigue[i] = fatigue_level_after(f0, dt, fatigue_factor(T[i], FactorMode::Continuous),
+                                     recovery_factor(T[i], FactorMode::Continuous), mht[i],
+                                     mht_Tbar, Integrator::Exact);
+    mht_mean[i] = minimum_duration_of_recovery(mht_Tbar, f0);
+  }
+  const auto copy_out = [n](const double* from, double* to) {
+    if (to) std::copy(from, from + n, to);
+  };
+  copy_out(scratch_st_.data(), out.strength);
+  copy_out(T, out.normalized_torque);
+  copy_out(mht, out.mht);
+  copy_out(Tbar, out.mean_normalized_torque);
+  copy_out(W, out.window);
+  copy_out(mht_mean, out.mdr);
+  copy_out(fatigue, out.fatigue);
+  // The factors and flags only when wanted (the per-frame loop of the add-on wants them).
+  for (i = 0; i < n; ++i) {
+    if (out.fatigue_factor) out.fatigue_factor[i] = fatigue_factor(T[i], FactorMode::Continuous);
+    if (out.recovery_factor) out.recovery_factor[i] = recovery_factor(T[i], FactorMode::Continuous);
+    if (out.overloaded) out.overloaded[i] = T[i] > 1.0;
+    if (out.exhausted) out.exhausted[i] = fatigue[i] >= 1.0;
   }
 }
 
@@ -561,7 +864,7 @@ FatigueStepResult FatigueBank::evaluate_one(std::size_t i, double tau, double st
   r.max_strength = st0;
   r.strength = st0 * decrement_for(p, state_.fatigue[i]);
   r.normalized_torque = T;
-  r.mht = max_holding_time(p.curve, T);
+  r.mht = holding_time(p.curve, T);
   r.fatigue_factor = fatigue_factor(T, p.factors);
   r.recovery_factor = recovery_factor(T, p.factors);
   r.window = averaging_window(T, p.w_rest, p.w_load);
@@ -570,7 +873,7 @@ FatigueStepResult FatigueBank::evaluate_one(std::size_t i, double tau, double st
                                  ? detail::history_mean(h, state_.ring.data() + L.ring_offset,
                                                         L.grid, std::min(r.window, h.t_now))
                                  : T;
-  const double mht_mean = max_holding_time(p.curve, std::max(r.mean_normalized_torque, 0.0));
+  const double mht_mean = holding_time(p.curve, std::max(r.mean_normalized_torque, 0.0));
   r.mdr = minimum_duration_of_recovery(mht_mean, state_.fatigue[i]);
   r.fatigue = state_.fatigue[i];
   if (p.model == FatigueModelKind::ThreeCompartment) {

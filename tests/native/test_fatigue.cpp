@@ -535,6 +535,108 @@ TEST(FatigueBankState, ResetClearsFatigueAndHistory) {
 }
 
 // ---------------------------------------------------------------------------------------
+// The batched step of the default model against a plain transcription of MODEL.md 4
+// ---------------------------------------------------------------------------------------
+
+// Eq. (1) as the update evaluates it (a polynomial exp) against libm's exp: within 1 ulp
+// of exp, then the product by 60 s; the paired (SSE2) and the scalar paths give the same
+// bits, also for an odd count.
+TEST(FatigueEquationOne, UpdateHoldingTimeIsLibmWithinOneUlp) {
+  std::vector<double> T;
+  for (int k = 0; k <= 20001; ++k) T.push_back(1.58 * k / 200.0);  // 0 .. 158
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 2.0);
+  for (int k = 0; k < 20000; ++k) T.push_back(u(rng));
+  std::vector<double> mht(T.size());
+  detail::manenica_max_holding_times(T.data(), mht.data(), T.size());
+  for (std::size_t i = 0; i < T.size(); ++i) {
+    const double libm = 60.0 * std::exp(2.70 - 0.0448 * 100.0 * T[i]);
+    ASSERT_LE(std::abs(mht[i] - libm), 4.5e-16 * libm) << "T = " << T[i];
+    ASSERT_EQ(mht[i], detail::manenica_max_holding_time_fast(T[i])) << "T = " << T[i];
+  }
+  EXPECT_NEAR(mht[0], 892.8, 0.05);  // mht(0), MODEL.md 4.2
+}
+
+namespace {
+
+// MODEL.md 4.1-4.7 for one half-joint, written out with libm's exp: the reference the
+// bank's batched step is held to.
+struct ReferenceHalfJoint {
+  FloatingAverage history{kDefaultWindowRest};
+  double f = 0.0;
+  double mht = 0.0, Tbar = 0.0, mht_mean = 0.0, mdr = 0.0;
+  void step(double tau, double st0, double dt) {
+    const double T = tau / (st0 * strength_decrement(f));
+    mht = 60.0 * std::exp(2.70 - 0.0448 * 100.0 * T);
+    const double W = averaging_window(T, kDefaultWindowRest, kDefaultWindowLoad);
+    history.append(T, dt);
+    Tbar = history.mean(W);
+    mht_mean = f > 0.0 ? 60.0 * std::exp(2.70 - 0.0448 * 100.0 * std::max(Tbar, 0.0)) : 0.0;
+    mdr = mht_mean * f;
+    f = update_fatigue_level(f, dt, fatigue_factor(T, FactorMode::Continuous),
+                             recovery_factor(T, FactorMode::Continuous), mht, mht_mean,
+                             Integrator::Exact);
+  }
+};
+
+// 30 N m and 2 N m alternating every 100 s (the alternating load: the window
+// jumps between 10 and 120 s), shifted and scaled per half-joint.
+double alternating_torque(std::size_t joint, int frame, double dt) {
+  const double t = frame * dt + 37.0 * static_cast<double>(joint);
+  const bool heavy = static_cast<long>(t / 100.0) % 2 == 0;
+  return (heavy ? 30.0 : 2.0) * (1.0 + 0.1 * std::sin(0.05 * t + static_cast<double>(joint)));
+}
+
+}  // namespace
+
+// Two hours at 24 frames/s of the alternating load on 17 half-joints (an odd count, so
+// the paired exp has a scalar tail): the bank stays within 1e-12 of the libm reference in
+// the fatigue level and in Tbar, within 1e-12 relative in mht, and mdr = mht(Tbar) f within
+// 1e-12 mht(Tbar) (the error of f times mht(Tbar): relative to mdr itself it is larger where
+// f is tiny); a single half-joint (step_one) gives the bank's bits.
+TEST(FatigueBankState, DefaultModelMatchesTheLibmReferenceOverALongAlternatingLoad) {
+  const std::size_t n = 17;
+  const double dt = 1.0 / 24.0;
+  FatigueBank bank(n, FatigueParams{});
+  std::vector<ReferenceHalfJoint> ref(n);
+  std::vector<HalfJointFatigue> single(n);
+  std::vector<double> tau(n), st0(n), f(n), mht(n), Tbar(n), mdr(n);
+  for (std::size_t i = 0; i < n; ++i) st0[i] = 50.0 + 2.0 * static_cast<double>(i);
+  FatigueOutputs out;
+  out.fatigue = f.data();
+  out.mht = mht.data();
+  out.mean_normalized_torque = Tbar.data();
+  out.mdr = mdr.data();
+  double worst_f = 0.0, worst_Tbar = 0.0, worst_mht = 0.0, worst_mdr = 0.0, highest = 0.0;
+  long recovering = 0;  // steps with mdr > 0
+  for (int k = 0; k < 2 * 3600 * 24; ++k) {
+    for (std::size_t i = 0; i < n; ++i) tau[i] = alternating_torque(i, k, dt);
+    bank.step(tau.data(), st0.data(), dt, out);
+    for (std::size_t i = 0; i < n; ++i) {
+      ReferenceHalfJoint& r = ref[i];
+      r.step(tau[i], st0[i], dt);
+      worst_f = std::max(worst_f, std::abs(f[i] - r.f));
+      worst_Tbar = std::max(worst_Tbar, std::abs(Tbar[i] - r.Tbar));
+      worst_mht = std::max(worst_mht, std::abs(mht[i] - r.mht) / r.mht);
+      if (r.mdr > 0.0) {
+        worst_mdr = std::max(worst_mdr, std::abs(mdr[i] - r.mdr) / r.mht_mean);
+        ++recovering;
+      }
+      highest = std::max(highest, r.f);
+      const FatigueStepResult one = single[i].step(tau[i], st0[i], dt);
+      ASSERT_EQ(one.fatigue, f[i]) << "frame " << k << " half-joint " << i;
+      ASSERT_EQ(one.mdr, mdr[i]) << "frame " << k << " half-joint " << i;
+    }
+  }
+  EXPECT_LE(worst_f, 1e-12);
+  EXPECT_LE(worst_Tbar, 1e-12);
+  EXPECT_LE(worst_mht, 1e-12);
+  EXPECT_LE(worst_mdr, 1e-12);
+  EXPECT_EQ(highest, 1.0);  // the holds exhaust, and the rests recover
+  EXPECT_GT(recovering, 100000);
+}
+
+// ---------------------------------------------------------------------------------------
 // simulate_half_joint (the loop behind the Python interface of MODEL.md section 8)
 // ---------------------------------------------------------------------------------------
 

@@ -113,6 +113,17 @@ inline double minimum_duration_of_recovery(double mht_mean, double f) { return m
 double update_fatigue_level(double f, double dt, double Ff, double Rf, double mht, double mht_mean,
                             Integrator integrator);
 
+namespace detail {
+// Eq. (1), MODEL.md 4.2, as the fatigue update evaluates it: mht[i] = 60 exp(2.70 - 4.48
+// T[i]) s for T[i] >= 0, n values, two at a time where the CPU has SSE2. The exp is a
+// polynomial (2^k times a Taylor series on |r| <= ln 2 / 2) within 1 ulp of libm's, and
+// the same for every T whichever path computes it, so the bank and a single half-joint
+// agree bit for bit. Below e^-708 (T > 158, a torque 158 times the strength) it returns
+// 60 e^-708 s instead of underflowing towards 0.
+void manenica_max_holding_times(const double* T, double* mht, std::size_t n);
+double manenica_max_holding_time_fast(double T);
+}  // namespace detail
+
 // ---------------------------------------------------------------------------------------
 // Parameters
 // ---------------------------------------------------------------------------------------
@@ -290,6 +301,20 @@ class FatigueBank {
     std::size_t ring_offset;
     detail::HistoryGrid grid;
   };
+  // The constants of the batched step (step_batch), one array per quantity over the
+  // half-joints; set when every half-joint runs the default model (paper model, eq. 1,
+  // continuous factors, exact integrator), which is what the per-frame loop runs.
+  struct Batch {
+    bool enabled = false;
+    std::vector<double> w_rest, w_load;  // 4.5, s
+  };
+  // The per-frame step of the default model over all half-joints as a few passes over
+  // arrays (the windows, the histories, then eq. 1 twice and 4.3-4.7), the same arithmetic
+  // as advance() operation for operation.
+  void step_batch(double dt, const FatigueOutputs& out);
+  // Its first pass: st0 S(f) and T into scratch_st_ and scratch_T_; false if an input
+  // fails a check of check_frame().
+  bool strengths_of_default_model(const double* torque, const double* st0, double dt);
   // tau: the half-joint's torque; st: st0 S(f) at the step start; T: tau / st (both from
   // check_frame).
   FatigueStepResult advance(std::size_t i, double tau, double st0, double st, double T, double dt);
@@ -301,8 +326,12 @@ class FatigueBank {
   std::vector<FatigueParams> params_;
   std::vector<Layout> layout_;
   State state_;
+  Batch batch_;
   std::vector<double> scratch_T_;   // normalized torques of the frame in flight
   std::vector<double> scratch_st_;  // and the strengths st0 S(f)
+  std::vector<double> scratch_W_;   // the windows W(T), the means Tbar (step_batch)
+  std::vector<double> scratch_Tbar_;
+  std::vector<double> scratch_mht_;  // mht(T) and mht(Tbar), then mdr
 };
 
 // One half-joint: a bank of one, so it runs the same code as the per-frame loop.
