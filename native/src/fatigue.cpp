@@ -763,6 +763,29 @@ bool FatigueBank::strengths_of_default_model(const double* torque, const double*
   return ok;
 }
 
+// The ring samples the history pass of half-joint i will touch: the slot after the latest
+// grid sample (the append writes it) and the one at or before now - W (the mean reads it).
+// Each is a cache line of its own in a 19 kB ring, and 200 interleaved rings are more
+// streams than the hardware prefetcher follows. A prefetch never faults, so a slot guessed
+// from a step that will not cross a grid point costs nothing but the load.
+void FatigueBank::prefetch_history(std::size_t i, double dt, double W) const {
+#if defined(__GNUC__)
+  const detail::HistoryCursor& c = state_.history[i];
+  const Layout& L = layout_[i];
+  const double* ring = state_.ring.data() + L.ring_offset;
+  __builtin_prefetch(ring + c.head + 1, 1);
+  const double s = c.t_now + dt - W;
+  if (s > 0.0) {
+    const std::int64_t k = std::min(detail::grid_index(s, L.grid), c.k_last);
+    if (c.k_last - k < static_cast<std::int64_t>(L.grid.capacity)) {
+      __builtin_prefetch(ring + detail::slot_of(c, k, L.grid), 0);
+    }
+  }
+#else
+  (void)i, (void)dt, (void)W;
+#endif
+}
+
 // advance() for every half-joint of the default model, pass by pass: the same formulas as
 // there (the SSE2 lanes too, operation for operation), so the results are bit for bit
 // those of step_one().
@@ -793,7 +816,9 @@ void FatigueBank::step_batch(double dt, const FatigueOutputs& out) {
   // The histories: the current step belongs to the average, so append first, then the
   // mean over W. Tbar is a mean of T >= 0; max() only removes round-off below zero.
   double* ring = state_.ring.data();
+  constexpr std::size_t kAhead = 8;  // half-joints between a prefetch and its use
   for (i = 0; i < n; ++i) {
+    if (i + kAhead < n) prefetch_history(i + kAhead, dt, W[i + kAhead]);
     const Layout& L = layout_[i];
     detail::HistoryCursor& h = state_.history[i];
     detail::append_to_history(h, ring + L.ring_offset, L.grid, T[i], dt);

@@ -315,6 +315,9 @@ class FatigueBank {
   // Its first pass: st0 S(f) and T into scratch_st_ and scratch_T_; false if an input
   // fails a check of check_frame().
   bool strengths_of_default_model(const double* torque, const double* st0, double dt);
+  // Prefetches the ring samples that step_batch's history pass reads and writes for
+  // half-joint i in a step of dt with window W.
+  void prefetch_history(std::size_t i, double dt, double W) const;
   // tau: the half-joint's torque; st: st0 S(f) at the step start; T: tau / st (both from
   // check_frame).
   FatigueStepResult advance(std::size_t i, double tau, double st0, double st, double T, double dt);
