@@ -10,7 +10,8 @@ Simulation with fatigue, keys written to a new action. Prints fps and the native
 time split. ``--live`` also measures live evaluation on the same rig: the simulation
 state's save and restore through the add-on's evaluator (bytes, as its checkpoints keep
 them), and a scrub jump of 100 frames ahead. ``--no-blender`` skips Blender's own bake; ``--profile`` prints
-a cProfile of the jump.
+a cProfile of the jump, ``--profile-bake`` one of the whole halfjoint bake (then its time is
+the profiled one).
 """
 
 import argparse
@@ -170,6 +171,7 @@ def main():
     ap.add_argument("--no-blender", action="store_true", help="skip Blender's own bake")
     ap.add_argument("--live", action="store_true", help="measure live evaluation too")
     ap.add_argument("--profile", action="store_true", help="cProfile the live scrub jump")
+    ap.add_argument("--profile-bake", action="store_true", help="cProfile the halfjoint bake")
     args = ap.parse_args(argv)
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
@@ -219,9 +221,20 @@ def main():
     else:
         scene.halfjoint.armature = obj
         job = bake.BakeJob(scene, obj, 1, args.frames)
+        profiler = None
+        if args.profile_bake:
+            import cProfile
+
+            profiler = cProfile.Profile()
+            profiler.enable()
         t0 = time.perf_counter()
         job.run(report=None)
         t_hj = time.perf_counter() - t0
+        if profiler is not None:
+            import pstats
+
+            profiler.disable()
+            pstats.Stats(profiler).sort_stats("tottime").print_stats(25)
         native_s = job.timings["native_s"]
         result.update(
             halfjoint_bake_s=t_hj,
