@@ -649,7 +649,7 @@ void FatigueBank::check_frame(const double* torque, const double* st0, double dt
                               double* T) const {
   constexpr double kFiniteMax = std::numeric_limits<double>::max();
   // dt = 0 (evaluate) adds no history; the default model (batch_) needs no look at the
-  // parameters for S(f). The tests are combined with & (not &&): one branch per half-joint.
+  // parameters for S(f).
   // Below the threshold S(f) is 1 whatever the division in it gives, so the default model
   // skips that division there (most half-joints, most of the time).
   const double grow = dt > 0.0 ? dt : 0.0;
@@ -664,8 +664,8 @@ void FatigueBank::check_frame(const double* torque, const double* st0, double dt
     st[i] = s0 * decrement;
     T[i] = normalized_torque(tau, st[i]);
     const bool room = !(state_.history[i].t_now + grow > kMaxSimulatedSeconds);
-    if (room & (tau >= 0.0) & (tau <= kFiniteMax) & (s0 > 0.0) & (s0 <= kFiniteMax) &
-        (T[i] <= kMaxNormalizedTorque)) {
+    if (room && tau >= 0.0 && tau <= kFiniteMax && s0 > 0.0 && s0 <= kFiniteMax &&
+        T[i] <= kMaxNormalizedTorque) {
       continue;
     }
     if (dt > 0.0) require_history_room(state_.history[i].t_now, dt, i);
@@ -756,9 +756,9 @@ bool FatigueBank::strengths_of_default_model(const double* torque, const double*
   for (; i < n; ++i) {
     st[i] = st0[i] * strength_decrement(f[i]);
     T[i] = normalized_torque(torque[i], st[i]);
-    ok &= !(history[i].t_now + dt > kMaxSimulatedSeconds) & (torque[i] >= 0.0) &
-          (torque[i] <= kFiniteMax) & (st0[i] > 0.0) & (st0[i] <= kFiniteMax) &
-          (T[i] <= kMaxNormalizedTorque);
+    ok = ok && !(history[i].t_now + dt > kMaxSimulatedSeconds) && torque[i] >= 0.0 &&
+         torque[i] <= kFiniteMax && st0[i] > 0.0 && st0[i] <= kFiniteMax &&
+         T[i] <= kMaxNormalizedTorque;
   }
   return ok;
 }

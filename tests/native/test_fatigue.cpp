@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <string>
 #include <utility>
@@ -707,6 +708,15 @@ TEST(FatigueErrors, BankRejectsBadFrameAndKeepsItsState) {
   const double bad_st0[3] = {50.0, 0.0, 50.0};
   expect_error_naming([&] { bank.step(good_tau, bad_st0, 0.1); }, {"st0[1]"});
   expect_error_naming([&] { bank.step(good_tau, st0, -1.0); }, {"dt"});
+  // Either lane of a pair and the odd one out, NaN, infinity and a T beyond the limit.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  const double nan_tau[3] = {nan, 20.0, 30.0};
+  expect_error_naming([&] { bank.step(nan_tau, st0, 0.1); }, {"torque[0]"});
+  const double inf_st0[3] = {50.0, 50.0, inf};
+  expect_error_naming([&] { bank.step(good_tau, inf_st0, 0.1); }, {"st0[2]"});
+  const double tiny_st0[3] = {50.0, 1e-300, 50.0};
+  expect_error_naming([&] { bank.step(good_tau, tiny_st0, 0.1); }, {"half-joint[1]", "limit"});
   const FatigueBank::State after = bank.save();
   EXPECT_EQ(before.fatigue, after.fatigue);
   EXPECT_EQ(before.ring, after.ring);

@@ -337,7 +337,8 @@ class FatigueBank {
   std::vector<double> scratch_mht_;  // mht(T) and mht(Tbar), then mdr
 };
 
-// One half-joint: a bank of one, so it runs the same code as the per-frame loop.
+// One half-joint: a bank of one (advance(), whose results the per-frame loop's batched
+// step reproduces bit for bit).
 class HalfJointFatigue {
  public:
   explicit HalfJointFatigue(const FatigueParams& params = {}, double initial_fatigue = 0.0);
