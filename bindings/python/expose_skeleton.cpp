@@ -211,6 +211,27 @@ void set_bone_inertia(SkeletonHandle& sk, const py::handle& bone, const py::obje
   sk.model.set_inertia(b, I);
 }
 
+void set_bone_torque_frame(SkeletonHandle& sk, const py::handle& bone, const py::object& neutral,
+                           const py::object& axes) {
+  const int b = to_bone_index(sk.model, bone, "set_torque_frame");
+  sk.evaluated = false;
+  if (neutral.is_none()) {
+    sk.model.set_torque_frame(b, std::nullopt);
+    return;
+  }
+  const std::string who = "set_torque_frame: bone '" + sk.model.bone(b).name + "'";
+  TorqueFrame frame;
+  frame.neutral = to_vec3(neutral, who + ": neutral");
+  size_t k = 0;
+  for (const py::handle& a : py::reinterpret_borrow<py::iterable>(axes)) {
+    if (k == 3) throw Error(who + ": expected 3 axes");
+    frame.axes[k] = to_vec3(a, who + ": axis " + std::to_string(k));
+    ++k;
+  }
+  if (k != 3) throw Error(who + ": expected 3 axes, got " + std::to_string(k));
+  sk.model.set_torque_frame(b, frame);
+}
+
 Mat3 bone_rest_inertia(const SkeletonHandle& sk, const py::handle& bone) {
   return Mat3(rest_inertia(sk.model.bone(to_bone_index(sk.model, bone, "rest_inertia"))));
 }
@@ -299,6 +320,14 @@ void expose_skeleton(py::module_& m) {
            "Rotational inertia of a bone about its centre of mass, kg m^2, rest armature axes "
            "(inverse dynamics only); None: the slender-rod default m L^2 / 12 across the bone.")
       .def("rest_inertia", &bone_rest_inertia, py::arg("bone"))
+      .def("set_torque_frame", &set_bone_torque_frame, py::arg("bone"), py::arg("neutral"),
+           py::arg("axes") = py::none(),
+           "Muscle-torque frame of a bone with 3 dofs (MODEL.md 1.1): its dofs' torques are "
+           "the joint moment's components on axes (3 unit vectors, rest armature space, at the "
+           "neutral direction `neutral`) swung onto the bone. neutral=None: the dofs' own axes.")
+      .def("torque_axes",
+           [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().torque_axis); },
+           "The axis each dof's muscle torque is about at the current pose (n_dofs, 3).")
       .def("support_split", &skeleton_support_split, py::arg("supports"),
            py::arg("loads") = py::list(), py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81),
            py::arg("split") = "resultant",

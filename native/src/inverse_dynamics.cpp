@@ -156,15 +156,21 @@ void body_wrenches(const Skeleton& model, const LoadCase& lc, DynamicsWorkspace&
   }
 }
 
-// Pass 3 (eq. D7): F_b = f_b + sum over the children, leaves to root; tau_d = S_d . F_b.
+// Pass 3 (eq. D7): F_b = f_b + sum over the children, leaves to root; tau_d = S_d . F_b,
+// with S_d the dof's torque axis through its origin (its own axis, or the bone's
+// swing-carried frame, MODEL.md 1.1): tau_d = e_d . (n_b - o_d x f_b).
 void backward_forces(const Skeleton& model, DynamicsWorkspace& dws,
                      Eigen::Ref<Eigen::VectorXd> tau) {
+  const Workspace& ws = dws.kinematics;
   for (int b = model.bone_count() - 1; b >= 0; --b) {
     const int p = model.bone(b).parent;
     if (p >= 0) dws.force[p] += dws.force[b];
   }
   for (int d = 0; d < model.dof_count(); ++d) {
-    tau[d] = dws.joint_axis[d].dot(dws.force[model.dof(d).bone]);
+    const Vec6& F = dws.force[model.dof(d).bone];
+    tau[d] = model.bone(model.dof(d).bone).torque_frame
+                 ? ws.torque_axis[d].dot(ang(F) - ws.origin[d].cross(lin(F)))
+                 : dws.joint_axis[d].dot(F);
   }
 }
 

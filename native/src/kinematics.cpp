@@ -4,6 +4,7 @@
 #include <string>
 
 #include "halfjoint/errors.hpp"
+#include "halfjoint/swing_twist.hpp"
 
 namespace halfjoint {
 namespace {
@@ -24,7 +25,8 @@ void forward_kinematics(const Skeleton& model, const Eigen::VectorXd& q, Workspa
                 std::to_string(q.size()));
   }
   if (static_cast<int>(ws.rotation.size()) != model.bone_count() ||
-      static_cast<int>(ws.axis.size()) != model.dof_count()) {
+      static_cast<int>(ws.axis.size()) != model.dof_count() ||
+      static_cast<int>(ws.torque_axis.size()) != model.dof_count()) {
     ws.resize(model);
   }
   for (int d = 0; d < model.dof_count(); ++d) {
@@ -54,6 +56,21 @@ void forward_kinematics(const Skeleton& model, const Eigen::VectorXd& q, Workspa
     ws.head[b] = head;
     ws.tail[b] = ws.rotation[b] * bone.tail + ws.translation[b];
     ws.com[b] = head + bone.com * (ws.tail[b] - head);
+    if (bone.torque_frame) {
+      // MODEL.md 1.1: the neutral frame, fixed in the parent, swung onto the bone.
+      const TorqueFrame& f = *bone.torque_frame;
+      const Vec3 r = parent_rotation * f.neutral;
+      const Vec3 u = (ws.tail[b] - head).normalized();
+      const Vec3 half_turn = parent_rotation * f.axes[0];
+      for (int k = 0; k < 3; ++k) {
+        ws.torque_axis[bone.first_dof + k] =
+            carry_by_swing(r, u, parent_rotation * f.axes[k], half_turn);
+      }
+    } else {
+      for (int d = bone.first_dof; d < bone.first_dof + bone.dof_count; ++d) {
+        ws.torque_axis[d] = ws.axis[d];
+      }
+    }
   }
 }
 

@@ -502,7 +502,7 @@ void Simulation::evaluate_outputs() {
   strength_.evaluate(model_, ws_, nullptr, frame_.st0.data(), nullptr, nullptr);
   frame_.angles = q_;
   frame_.dof_origins = ws_.origin;
-  frame_.dof_axes = ws_.axis;
+  frame_.dof_axes = ws_.torque_axis;
   frame_.bone_heads = ws_.head;
   frame_.bone_tails = ws_.tail;
   for (int id = 0; id < task_count(); ++id) {

@@ -65,7 +65,7 @@ int Skeleton::add_bone(const BoneSpec& spec) {
 
   Bone bone{spec.name,   spec.parent, spec.head,   spec.tail,
             spec.mass,   spec.com,    dof_count(), static_cast<int>(spec.axes.size()),
-            std::nullopt};
+            std::nullopt, 0, 0, std::nullopt};
   std::vector<Dof> new_dofs;
   for (size_t j = 0; j < spec.axes.size(); ++j) {
     const Vec3& a = spec.axes[j];
@@ -112,6 +112,45 @@ void Skeleton::set_inertia(int bone, const std::optional<Mat3>& inertia) {
   check_bone_index(bone, "bone");
   if (inertia) check_inertia(*inertia, "bone '" + bones_[bone].name + "'");
   bones_[bone].inertia = inertia;
+}
+
+void Skeleton::set_torque_frame(int bone, const std::optional<TorqueFrame>& frame) {
+  check_bone_index(bone, "bone");
+  const std::string who = "bone '" + bones_[bone].name + "': torque frame";
+  if (!frame) {
+    bones_[bone].torque_frame.reset();
+    return;
+  }
+  if (bones_[bone].dof_count != 3) {
+    throw Error(who + " needs a bone with 3 dofs, it has " +
+                std::to_string(bones_[bone].dof_count));
+  }
+  require_finite_vec(frame->neutral, who + ": neutral direction");
+  if (frame->neutral.stableNorm() < 1e-12) throw Error(who + ": neutral direction is zero");
+  TorqueFrame out;
+  out.neutral = frame->neutral.stableNormalized();
+  int twist = -1;
+  for (int k = 0; k < 3; ++k) {
+    const Vec3& e = frame->axes[k];
+    require_finite_vec(e, who + ": axis " + std::to_string(k));
+    for (int j = 0; j <= k; ++j) {
+      const double want = j == k ? 1.0 : 0.0;
+      if (std::abs(e.dot(frame->axes[j]) - want) > 1e-6) {
+        throw Error(who + ": axes " + std::to_string(j) + " and " + std::to_string(k) +
+                    " are not orthonormal");
+      }
+    }
+    if (e.cross(out.neutral).norm() < 1e-6) twist = k;
+  }
+  if (twist < 0) throw Error(who + ": no axis lies along the neutral direction (the twist)");
+  // Exactly orthonormal, the twist axis exactly +-neutral: Gram-Schmidt from the twist.
+  out.axes[twist] = frame->axes[twist].dot(out.neutral) > 0.0 ? out.neutral : Vec3(-out.neutral);
+  const int first = twist == 0 ? 1 : 0, second = 3 - twist - first;
+  const Vec3 a = frame->axes[first] - frame->axes[first].dot(out.axes[twist]) * out.axes[twist];
+  out.axes[first] = a.normalized();
+  const Vec3 b = out.axes[twist].cross(out.axes[first]);
+  out.axes[second] = b.dot(frame->axes[second]) > 0.0 ? b : Vec3(-b);
+  bones_[bone].torque_frame = out;
 }
 
 Mat3 rest_inertia(const Bone& bone) {

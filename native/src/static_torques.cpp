@@ -199,7 +199,7 @@ void load_torques(const Skeleton& model, Workspace& ws, const LoadCase& load_cas
     const int b = model.dof(d).bone;
     // sum (p_k - o) x f_k = sum p_k x f_k - o x sum f_k
     const Vec3 moment = ws.subtree_moment[b] - ws.origin[d].cross(ws.subtree_force[b]);
-    tau_load[d] = ws.axis[d].dot(moment);
+    tau_load[d] = ws.torque_axis[d].dot(moment);
   }
 }
 

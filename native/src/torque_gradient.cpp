@@ -6,6 +6,7 @@
 
 #include "halfjoint/errors.hpp"
 #include "halfjoint/kinematics.hpp"
+#include "halfjoint/swing_twist.hpp"
 
 namespace halfjoint {
 
@@ -254,11 +255,96 @@ void ground_reaction_terms(const Skeleton& model, const Workspace& ws, const Loa
   }
 }
 
+// Bones with a torque frame (MODEL.md 1.1): their dofs' rows above were taken about the
+// dofs' own axes; here they are replaced. tau_load[k] = e_k . V, V the load moment about
+// the bone's head o of what the rows above sum (free body, the couple between two feet,
+// the ground reaction), and
+//   d tau_load[k] / d q_e = e_k . dV/dq_e + (d e_k / d q_e) . V,
+// with dV/dq_e (no axis turning: e_k's own motion is the second term)
+//   free body: w_e for e in subtree(b) (only the moment arms of subtree(bone(e)) change);
+//              S_b a_e - o (F_b . a_e) - a_e (tr S_b - o . F_b) for e on a strict ancestor
+//              (the subtree and o turn about a_e together; the pivot drops out);
+//   couple:    c_b [t (1 - t) dDelta_e x R + (1 - 2 t) dt_e Delta x R];
+//   ground:    -sigma_b (w_e - [e on a strict ancestor] (a_e x (o - o_e)) x F_tot)
+//              - c_b dt_e m,  m = M_tot - o x F_tot;
+// and d e_k / d q_e = a_e x e_k for e on a strict ancestor (the frame turns rigidly with
+// the parent and the bone), the swing's derivative for du = a_e x u for e on the bone
+// itself (carry_by_swing_derivative), 0 otherwise.
+void torque_frame_rows(const Skeleton& model, const Workspace& ws, const LoadCase& load_case,
+                       const TorqueGradientScratch& s, const BodyTotals& totals,
+                       Eigen::Ref<Eigen::MatrixXd> dtau_dq, Eigen::VectorXd* tau_load) {
+  const int nd = model.dof_count();
+  const auto& supports = load_case.supports;
+  const bool two = supports.size() == 2;
+  for (int b = 0; b < model.bone_count(); ++b) {
+    const Bone& bone = model.bone(b);
+    if (!bone.torque_frame) continue;
+    const int d0 = bone.first_dof;
+    const Vec3& o = ws.origin[d0];
+    const Mat3& S = s.outer[b];
+    const Vec3& F = s.force[b];
+    const double sigma = s.sigma[d0];
+    const double c_b = two ? support_couple_sign(model, b, supports) : 0.0;
+    const Vec3 m = totals.moment - o.cross(totals.force);
+    const double t = two ? totals.split.share[1] : 0.0;
+    const double tt = t * (1.0 - t);
+    const Vec3 reaction = -totals.force;
+    const Vec3 lever = two ? Vec3((supports[1].point - supports[0].point).cross(reaction))
+                           : Vec3::Zero();
+    Vec3 V = moment_of(S) - o.cross(F) + c_b * tt * lever;
+    if (!supports.empty()) V -= sigma * m;
+    const Mat3 parent = bone.parent >= 0 ? ws.rotation[bone.parent] : Mat3::Identity();
+    const Vec3 r = parent * bone.torque_frame->neutral;
+    const Vec3 u = (ws.tail[b] - ws.head[b]).normalized();
+    std::array<Vec3, 3> g, e;
+    for (int k = 0; k < 3; ++k) {
+      g[k] = parent * bone.torque_frame->axes[k];
+      e[k] = ws.torque_axis[d0 + k];
+      if (tau_load) (*tau_load)[d0 + k] = e[k].dot(V);
+    }
+    for (int col = 0; col < nd; ++col) {
+      const int be = model.dof(col).bone;
+      const Vec3& a_e = ws.axis[col];
+      const Vec3& o_e = ws.origin[col];
+      const bool ancestor = be != b && model.in_subtree(be, b);
+      Vec3 dV = Vec3::Zero();
+      if (model.in_subtree(b, be)) {
+        dV = s.w[col];
+      } else if (ancestor) {
+        dV = S * a_e - o * F.dot(a_e) - a_e * (S.trace() - o.dot(F));
+      }
+      if (c_b != 0.0) {
+        Vec3 d_delta = Vec3::Zero();
+        if (model.in_subtree(be, supports[1].bone)) d_delta += a_e.cross(supports[1].point - o_e);
+        if (model.in_subtree(be, supports[0].bone)) d_delta -= a_e.cross(supports[0].point - o_e);
+        Vec3 dX = tt * d_delta.cross(reaction);
+        if (totals.share_varies) dX += (1.0 - 2.0 * t) * s.dt[col] * lever;
+        dV += c_b * dX;
+      }
+      if (!supports.empty()) {
+        Vec3 dm = s.w[col];
+        if (ancestor) dm -= a_e.cross(o - o_e).cross(totals.force);
+        dV -= sigma * dm;
+        if (totals.share_varies) dV -= c_b * s.dt[col] * m;
+      }
+      for (int k = 0; k < 3; ++k) {
+        Vec3 de = Vec3::Zero();
+        if (ancestor) {
+          de = a_e.cross(e[k]);
+        } else if (be == b) {
+          de = carry_by_swing_derivative(r, u, g[k], a_e.cross(u));
+        }
+        dtau_dq(d0 + k, col) = e[k].dot(dV) + de.dot(V);
+      }
+    }
+  }
+}
+
 }  // namespace
 
 // The passes in order: force sums up the tree, moment derivatives per dof, the support
 // shares and their derivative, then the free body, the couple between two feet and the
-// ground reaction; the sums are load torques, and the muscle torques are their negatives.
+// ground reaction, the rows of bones with a torque frame; the sums are load torques, and the muscle torques are their negatives.
 void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const LoadCase& load_case,
                             Eigen::Ref<Eigen::MatrixXd> dtau_dq, TorqueGradientScratch& s,
                             Eigen::VectorXd* tau_muscle) {
@@ -282,6 +368,7 @@ void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const Lo
   if (!load_case.supports.empty()) {
     ground_reaction_terms(model, ws, load_case, s, totals, dtau_dq, tau_muscle);
   }
+  torque_frame_rows(model, ws, load_case, s, totals, dtau_dq, tau_muscle);
   // Muscle torque = - load torque.
   dtau_dq = -dtau_dq;
   if (tau_muscle) *tau_muscle = -*tau_muscle;

@@ -13,6 +13,7 @@ void Workspace::resize(const Skeleton& model) {
   com.assign(nb, Vec3::Zero());
   axis.assign(nd, Vec3::Zero());
   origin.assign(nd, Vec3::Zero());
+  torque_axis.assign(nd, Vec3::Zero());
   subtree_mass.assign(nb, 0.0);
   subtree_mass_moment.assign(nb, Vec3::Zero());
   subtree_force.assign(nb, Vec3::Zero());

@@ -4,6 +4,8 @@
 // in closed form, the root's motion, and the ground reaction as the momentum balance.
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+
 #include <cmath>
 #include <cstdio>
 #include <kdl/tree.hpp>
@@ -15,6 +17,7 @@
 #include "halfjoint/savitzky_golay.hpp"
 #include "halfjoint/static_torques.hpp"
 #include "test_support.hpp"
+#include "torque_frame_support.hpp"
 
 using namespace halfjoint;
 using namespace halfjoint::test;
@@ -562,4 +565,62 @@ TEST(InverseDynamicsErrors, InertiaMustBePhysical) {
   EXPECT_NEAR(rod(0, 0), 0.0, 1e-15);
   EXPECT_NEAR(rod(1, 1), 0.09 / 12, 1e-15);
   EXPECT_NEAR(rod(2, 2), 0.09 / 12, 1e-15);
+}
+
+// ---- Muscle-torque frames (MODEL.md 1.1) -----------------------------------------------
+
+TEST(InverseDynamicsTorqueFrame, FramesReadTheSameJointMomentAsTheDofAxes) {
+  // The same motion with and without frames: a bone's joint moment M is what its dofs'
+  // generalized forces a_d . M say (solved from them where the three axes span), and with a
+  // frame the torques are e_k . M. Still poses must equal the statics with frames too.
+  Rng rng(57);
+  int checked = 0;
+  for (int trial = 0; trial < 80; ++trial) {
+    RandomSkeletonOptions opt;
+    opt.bones = uniform_int(rng, 2, 10);
+    opt.min_dofs = 2;
+    const Skeleton plain = random_skeleton(rng, opt);
+    Skeleton framed = plain;
+    add_random_torque_frames(rng, framed);
+    const int n = plain.dof_count();
+    const Eigen::VectorXd q = random_pose(rng, plain);
+    const Eigen::VectorXd qd = random_vector(rng, n, 2.0), qdd = random_vector(rng, n, 5.0);
+    Workspace ws(plain);
+    forward_kinematics(plain, q, ws);
+    LoadCase lc;
+    for (int k = 0; k < trial % 3; ++k) {
+      const int b = uniform_int(rng, 0, plain.bone_count() - 1);
+      lc.supports.push_back({b, random_point_on(rng, ws, b)});
+    }
+    const Eigen::VectorXd generalized = dynamic_torques(plain, q, qd, qdd, lc);
+    DynamicsWorkspace dws(framed);
+    const Eigen::VectorXd tau = dynamic_torques(framed, q, qd, qdd, lc, {}, &dws);
+    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
+    EXPECT_LE(max_abs_diff(dynamic_torques(framed, q, zero, zero, lc),
+                           static_muscle_torques(framed, q, lc)),
+              1e-10)
+        << "trial " << trial;
+    for (int b = 0; b < framed.bone_count(); ++b) {
+      const Bone& bone = framed.bone(b);
+      const int d0 = bone.first_dof;
+      if (!bone.torque_frame) {
+        for (int d = d0; d < d0 + bone.dof_count; ++d) EXPECT_EQ(tau[d], generalized[d]);
+        continue;
+      }
+      Mat3 A, E;
+      for (int k = 0; k < 3; ++k) {
+        A.col(k) = ws.axis[d0 + k];
+        E.col(k) = dws.kinematics.torque_axis[d0 + k];
+      }
+      EXPECT_LT((E.transpose() * E - Mat3::Identity()).cwiseAbs().maxCoeff(), 1e-10);
+      const Eigen::JacobiSVD<Mat3> svd(A);
+      if (svd.singularValues()[2] < 0.2) continue;  // near the chain's gimbal lock
+      const Vec3 M = A.transpose().fullPivLu().solve(Vec3(generalized.segment<3>(d0)));
+      const Vec3 want = E.transpose() * M;
+      EXPECT_LT((Vec3(tau.segment<3>(d0)) - want).norm(), 1e-9 * (1.0 + M.norm()))
+          << "trial " << trial << " bone " << bone.name;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 40);
 }

@@ -8,6 +8,7 @@
 #include "halfjoint/static_torques.hpp"
 #include "halfjoint/torque_gradient.hpp"
 #include "test_support.hpp"
+#include "torque_frame_support.hpp"
 
 using namespace halfjoint;
 using namespace halfjoint::test;
@@ -205,4 +206,48 @@ TEST(TorqueGradient, RejectsWrongShape) {
   center_of_mass(sk, ws);
   Eigen::MatrixXd G(1, 1);
   EXPECT_THROW(muscle_torque_gradient(sk, ws, LoadCase{}, G), Error);
+}
+
+// ---- Bones with a muscle-torque frame (MODEL.md 1.1): their rows are the frame's
+// components of the joint moment; the frame turns with the bone's direction.
+
+TEST(TorqueGradient, TorqueFramesMatchFiniteDifferences) {
+  // Every three-dof bone of random branched trees gets a random frame; loads and 0, 1 or 2
+  // supports (both split rules), so that every term of torque_frame_rows is exercised.
+  Rng rng(17);
+  int frames = 0, interior = 0;
+  for (int trial = 0; trial < 90; ++trial) {
+    RandomSkeletonOptions opt;
+    opt.bones = uniform_int(rng, 3, 10);
+    opt.min_dofs = 2;
+    Skeleton sk = random_skeleton(rng, opt);
+    frames += add_random_torque_frames(rng, sk);
+    RestLoadCase rlc = random_loads(rng, sk, 2, trial % 3);
+    rlc.split = trial % 2 ? SupportSplit::Resultant : SupportSplit::SegmentMass;
+    double t = 0.0;
+    const double err = compare(sk, rlc, random_pose(rng, sk), &t);
+    EXPECT_LT(err, 1e-6) << "trial " << trial;
+    if (trial % 3 == 2 && t > 1e-3 && t < 1 - 1e-3) ++interior;
+  }
+  EXPECT_GT(frames, 60);
+  EXPECT_GT(interior, 5) << "too few cases exercise d t / d q";
+}
+
+TEST(TorqueGradient, HumanoidWithShoulderFramesStandingOnTwoFeet) {
+  Humanoid h = make_humanoid();
+  Skeleton& sk = h.skeleton;
+  Rng rng(18);
+  int frames = 0;
+  for (const char* name : {"upper_arm.L", "upper_arm.R"}) {
+    const int b = sk.bone_index(name);
+    if (sk.bone(b).dof_count != 3) continue;
+    sk.set_torque_frame(b, random_torque_frame(rng));
+    ++frames;
+  }
+  ASSERT_EQ(frames, 2);
+  RestLoadCase rlc;
+  rlc.loads.push_back({h.hand_l, h.grip_l, Vec3(0, 0, -40)});
+  rlc.supports.push_back({h.foot_l, h.sole_l});
+  rlc.supports.push_back({h.foot_r, h.sole_r});
+  EXPECT_LT(compare(sk, rlc, random_pose(rng, sk, 0.3)), 1e-6);
 }

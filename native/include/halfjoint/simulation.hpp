@@ -112,9 +112,9 @@ struct SimulationFrame {
   // their fatigue is fed no load, they get no guard and no comfort weight.
   Eigen::Array<bool, Eigen::Dynamic, 1> passive;
   Eigen::VectorXd task_errors;  // per task id: |e| at the final pose (0 when disabled)
-  // Per dof at the final pose (MODEL.md 1): the joint centre o_d and the unit axis a_d,
-  // armature space: what a viewer needs to draw the half-joints without a second pass of
-  // forward kinematics.
+  // Per dof at the final pose (MODEL.md 1): the joint centre o_d and the unit axis its
+  // torque is about (a_d, or its bone's torque frame, MODEL.md 1.1), armature space: what a
+  // viewer needs to draw the half-joints without a second pass of forward kinematics.
   std::vector<Vec3> dof_origins, dof_axes;
   // Per bone at the final pose: head and tail, armature space (the solved skeleton).
   std::vector<Vec3> bone_heads, bone_tails;

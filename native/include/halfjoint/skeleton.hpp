@@ -5,6 +5,7 @@
 // (workspace.hpp), Pinocchio-style: algorithms are free functions of (model, workspace).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
 #include <optional>
 #include <string>
 #include <unordered_map>
@@ -32,6 +33,15 @@ struct BoneSpec {
   // add_bone with Skeleton::set_inertia; by default a slender rod.)
 };
 
+// A ball joint's muscle-torque frame (swing_twist.hpp, docs/MODEL.md 1.1), fixed in the
+// parent: `neutral` the bone's direction in the anatomical neutral posture and `axes[k]` the
+// axis dof k's torque is about in that posture (unit, orthonormal; one of them along
+// +-neutral, the twist), all in rest armature space. Only for a bone with three dofs.
+struct TorqueFrame {
+  Vec3 neutral = -Vec3::UnitZ();
+  std::array<Vec3, 3> axes = {Vec3::UnitX(), Vec3::UnitY(), -Vec3::UnitZ()};
+};
+
 struct Bone {
   std::string name;
   int parent;
@@ -46,6 +56,9 @@ struct Bone {
   // Euler-tour interval: bone j is in the subtree of bone i iff
   // tin[i] <= tin[j] && tin[j] < tout[i]. Filled by Skeleton::finalize().
   int tin = 0, tout = 0;
+  // nullopt: dof d's torque is about its own posed axis, a_d . M (MODEL.md 2). Set: the
+  // joint moment's components on the swing-carried frame (Skeleton::set_torque_frame).
+  std::optional<TorqueFrame> torque_frame;
 };
 
 struct Dof {
@@ -94,6 +107,11 @@ class Skeleton {
   // unless it is finite, symmetric and physical (principal moments >= 0 obeying the
   // triangle inequality).
   void set_inertia(int bone, const std::optional<Mat3>& inertia);
+  // Sets (or, with nullopt, removes) a bone's muscle-torque frame (TorqueFrame). Throws
+  // Error naming the bone unless it has three dofs, `neutral` is finite and non-zero
+  // (it is normalized) and `axes` are finite, orthonormal to 1e-6 with one of them along
+  // +-neutral to 1e-6 (they are re-orthonormalized).
+  void set_torque_frame(int bone, const std::optional<TorqueFrame>& frame);
 
  private:
   void finalize();  // recompute Euler-tour intervals after each add

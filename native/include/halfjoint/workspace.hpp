@@ -22,6 +22,9 @@ struct Workspace {
   std::vector<Vec3> head, tail, com;
   // Current world axis and origin of every dof (MODEL.md 1: a_d through o_d).
   std::vector<Vec3> axis, origin;
+  // The axis each dof's muscle torque is about (MODEL.md 2): the dof's own axis, or for a
+  // bone with a TorqueFrame the swing-carried frame (swing_twist.hpp, MODEL.md 1.1).
+  std::vector<Vec3> torque_axis;
 
   // Centre of mass aggregates, filled by center_of_mass(): per bone, the mass of its
   // subtree and the first mass moment sum(m_s * c_s) of that subtree.
