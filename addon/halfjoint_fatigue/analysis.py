@@ -644,7 +644,10 @@ class AnalysisJob:
                 )
             },
             "strength_notes": list(rig.strength_notes),
-            "model": simulation_builder.sim_options(s, False),
+            "model": {
+                **simulation_builder.sim_options(s, False),
+                "shoulder_torques": simulation_builder.shoulder_torques(s),
+            },
             "flight": "free fall: zero gravity load, no support (static torques 0, muscles recover)",
             "unsupported": "no foot down, not falling: gravity, the body held at its root bone",
             "timings_s": dict(self.timings),

@@ -259,9 +259,10 @@ class BakeJob:
             },
             "strength_notes": list(self.rig.strength_notes),
         }
-        from .simulation_builder import sim_options
+        from .simulation_builder import shoulder_torques, sim_options
 
         settings["model"] = sim_options(s, bool(self.rig.tasks))
+        settings["model"]["shoulder_torques"] = shoulder_torques(s)
         return BakeRecord(
             frames=list(self.frames[: len(self.outputs)]),
             time_s=np.array([o["time_s"] for o in self.outputs], dtype=float),

@@ -194,6 +194,8 @@ class HALFJOINT_PT_fatigue_settings(_FatigueTab, bpy.types.Panel):
             "time_scale",
             "factors",
             "integrator",
+            "support_split",
+            "shoulder_torques",
             "w_rest",
             "w_load",
             "guards",

@@ -133,6 +133,27 @@ class HALFJOINT_PG_scene(bpy.types.PropertyGroup):
     integrator: _choice("integrator", "Integrator")
     # The native table kSupportSplits (static_torques.hpp), through halfjoint.options().
     support_split: _choice("support_split", "Two-foot split")
+    # docs/MODEL.md 1.1 (simulation_builder.SHOULDER_TORQUES).
+    shoulder_torques: EnumProperty(
+        name="Shoulder torques",
+        description="How a shoulder's three torques are read from its joint moment",
+        items=[
+            (
+                "swing",
+                "Swing frame",
+                "The moment's components on the anatomical axes carried with the arm from "
+                "hanging (no gimbal lock short of the arm straight up)",
+            ),
+            (
+                "dof_axes",
+                "Dof axes",
+                "The moment along each dof's own axis (loses part of the moment with the arm "
+                "out to the side, where the joint coordinate system locks)",
+            ),
+        ],
+        default="swing",
+        update=_invalidate,
+    )
     w_rest: _number("w_rest", "Window at rest (s)", min=0.1)
     w_load: _number("w_load", "Window under load (s)", min=0.1)
     guards: _flag("guards", "Fatigue guards")

@@ -183,7 +183,9 @@ def _model_bone(obj, b, i, rest, body, bm) -> ModelBone:
         mass, com, note = props.mass, props.com, "set by user"
     override = _parse_actions(props.strength_actions) if props is not None else {}
     part = body.bones[i]
-    letters, axes, limits, pairs, action_notes, dof_frame = _dofs(pb, b, i, rest, body, props)
+    letters, axes, limits, pairs, action_notes, dof_frame, torque_frame = _dofs(
+        pb, b, i, rest, body, props
+    )
     actions = [
         (override.get((a, "+"), plus), override.get((a, "-"), minus))
         for a, (plus, minus) in zip(letters, pairs, strict=True)
@@ -209,11 +211,12 @@ def _model_bone(obj, b, i, rest, body, bm) -> ModelBone:
         side=part.side,
         action_notes=action_notes,
         dof_frame=dof_frame,
+        torque_frame=torque_frame,
     )
 
 
 def _dofs(pb, b, i, rest, body, props) -> tuple:
-    """(letters, axes, limits, action pairs, notes, dof frame) of bone ``i``.
+    """(letters, axes, limits, action pairs, notes, dof frame, torque frame) of bone ``i``.
 
     A bone with three free channels of an anatomical joint turns about the joint's
     anatomical axes (joint_actions.ball_joint_dofs); each dof takes the limit of its
@@ -251,13 +254,14 @@ def _dofs(pb, b, i, rest, body, props) -> tuple:
         pairs, notes = joint_actions.dof_actions(
             part.part, body.frame, part.side, rest_dir, axes, **where
         )
-        return letters, axes, _limits(pb, letters), pairs, notes, None
+        return letters, axes, _limits(pb, letters), pairs, notes, None, None
     letters = ball["letters"]
     limits = [
         lim if c >= joint_actions.CONFIDENT else UNLIMITED
         for lim, c in zip(_limits(pb, letters), ball["cos"], strict=True)
     ]
-    return letters, ball["axes"], limits, ball["actions"], list(ball["notes"]), ball["frame"]
+    notes = list(ball["notes"])
+    return letters, ball["axes"], limits, ball["actions"], notes, ball["frame"], ball["torque_frame"]
 
 
 def _com_task(priority) -> TaskSpec:

@@ -54,9 +54,26 @@ def sim_options(settings, has_tasks: bool) -> dict:
     return opts
 
 
-def build_skeleton(hj, rig):
+# How a shoulder's torques are read (docs/MODEL.md 1.1): "swing", the joint moment on the
+# swing-carried anatomical frame; "dof_axes", on the dofs' own axes (MODEL.md 2 as written,
+# which loses part of the moment near the joint coordinate system's gimbal lock).
+SHOULDER_TORQUES = ("swing", "dof_axes")
+
+
+def shoulder_torques(settings) -> str:
+    """The settings' shoulder torque rule; a clear error for an unknown one."""
+    value = str(getattr(settings, "shoulder_torques", "swing") if settings is not None else "swing")
+    if value not in SHOULDER_TORQUES:
+        raise ValueError(
+            f"shoulder_torques: unknown value {value!r} (choose {', '.join(SHOULDER_TORQUES)})"
+        )
+    return value
+
+
+def build_skeleton(hj, rig, settings=None):
+    use_frames = shoulder_torques(settings) == "swing"
     sk = hj.Skeleton()
-    for b in rig.bones:
+    for i, b in enumerate(rig.bones):
         sk.add_bone(
             b.name,
             b.parent,
@@ -67,6 +84,9 @@ def build_skeleton(hj, rig):
             mass=float(b.mass),
             com=float(b.com),
         )
+        frame = getattr(b, "torque_frame", None)
+        if use_frames and frame is not None:
+            sk.set_torque_frame(i, frame[0], frame[1])
     return sk
 
 
@@ -214,7 +234,7 @@ def task_axes(rig, task) -> tuple:
 def build(rig, settings, gravity=None):
     """(skeleton, simulation, task ids) for a rig."""
     hj = native.require()
-    sk = build_skeleton(hj, rig)
+    sk = build_skeleton(hj, rig, settings)
     strength = build_strength(hj, sk, rig, settings, gravity)
     sim = hj.Simulation(sk, strength, **sim_options(settings, bool(rig.tasks)))
     task_ids = []

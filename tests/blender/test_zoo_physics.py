@@ -497,15 +497,52 @@ def test_arm_held_out_sideways_loads_the_shoulder_abductors(rig):
     res = _get(rig)
     p = Problems(rig)
     got, want = res.poses["arm_out"], res.expected["arm_out"]
-    # abduction of the left arm turns it about the figure's forward axis
+    # Abduction of the left arm turns it about the figure's forward axis. Off that action:
+    # the statics' moment about the arm itself (a grip a little off the arm's line: the
+    # rotators), and, for an arm beta out of the frontal plane (T-pose rigs hold theirs
+    # 4 deg behind it), sin(beta) of the elevation moment, which turns the arm in the
+    # sagittal plane too (flexion or extension; docs/MODEL.md 1.1).
+    w = want[("shoulder", "L")]
+    arm = res.dirs["arm_out"]["upper_arm.L"]
     _check_action(
         p,
         "shoulder.L out",
         got[("shoulder", "L")],
         "shoulder_abduction",
-        want[("shoulder", "L")][1],
+        w[1],
+        off_axis=abs(float(w @ arm)) + float(np.linalg.norm(w)) * abs(float(arm[1])),
     )
     p.done()
+
+
+@pytest.mark.parametrize("rig", [("rigify", "down", "mix"), ("unreal", "down", "base")], ids=_ids)
+def test_arm_out_sideways_on_the_dof_axes_misses_the_moment_the_swing_frame_carries(rig):
+    """The scene option shoulder_torques (docs/MODEL.md 1.1) is a real switch: on the dofs'
+    own axes an arm turned out to the side from hanging sits within a few degrees of the
+    joint coordinate system's lock, where the three generalized forces do not add up to the
+    statics' moment; on the swing frame they do, as abduction. Read once each way."""
+    convention, arms, variant = rig
+    pose = pose_table(arms)["arm_out"]
+    readings = {}
+    for rule in ("dof_axes", "swing"):
+        bpy.ops.wm.read_homefile(use_empty=True)
+        obj, truth = zoo.build(convention, arms, variant)
+        bpy.context.scene.halfjoint.shoulder_torques = rule
+        zoo.rest(obj)
+        zoo.set_supports(obj, truth, pose[1])
+        motion = zoo.pose(obj, truth, _ops(truth, pose[0]))
+        reading = zoo_readout.Reading(obj, truth, bpy.context.scene)
+        want = zoo.expected_free_moment(truth, motion, "upper_arm.L")
+        readings[rule] = (reading.joint("shoulder", "L"), truth.body(want))
+    swing, want = readings["swing"]
+    carried = swing.actions.get("shoulder_abduction", 0.0)
+    assert abs(carried - abs(want[1])) <= 0.02 * abs(want[1]) + 0.2, _acts(swing)
+    jcs, _ = readings["dof_axes"]
+    # The dofs' generalized forces: how much of the moment they hold along their axes.
+    held = np.sqrt(sum(tau**2 for _, _, tau, _, _ in jcs.dofs))
+    assert held < 0.9 * np.linalg.norm(want), (
+        f"the dof axes hold {held:.2f} of {np.linalg.norm(want):.2f} N m: no lock to show"
+    )
 
 
 # --------------------------------------------------------------------------- (e) side load

@@ -8,7 +8,8 @@ muscle torques per half-joint (h = 2d is d+, 2d+1 is d-; MODEL.md section 2). Fo
 (the dofs of the first bone of a segment, zoo.Truth.first_bone) this gives
 
 * ``actions``: the torque carried by each action label the add-on gave those half-joints;
-* ``moment``: the muscle moment vector rebuilt from the dof torques and the dof axes at the
+* ``moment``: the muscle moment vector rebuilt from the dof torques and the axes they are
+  about (Skeleton.torque_axes) at the
   pose (a . M = tau_m for each dof), in the figure's axes (left, forward, up): physics that
   does not depend on roll, rotation mode or labels.
 """
@@ -76,7 +77,7 @@ class Reading:
         self.sk.set_angles(q)
         rot = np.array(obj.matrix_world)[:3, :3]
         rot = rot / np.linalg.norm(rot[:, 0])
-        self.axes_world = np.asarray(self.sk.dof_axes()) @ rot.T
+        self.axes_world = np.asarray(self.sk.torque_axes()) @ rot.T
         self.index = {b.name: i for i, b in enumerate(self.rig.bones)}
         self.dofs_of = {}
         for d, i in enumerate(self.rig.dof_bone):

@@ -211,6 +211,14 @@ ANATOMICAL_PARTS = (
 # position (an elbow of a T-pose rig, palms forward, flexes about the vertical).
 PROXIMAL_PARTS = ("upper_arm", "thigh", "spine", "neck", "head")
 LETTERS = ("X", "Y", "Z")
+# Ball joints whose torques are read on the swing-carried frame (docs/MODEL.md 1.1,
+# native swing_twist.hpp) instead of on their dofs' axes: any three-axis sequence has a
+# gimbal lock, and only the shoulder's lies within its range of motion (the arm out to the
+# side for this sequence; the arm hanging, or forward, for the others). The swing frame's
+# only singular direction is straight opposite the hanging arm (overhead). The hip's lock
+# (thigh along the lateral axis, 90 deg of abduction) and the trunk's (90 deg of lateral
+# bending) are out of their range.
+TORQUE_FRAME_PARTS = ("upper_arm",)
 # |a3 x a1| below which the bone lies along its sagittal axis at rest (a T-pose arm, within
 # 30 deg): the floating axis is then the joint's frontal axis, the axial one normal to it.
 # (Taking the floating axis normal to a bone that nearly lies along a1 would turn it with
@@ -249,7 +257,9 @@ def ball_joint_dofs(
     ``axes`` (3 unit vectors, armature rest space, outermost first), ``frame`` (a
     DofFrame, bone rest frame), ``letters`` (the bone channel nearest each axis, one each:
     the name the dof is shown and overridden by; each dof points along its channel),
-    ``cos`` (|cos| to that channel), ``actions`` [(action d+, action d-)] and ``notes``.
+    ``cos`` (|cos| to that channel), ``actions`` [(action d+, action d-)], ``notes`` and
+    ``torque_frame``: for TORQUE_FRAME_PARTS (neutral direction, three axes), armature rest
+    space, the native Skeleton.set_torque_frame's arguments; else None.
     ``parent_direction``: the parent bone's rest direction; an elbow or knee bent at rest
     flexes about the normal of that bend (HINGE_PARTS).
     """
@@ -329,7 +339,20 @@ def ball_joint_dofs(
         theta=theta,
         sign=tuple(signs),
     )
+    torque_frame = None
+    if part in TORQUE_FRAME_PARTS:
+        # The frame in the anatomical position (arm hanging): the axis of each dof's table
+        # row, signed like the dof's actions (a positive torque on it is actions[k][0]).
+        senses = [sg * ts for sg, ts in zip(signs, table_sense, strict=True)]
+        torque_frame = (
+            tuple(float(x) for x in a0),
+            tuple(
+                tuple(float(x) for x in sense * vec[name])
+                for sense, (name, _, _) in zip(senses, rows, strict=True)
+            ),
+        )
     return {
+        "torque_frame": torque_frame,
         "axes": [tuple(float(x) for x in a) for a in axes],
         "frame": dof_frame,
         "letters": letters,

@@ -31,6 +31,9 @@ class ModelBone:
     # Anatomical ball joint: its joint coordinate system in the bone's rest frame
     # (core/anatomical_rotation.py); None: the dofs are the bone's own rotation channels.
     dof_frame: object | None = None  # core.anatomical_rotation.DofFrame
+    # A shoulder's muscle-torque frame (docs/MODEL.md 1.1): (neutral direction, three axes),
+    # armature rest space; None: the dofs' torques are about their own axes.
+    torque_frame: tuple | None = None
 
 
 @dataclass
