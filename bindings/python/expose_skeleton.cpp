@@ -38,7 +38,7 @@ LoadCase to_load_case(const Skeleton& model, const py::iterable& loads, const py
 
 int add_bone(SkeletonHandle& sk, const std::string& name, int parent, const py::handle& head,
              const py::handle& tail, const py::iterable& axes, const py::object& limits,
-             double mass, double com) {
+             double mass, double com, const py::object& com_point) {
   BoneSpec spec;
   spec.name = name;
   spec.parent = parent;
@@ -62,6 +62,7 @@ int add_bone(SkeletonHandle& sk, const std::string& name, int parent, const py::
   }
   spec.mass = mass;
   spec.com = com;
+  if (!com_point.is_none()) spec.com_point = to_vec3(com_point, who + ": com_point");
   const int index = sk.model.add_bone(spec);
   sk.angles.conservativeResize(sk.model.dof_count());
   sk.angles.tail(sk.model.dof_count() - sk.model.bone(index).first_dof).setZero();
@@ -231,8 +232,10 @@ void expose_skeleton(py::module_& m) {
       .def(py::init<>())
       .def("add_bone", &add_bone, py::arg("name"), py::arg("parent"), py::arg("head"),
            py::arg("tail"), py::arg("axes"), py::arg("limits") = py::none(), py::arg("mass") = 0.0,
-           py::arg("com") = 0.5,
-           "Adds a bone; returns its index. Axes in armature space at rest, outermost first.")
+           py::arg("com") = 0.5, py::arg("com_point") = py::none(),
+           "Adds a bone; returns its index. Axes in armature space at rest, outermost first. "
+           "com: centre of mass as a fraction head -> tail; com_point (rest armature space, "
+           "metres, carried with the bone) replaces it when given.")
       .def(
           "set_angles",
           [](SkeletonHandle& sk, const py::handle& q) {
@@ -248,6 +251,20 @@ void expose_skeleton(py::module_& m) {
             sk.evaluated = false;
           },
           py::arg("bone"), py::arg("mass"), py::arg("com") = 0.5)
+      .def(
+          "set_com_point",
+          [](SkeletonHandle& sk, const py::handle& bone, const py::object& point) {
+            const int b = to_bone_index(sk.model, bone, "set_com_point");
+            std::optional<Vec3> p;
+            if (!point.is_none()) {
+              p = to_vec3(point, "bone '" + sk.model.bone(b).name + "': com_point");
+            }
+            sk.model.set_com_point(b, p);
+            sk.evaluated = false;
+          },
+          py::arg("bone"), py::arg("point") = py::none(),
+          "Rest centre-of-mass point of a bone (armature space, metres), replacing its com "
+          "fraction; None: the fraction applies again.")
       .def_property_readonly("n_bones",
                              [](const SkeletonHandle& sk) { return sk.model.bone_count(); })
       .def_property_readonly("n_dofs",

@@ -53,7 +53,10 @@ void forward_kinematics(const Skeleton& model, const Eigen::VectorXd& q, Workspa
     ws.translation[b] = head - ws.rotation[b] * bone.head;
     ws.head[b] = head;
     ws.tail[b] = ws.rotation[b] * bone.tail + ws.translation[b];
-    ws.com[b] = head + bone.com * (ws.tail[b] - head);
+    // The rest point carried with the bone, or the fraction along it: the same point
+    // when the rest point lies on the line (x -> R x + t is affine).
+    ws.com[b] = bone.com_point ? Vec3(ws.rotation[b] * *bone.com_point + ws.translation[b])
+                               : Vec3(head + bone.com * (ws.tail[b] - head));
   }
 }
 

@@ -31,6 +31,12 @@ void check_inertia(const Mat3& inertia, const std::string& who) {
   }
 }
 
+// A rest centre-of-mass point: finite and, like head and tail, bounded (limits.hpp).
+void check_com_point(const Vec3& point, const std::string& who) {
+  require_finite_vec(point, who + ": com_point");
+  require_components(point, kMaxCoordinate, who + ": com_point");
+}
+
 }  // namespace
 
 int Skeleton::add_bone(const BoneSpec& spec) {
@@ -62,9 +68,11 @@ int Skeleton::add_bone(const BoneSpec& spec) {
   require_range(spec.mass, 0.0, kMaxBoneMass, who + ": mass (kg)");
   require_finite(spec.com, who + ": com");
   require_range(spec.com, -kMaxComFraction, kMaxComFraction, who + ": com");
+  if (spec.com_point) check_com_point(*spec.com_point, who);
 
-  Bone bone{spec.name,   spec.parent, spec.head,   spec.tail,
-            spec.mass,   spec.com,    dof_count(), static_cast<int>(spec.axes.size()),
+  Bone bone{spec.name,      spec.parent, spec.head,
+            spec.tail,      spec.mass,   spec.com,
+            spec.com_point, dof_count(), static_cast<int>(spec.axes.size()),
             std::nullopt};
   std::vector<Dof> new_dofs;
   for (size_t j = 0; j < spec.axes.size(); ++j) {
@@ -106,6 +114,12 @@ void Skeleton::set_mass(int bone, double mass, double com) {
   total_mass_ += mass - bones_[bone].mass;
   bones_[bone].mass = mass;
   bones_[bone].com = com;
+}
+
+void Skeleton::set_com_point(int bone, const std::optional<Vec3>& point) {
+  check_bone_index(bone, "bone");
+  if (point) check_com_point(*point, "bone '" + bones_[bone].name + "'");
+  bones_[bone].com_point = point;
 }
 
 void Skeleton::set_inertia(int bone, const std::optional<Mat3>& inertia) {

@@ -78,6 +78,10 @@ std::uint64_t hash_skeleton(const Skeleton& model) {
     vec3(img, b.tail);
     img.f64(b.mass);
     img.f64(b.com);
+    if (b.com_point) {  // only when set: the hashes of skeletons without one stay the same
+      img.tag("com_point");
+      vec3(img, *b.com_point);
+    }
     img.i64(b.dof_count);
   }
   img.u64(static_cast<std::uint64_t>(model.dof_count()));

@@ -28,6 +28,9 @@ struct BoneSpec {
   std::vector<std::pair<double, double>> limits;
   double mass = 0.0;  // kg
   double com = 0.5;   // centre of mass as a fraction of head -> tail
+  // Centre of mass as a rest point, armature space, metres, carried with the bone; when
+  // set it replaces `com` (a segment's centre of mass off the bone's line: MODEL.md 1).
+  std::optional<Vec3> com_point = std::nullopt;
   // (A bone's rotational inertia, used only by the inverse dynamics, is set after
   // add_bone with Skeleton::set_inertia; by default a slender rod.)
 };
@@ -37,6 +40,7 @@ struct Bone {
   int parent;
   Vec3 head, tail;
   double mass, com;
+  std::optional<Vec3> com_point = std::nullopt;  // BoneSpec::com_point
   int first_dof;  // index of this bone's first dof in the skeleton's dof vector
   int dof_count;  // 0..3
   // Rotational inertia about the centre of mass, kg m^2, rest armature axes; used only by
@@ -61,7 +65,7 @@ class Skeleton {
   // Adds a bone and returns its index. Throws Error naming the bone for: empty or
   // duplicate name, parent not earlier, non-finite head/tail, zero-length bone, more
   // than 3 axes, zero or non-finite axis, limits size mismatch or min > max, negative
-  // or non-finite mass, non-finite com.
+  // or non-finite mass, non-finite com or com_point.
   int add_bone(const BoneSpec& spec);
 
   int bone_count() const { return static_cast<int>(bones_.size()); }
@@ -89,6 +93,9 @@ class Skeleton {
 
   // Changes a bone's mass or centre of mass after construction (the add-on edits them).
   void set_mass(int bone, double mass, double com);
+  // Sets (or, with nullopt, clears: `com` applies again) a bone's rest centre-of-mass
+  // point (BoneSpec::com_point). Throws Error naming the bone unless it is finite.
+  void set_com_point(int bone, const std::optional<Vec3>& point);
   // Sets (or, with nullopt, resets to the slender-rod default) a bone's rotational
   // inertia about its centre of mass (Bone::inertia). Throws Error naming the bone
   // unless it is finite, symmetric and physical (principal moments >= 0 obeying the
