@@ -269,7 +269,8 @@ def _draw_bone_settings(layout, obj, bone):
     if mb is not None:
         col = box.column(align=True)
         col.label(text=f"Segment: {mb.segment or 'unmapped'} ({mb.role})")
-        col.label(text=f"Mass {mb.mass:.2f} kg, CoM at {mb.com:.2f} of the bone")
+        where = "(off the bone's line)" if mb.com_point is not None else "of the bone"
+        col.label(text=f"Mass {mb.mass:.2f} kg, CoM at {mb.com:.2f} {where}")
         for axis, (plus, minus) in zip(mb.axis_labels, mb.actions, strict=False):
             col.label(text=f"{axis}+ {plus}   {axis}- {minus}")
     props = pb.halfjoint

@@ -178,9 +178,9 @@ def _model_bone(obj, b, i, rest, body, bm) -> ModelBone:
     """Bone ``i``: its mass (de Leva's share, or the user's), its dofs and their actions."""
     pb = obj.pose.bones[b.name]
     props = _bone_props(pb)
-    mass, com, note = bm.mass, bm.com, bm.note
+    mass, com, com_point, note = bm.mass, bm.com, bm.com_point, bm.note
     if props is not None and props.mass_override:
-        mass, com, note = props.mass, props.com, "set by user"
+        mass, com, com_point, note = props.mass, props.com, None, "set by user"
     override = _parse_actions(props.strength_actions) if props is not None else {}
     part = body.bones[i]
     letters, axes, limits, pairs, action_notes, dof_frame = _dofs(pb, b, i, rest, body, props)
@@ -200,6 +200,7 @@ def _model_bone(obj, b, i, rest, body, bm) -> ModelBone:
         limits=limits,
         mass=mass,
         com=com,
+        com_point=com_point,
         segment=bm.segment,
         role=bm.role,
         joint=part.joint,

@@ -66,6 +66,7 @@ def build_skeleton(hj, rig):
             limits=b.limits if b.axes else None,
             mass=float(b.mass),
             com=float(b.com),
+            com_point=b.com_point,
         )
     return sk
 

@@ -26,7 +26,7 @@ from halfjoint_fatigue import (
     simulation_builder,
 )
 from halfjoint_fatigue.core import anthropometry, body_map_messages
-from mathutils import Quaternion
+from mathutils import Quaternion, Vector
 
 BODY = 80.0
 THIGH = BODY * 0.1416  # de Leva male thigh, % of body mass
@@ -73,10 +73,20 @@ def _hand_moment(obj, rig, bone, g):
     m = np.zeros(3)
     for b in rig.bones:
         if b.name in names and b.mass > 0.0:
-            pb = obj.pose.bones[b.name]
-            h, t = np.array(pb.head), np.array(pb.tail)
-            m += np.cross(h + b.com * (t - h) - o, b.mass * np.asarray(g))
+            m += np.cross(_posed_centre(obj, b) - o, b.mass * np.asarray(g))
     return m
+
+
+def _posed_centre(obj, b):
+    """Bone ``b``'s centre of mass at the current pose, from Blender's pose bone: its rest
+    point carried by the bone's motion (pose matrix times inverse rest matrix), else its
+    fraction along the posed bone (armature space, scale 1 here)."""
+    pb = obj.pose.bones[b.name]
+    if b.com_point is not None:
+        motion = pb.matrix @ obj.data.bones[b.name].matrix_local.inverted()
+        return np.array(motion @ Vector(b.com_point))
+    h, t = np.array(pb.head), np.array(pb.tail)
+    return h + b.com * (t - h)
 
 
 def _raised_leg_check(obj, rig):
@@ -230,13 +240,6 @@ def test_the_stored_map_panel_and_detect_on_a_non_humanoid():
     assert by["prop"].mass == pytest.approx(BODY * 0.61 / anthropometry._column_total(0))
 
 
-@pytest.mark.xfail(
-    bpy.app.version >= (5, 0, 0),
-    strict=True,
-    reason="Blender 5.x's BVH importer gives the zero-length hand a 5.6 mm bone across the "
-    "forearm, not along it; the model puts a centre of mass on its bone's line, so the hand's "
-    "de Leva centre of mass cannot be placed along the forearm there (known, not fixed)",
-)
 def test_cmu_imported_hand_centre_of_mass_and_shoulder_statics():
     if not os.path.exists(CLIP_01):
         pytest.fail(f"{CLIP_01} missing: install Debian's assimp-testmodels")
@@ -249,12 +252,14 @@ def test_cmu_imported_hand_centre_of_mass_and_shoulder_statics():
     wrist, elbow = np.array(hand.head), np.array(fa.head)
     forearm = np.linalg.norm(wrist - elbow)
     u = (wrist - elbow) / forearm
-    # Blender's importer gave the zero-length hand its forearm's length along the forearm.
+    # Blender's importer gives the zero-length hand its forearm's length along the forearm
+    # (3.x, 4.x) or 5.6 mm across it (5.x): either way not the hand.
     hand_bone = np.array(hand.tail) - wrist
-    assert np.linalg.norm(hand_bone) == pytest.approx(forearm, rel=1e-4)
+    along = np.linalg.norm(hand_bone) == pytest.approx(forearm, rel=1e-4)
+    assert along or np.linalg.norm(hand_bone) < 0.01, hand_bone
     hand_len = forearm * 0.0862 / 0.2689  # de Leva male hand over forearm
-    c = wrist + hand.com * hand_bone
-    np.testing.assert_allclose(c, wrist + 0.79 * hand_len * u, atol=1e-6)
+    assert hand.com_point is not None, hand.mass_note
+    np.testing.assert_allclose(hand.com_point, wrist + 0.79 * hand_len * u, atol=1e-6)
     # The shoulder's statics at the rest pose (root held): the hand's weight at de Leva's
     # place, worked out here from the rest geometry and de Leva's table.
     n = rig.n_dofs
@@ -279,6 +284,68 @@ def test_cmu_imported_hand_centre_of_mass_and_shoulder_statics():
             below.add(b.name)
     weighing = {b.name for b in rig.bones if b.name in below and b.mass > 0.0}
     assert weighing == {"LeftArm", "LeftForeArm", "LeftHand"}
+    for d in dofs:
+        assert tau[d] == pytest.approx(-axes[d] @ moment, abs=1e-6 * np.linalg.norm(moment))
+
+
+def _rigify_metarig():
+    """Blender's bundled Rigify human metarig (skipped where this Blender has none)."""
+    import addon_utils
+
+    if not any(m.__name__ == "rigify" for m in addon_utils.modules()):
+        pytest.skip("this Blender has no bundled Rigify add-on")
+
+    def raise_(exc):
+        raise exc
+
+    addon_utils.enable("rigify", default_set=True, handle_error=raise_)
+    bpy.ops.object.armature_human_metarig_add()
+    obj = bpy.context.view_layer.objects.active
+    bpy.ops.object.mode_set(mode="OBJECT")
+    return obj
+
+
+def test_rigify_hand_split_over_palm_bones_has_de_levas_centre_of_mass():
+    """Rigify's hand.L runs from the wrist to mid-palm, its palm.01-04.L branch off along
+    it: the hand segment (hand, palms, fingers, thumb) weighs de Leva's 0.61 % on hand.L,
+    at de Leva's 79.0 % of his hand length (86.2 / 268.9 of this forearm) from the wrist
+    along hand.L; the posed wrist carries that point, and the shoulder's statics hold it."""
+    obj = _rigify_metarig()
+    rig = _read(obj)
+    by = {b.name: b for b in rig.bones}
+    hand, fa = by["hand.L"], by["forearm.L"]
+    assert hand.segment == "hand" and fa.segment == "forearm"
+    wrist, elbow = np.array(hand.head), np.array(fa.head)
+    forearm = np.linalg.norm(wrist - elbow)
+    u = (np.array(hand.tail) - wrist) / np.linalg.norm(np.array(hand.tail) - wrist)
+    hand_len = forearm * 0.0862 / 0.2689
+    total = anthropometry._column_total(0) / 100.0
+    assert hand.mass == pytest.approx(BODY * 0.0061 / total, rel=1e-12)
+    assert hand.com_point is not None, hand.mass_note
+    np.testing.assert_allclose(hand.com_point, wrist + 0.79 * hand_len * u, atol=1e-9)
+    assert "split" in hand.mass_note and "palm.01.L" in hand.mass_note
+    below = {"hand.L"}
+    for b in rig.bones:  # parents first
+        if b.parent >= 0 and rig.bones[b.parent].name in below:
+            below.add(b.name)
+    assert {"palm.01.L", "palm.04.L", "f_middle.03.L", "thumb.03.L"} <= below
+    assert all(by[n].mass == 0.0 for n in below - {"hand.L"})
+    # Wrist flexed 40 degrees and the elbow 30: the model's hand centre of mass is the rest
+    # point carried by Blender's posed hand, and the shoulder's dofs hold the arm's weights.
+    obj.pose.bones["hand.L"].rotation_quaternion = Quaternion((1.0, 0.0, 0.0), np.radians(40.0))
+    obj.pose.bones["forearm.L"].rotation_quaternion = Quaternion((1.0, 0.0, 0.0), np.radians(30.0))
+    bpy.context.view_layer.update()
+    q = rig_mapping.read_pose(obj, rig)
+    tau, axes = _muscle_torques(obj, rig, q)
+    g = rig_mapping.gravity(obj)
+    sk, _, _ = simulation_builder.build(rig, bpy.context.scene.halfjoint, gravity=g)
+    sk.set_angles(q)
+    i = next(k for k, b in enumerate(rig.bones) if b.name == "hand.L")
+    np.testing.assert_allclose(sk.centers_of_mass()[i], _posed_centre(obj, hand), atol=1e-6)
+    moment = _hand_moment(obj, rig, "upper_arm.L", g)
+    j = next(k for k, b in enumerate(rig.bones) if b.name == "upper_arm.L")
+    dofs = [d for d, b in enumerate(rig.dof_bone) if b == j]
+    assert dofs
     for d in dofs:
         assert tau[d] == pytest.approx(-axes[d] @ moment, abs=1e-6 * np.linalg.norm(moment))
 

@@ -233,6 +233,14 @@ def _com_point(bone, frac):
     return h + frac * (t - h)
 
 
+def _centre(bone, bm):
+    """Where mass mapping ``bm`` puts ``bone``'s centre of mass: its rest point, else its
+    fraction along the bone."""
+    if bm.com_point is not None:
+        return np.asarray(bm.com_point)
+    return _com_point(bone, bm.com)
+
+
 def _with_helper_thigh():
     """The canonical figure plus a deforming helper beside the left thigh (hip to knee,
     hanging from the pelvis, a leaf): the structure keeps LeftUpLeg as the thigh."""
@@ -314,10 +322,11 @@ def test_a_stale_field_names_the_segment_and_the_bone():
         body_map_overrides.apply(bm, bones, {"thigh_L": "LeftLeg", "shank_L": "LeftLeg"})
 
 
-def _cmu_imported_hand():
+def _cmu_imported_hand(blender5=False):
     """The figure with CMU's hand as Blender's BVH import makes it (01_01.bvh): the finger
     base and the thumb start at the hand's head (BVH offset 0), and the zero-length hand
-    bone got its parent's offset as its length (tail = wrist + elbow-to-wrist)."""
+    bone got its parent's offset as its length (tail = wrist + elbow-to-wrist); Blender
+    5.x's importer makes it a 5.6 mm bone across the forearm instead (``blender5``)."""
     bones, _truth, gravity, _rot = _figure("cmu")
     out = []
     for b in bones:
@@ -328,9 +337,10 @@ def _cmu_imported_hand():
     for s, w in (("L", "Left"), ("R", "Right")):
         wrist, elbow = np.asarray(J[f"wrist.{s}"]), np.asarray(J[f"elbow.{s}"])
         h = idx[f"{w}Hand"]
-        out[h] = body_map.RestBone(
-            out[h].name, out[h].parent, tuple(wrist), tuple(wrist + (wrist - elbow))
-        )
+        bone = wrist - elbow
+        if blender5:
+            bone = 0.0056 * np.array([0.0, -1.0, 0.0])  # across the forearm (along +-X)
+        out[h] = body_map.RestBone(out[h].name, out[h].parent, tuple(wrist), tuple(wrist + bone))
         base = len(out)
         out += [
             body_map.RestBone(f"{w}FingerBase", h, tuple(wrist), J[f"knuckle.{s}"]),
@@ -340,9 +350,10 @@ def _cmu_imported_hand():
     return out, gravity
 
 
+@pytest.mark.parametrize("blender5", [False, True])
 @pytest.mark.parametrize("sex", ["male", "female"])
-def test_an_imported_zero_length_hand_has_de_levas_centre_of_mass(sex):
-    bones, gravity = _cmu_imported_hand()
+def test_an_imported_zero_length_hand_has_de_levas_centre_of_mass(sex, blender5):
+    bones, gravity = _cmu_imported_hand(blender5)
     bm = body_map.build_body_map(bones, gravity=gravity)
     m = anthropometry.map_masses(bones, bm, 80.0, sex)
     by = {b.name: b for b in m.bones}
@@ -354,7 +365,7 @@ def test_an_imported_zero_length_hand_has_de_levas_centre_of_mass(sex):
     # 79.00 / 74.74 % of the hand from the wrist.
     hand_len = forearm * (0.0862 / 0.2689 if sex == "male" else 0.0780 / 0.2643)
     frac = 0.79 if sex == "male" else 0.7474
-    c = _com_point(bones[i], by["LeftHand"].com)
+    c = _centre(bones[i], by["LeftHand"])
     expect = wrist + frac * hand_len * (wrist - elbow) / forearm
     np.testing.assert_allclose(c, expect, atol=1e-12)
     assert np.linalg.norm(c - wrist) == pytest.approx(frac * hand_len)  # ~0.066 m, not 0.21
@@ -364,7 +375,7 @@ def test_an_imported_zero_length_hand_has_de_levas_centre_of_mass(sex):
     sh = np.asarray(J["shoulder.L"])
     g = np.array([0.0, 0.0, -G])
     got = sum(
-        np.cross(_com_point(bones[k], by[bones[k].name].com) - sh, by[bones[k].name].mass * g)
+        np.cross(_centre(bones[k], by[bones[k].name]) - sh, by[bones[k].name].mass * g)
         for k in range(len(bones))
         if bones[k].name.startswith(
             ("LeftArm", "LeftForeArm", "LeftHand", "LeftFinger", "LeftThumb")

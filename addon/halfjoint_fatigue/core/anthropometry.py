@@ -63,6 +63,9 @@ class BoneMass:
     side: str | None
     mass: float = 0.0
     com: float = 0.5
+    # The centre of mass as a rest point (armature space, metres) where it is not on the
+    # bone's line (a hand placed by de Leva's proportions); it replaces ``com`` then.
+    com_point: tuple | None = None
     joint: str | None = None
     note: str = ""
 
@@ -112,7 +115,7 @@ def map_masses(bones: list, body: BodyMap, body_mass: float, sex: str = "male") 
         _place_trunk(bones, out, spine, mid_hip, body_mass_pct * 100.0, col, up)
     elif spine:
         _share_trunk(bones, out, spine, body_mass_pct * 100.0, col, up)
-    for (seg, _side), idx in groups.items():
+    for (seg, side), idx in groups.items():
         c_m, c_f, from_top = DE_LEVA[seg][2:5]
         seg_mass = body_mass_pct * DE_LEVA[seg][col]
         com = (c_m, c_f)[col] / 100.0
@@ -125,8 +128,8 @@ def map_masses(bones: list, body: BodyMap, body_mass: float, sex: str = "male") 
     if spine:
         _place_head(bones, out, body, spine, col)
     for (seg, side), idx in groups.items():
-        if seg == "hand" and len(idx) == 1:
-            _place_hand(bones, out, idx[0], side, col)
+        if seg == "hand":
+            _place_hand(bones, out, idx, side, col)
     for bm in out:
         if bm.role == "auxiliary" and not bm.note:
             bm.note = f"mass counted in {bm.segment}"
@@ -137,13 +140,22 @@ def map_masses(bones: list, body: BodyMap, body_mass: float, sex: str = "male") 
     return mapping
 
 
-def _place_hand(bones, out, i, side, col):
-    """The hand's centre of mass at de Leva's place (79.0 % / 74.7 % of the hand length from
-    the wrist) when the hand bone's length is not the hand's: a bone whose children (the
-    fingers) start at its own head, or one outside HAND_LENGTH_TOLERANCE of de Leva's
-    hand-to-forearm proportion. The hand length is then de Leva's proportion of this rig's
-    forearm (elbow to wrist), along the hand bone (for an imported zero-length bone, the
-    forearm's direction)."""
+def _place_hand(bones, out, idx, side, col):
+    """The hand segment's mass at de Leva's centre of mass, 79.0 % / 74.7 % of the hand
+    length from the wrist (the head of the segment's first bone ``i``), unless ``i`` alone
+    is the whole hand (its fingers branch at its tail or head, its length within
+    HAND_LENGTH_TOLERANCE of de Leva's hand for this forearm): then at that fraction of it.
+
+    Otherwise the hand length is de Leva's proportion of this rig's forearm (elbow to
+    wrist) and the point lies along the hand bone, or along the forearm when the bone is
+    not the hand's direction (its fingers start at its head, or its length is out of
+    tolerance: Blender's BVH import gives a zero-length hand its forearm's length, or on
+    5.x a few millimetres across it). A hand split over several bones (palm and
+    metacarpals branching along the hand bone, Rigify's ``palm.01.L``.., or several bones
+    given the hand) puts the whole mass on ``i`` at that point; the others are parts of the
+    same segment and weigh 0. The point is a rest point (``com_point``): it need not lie on
+    the bone's line."""
+    i = min(idx, key=lambda j: _depth(bones, j))
     forearm = [
         j
         for j, b in enumerate(out)
@@ -153,24 +165,54 @@ def _place_hand(bones, out, i, side, col):
         return
     elbow = np.asarray(bones[min(forearm, key=lambda j: _depth(bones, j))].head, dtype=float)
     wrist = np.asarray(bones[i].head, dtype=float)
+    along = np.asarray(bones[i].tail, dtype=float) - wrist
     forearm_len = float(np.linalg.norm(wrist - elbow))
     length = _length(bones[i])
     if forearm_len <= 0.0 or length <= 0.0:
         return
     hand_len = HAND_TO_FOREARM[col] * forearm_len
-    kids = [j for j, b in enumerate(bones) if b.parent == i]
-    from_head = bool(kids) and all(
-        np.linalg.norm(np.asarray(bones[j].head, dtype=float) - wrist) < 0.05 * length for j in kids
-    )
-    ratio = length / hand_len
-    if not from_head and 1.0 / HAND_LENGTH_TOLERANCE <= ratio <= HAND_LENGTH_TOLERANCE:
-        return
     frac = DE_LEVA["hand"][2 + col] / 100.0
-    out[i].com = frac * hand_len / length
-    why = "its fingers start at its head" if from_head else f"{ratio:.2f} x de Leva's hand"
+    kids = [j for j, b in enumerate(bones) if b.parent == i]
+
+    def gap(j, end):
+        return float(np.linalg.norm(np.asarray(bones[j].head, dtype=float) - end))
+
+    from_head = bool(kids) and all(gap(j, wrist) < 0.05 * length for j in kids)
+    tail = wrist + along
+    inside = [j for j in kids if min(gap(j, wrist), gap(j, tail)) > 0.2 * length]
+    ratio = length / hand_len
+    in_tolerance = 1.0 / HAND_LENGTH_TOLERANCE <= ratio <= HAND_LENGTH_TOLERANCE
+    split = len(idx) > 1 or bool(inside)
+    if not from_head and in_tolerance and not split:
+        out[i].com = frac  # the bone is the hand: de Leva's fraction of it
+        return
+    degenerate = from_head or not in_tolerance
+    u = (wrist - elbow) / forearm_len if degenerate else along / length
+    point = wrist + frac * hand_len * u
+    mass = sum(out[j].mass for j in idx)
+    for j in inside:
+        out[j].note = f"mass counted in {bones[i].name} (same segment)"
+    for j in idx:
+        if j != i:
+            out[j].mass = 0.0
+            out[j].com_point = None
+            out[j].note = f"mass counted in {bones[i].name} (same segment)"
+    out[i].mass = mass
+    out[i].com_point = tuple(float(v) for v in point)
+    out[i].com = float((point - wrist) @ along / (length * length))  # its shadow on the bone
+    if degenerate:
+        why = "its fingers start at its head" if from_head else f"{ratio:.2f} x de Leva's hand"
+        what = f"hand bone {length:.3f} m is not the hand ({why})"
+        direction = "along the forearm"
+    else:
+        names = [bones[j].name for j in (inside or [j for j in idx if j != i])]
+        what = f"the hand is split over {bones[i].name} and {', '.join(names[:3])}" + (
+            ", ..." if len(names) > 3 else ""
+        )
+        direction = f"along {bones[i].name}"
     out[i].note = (
-        f"hand bone {length:.3f} m is not the hand ({why}): centre of mass at de Leva's "
-        f"{frac:.3f} x hand length {hand_len:.3f} m (of the forearm's {forearm_len:.3f} m)"
+        f"{what}: centre of mass at de Leva's {frac:.3f} x hand length {hand_len:.3f} m "
+        f"(of the forearm's {forearm_len:.3f} m) from the wrist, {direction}"
     )
 
 

@@ -20,6 +20,7 @@ class ModelBone:
     limits: list  # [(min, max)] radians per dof
     mass: float = 0.0
     com: float = 0.5
+    com_point: tuple | None = None  # rest point (model units) replacing com when set
     segment: str | None = None
     role: str = "unmapped"
     joint: str | None = None
