@@ -83,6 +83,7 @@ def build_skeleton(hj, rig, settings=None):
             limits=b.limits if b.axes else None,
             mass=float(b.mass),
             com=float(b.com),
+            com_point=b.com_point,
         )
         frame = getattr(b, "torque_frame", None)
         if use_frames and frame is not None:

@@ -9,6 +9,7 @@
 #include "halfjoint/errors.hpp"
 #include "halfjoint/kinematics.hpp"
 #include "halfjoint/static_torques.hpp"
+#include "halfjoint/state_format.hpp"
 #include "halfjoint/swing_twist.hpp"
 #include "test_support.hpp"
 #include "torque_frame_support.hpp"
@@ -216,4 +217,19 @@ TEST(TorqueFrame, RejectsFramesThatAreNotOne) {
   EXPECT_EQ(got.axes[2], -Vec3::UnitZ());
   sk.set_torque_frame(1, std::nullopt);
   EXPECT_FALSE(sk.bone(1).torque_frame.has_value());
+}
+
+TEST(TorqueFrame, PartOfTheSkeletonsFingerprint) {
+  // A saved state belongs to the model that made it: a frame changes which half-joint holds
+  // what, so it changes the fingerprint; without one the fingerprint is the old one.
+  const Skeleton plain = shoulder_rig(false), framed = shoulder_rig(true);
+  Skeleton other = shoulder_rig(true);
+  TorqueFrame f = *other.bone(1).torque_frame;
+  f.axes[0] = -f.axes[0];
+  other.set_torque_frame(1, f);
+  EXPECT_NE(hash_skeleton(plain), hash_skeleton(framed));
+  EXPECT_NE(hash_skeleton(framed), hash_skeleton(other));
+  Skeleton removed = shoulder_rig(true);
+  removed.set_torque_frame(1, std::nullopt);
+  EXPECT_EQ(hash_skeleton(removed), hash_skeleton(plain));
 }
