@@ -262,7 +262,15 @@ def _dofs(pb, b, i, rest, body, props) -> tuple:
         for lim, c in zip(_limits(pb, letters), ball["cos"], strict=True)
     ]
     notes = list(ball["notes"])
-    return letters, ball["axes"], limits, ball["actions"], notes, ball["frame"], ball["torque_frame"]
+    return (
+        letters,
+        ball["axes"],
+        limits,
+        ball["actions"],
+        notes,
+        ball["frame"],
+        ball["torque_frame"],
+    )
 
 
 def _com_task(priority) -> TaskSpec:

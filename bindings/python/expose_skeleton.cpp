@@ -342,9 +342,10 @@ void expose_skeleton(py::module_& m) {
            "Muscle-torque frame of a bone with 3 dofs (MODEL.md 1.1): its dofs' torques are "
            "the joint moment's components on axes (3 unit vectors, rest armature space, at the "
            "neutral direction `neutral`) swung onto the bone. neutral=None: the dofs' own axes.")
-      .def("torque_axes",
-           [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().torque_axis); },
-           "The axis each dof's muscle torque is about at the current pose (n_dofs, 3).")
+      .def(
+          "torque_axes",
+          [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().torque_axis); },
+          "The axis each dof's muscle torque is about at the current pose (n_dofs, 3).")
       .def("support_split", &skeleton_support_split, py::arg("supports"),
            py::arg("loads") = py::list(), py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81),
            py::arg("split") = "resultant",

@@ -73,7 +73,8 @@ int Skeleton::add_bone(const BoneSpec& spec) {
   Bone bone{spec.name,      spec.parent, spec.head,
             spec.tail,      spec.mass,   spec.com,
             spec.com_point, dof_count(), static_cast<int>(spec.axes.size()),
-            std::nullopt, 0, 0, std::nullopt};
+            std::nullopt,   0,           0,
+            std::nullopt};
   std::vector<Dof> new_dofs;
   for (size_t j = 0; j < spec.axes.size(); ++j) {
     const Vec3& a = spec.axes[j];

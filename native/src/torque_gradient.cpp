@@ -289,8 +289,8 @@ void torque_frame_rows(const Skeleton& model, const Workspace& ws, const LoadCas
     const double t = two ? totals.split.share[1] : 0.0;
     const double tt = t * (1.0 - t);
     const Vec3 reaction = -totals.force;
-    const Vec3 lever = two ? Vec3((supports[1].point - supports[0].point).cross(reaction))
-                           : Vec3::Zero();
+    const Vec3 lever =
+        two ? Vec3((supports[1].point - supports[0].point).cross(reaction)) : Vec3::Zero();
     Vec3 V = moment_of(S) - o.cross(F) + c_b * tt * lever;
     if (!supports.empty()) V -= sigma * m;
     const Mat3 parent = bone.parent >= 0 ? ws.rotation[bone.parent] : Mat3::Identity();
@@ -344,7 +344,8 @@ void torque_frame_rows(const Skeleton& model, const Workspace& ws, const LoadCas
 
 // The passes in order: force sums up the tree, moment derivatives per dof, the support
 // shares and their derivative, then the free body, the couple between two feet and the
-// ground reaction, the rows of bones with a torque frame; the sums are load torques, and the muscle torques are their negatives.
+// ground reaction, the rows of bones with a torque frame; the sums are load torques, and the muscle
+// torques are their negatives.
 void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const LoadCase& load_case,
                             Eigen::Ref<Eigen::MatrixXd> dtau_dq, TorqueGradientScratch& s,
                             Eigen::VectorXd* tau_muscle) {

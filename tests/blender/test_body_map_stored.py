@@ -59,7 +59,9 @@ def _muscle_torques(obj, rig, q):
     sim.set_angles(q)
     t = sim.evaluate()["torque"]
     sk.set_angles(q)
-    return np.array([t[2 * d] - t[2 * d + 1] for d in range(rig.n_dofs)]), np.asarray(sk.torque_axes())
+    return np.array([t[2 * d] - t[2 * d + 1] for d in range(rig.n_dofs)]), np.asarray(
+        sk.torque_axes()
+    )
 
 
 def _hand_moment(obj, rig, bone, g):

@@ -8,8 +8,8 @@
 
 #include "halfjoint/errors.hpp"
 #include "halfjoint/kinematics.hpp"
-#include "halfjoint/static_torques.hpp"
 #include "halfjoint/state_format.hpp"
+#include "halfjoint/static_torques.hpp"
 #include "halfjoint/swing_twist.hpp"
 #include "test_support.hpp"
 #include "torque_frame_support.hpp"
@@ -29,8 +29,14 @@ constexpr double kDeg = kPi / 180.0;
 Skeleton shoulder_rig(bool frame) {
   Skeleton sk;
   sk.add_bone({"trunk", -1, Vec3(0, 0, 1.0), Vec3(0, 0, 1.4), {}, {}, 30.0, 0.5});
-  sk.add_bone({"upper_arm", 0, Vec3(0.2, 0, 1.4), Vec3(0.2, 0, 1.1),
-               {Vec3::UnitX(), Vec3::UnitY(), -Vec3::UnitZ()}, {}, 2.0, 0.5});
+  sk.add_bone({"upper_arm",
+               0,
+               Vec3(0.2, 0, 1.4),
+               Vec3(0.2, 0, 1.1),
+               {Vec3::UnitX(), Vec3::UnitY(), -Vec3::UnitZ()},
+               {},
+               2.0,
+               0.5});
   sk.add_bone({"forearm", 1, Vec3(0.2, 0, 1.1), Vec3(0.2, 0, 0.75), {}, {}, 1.6, 0.5});
   if (frame) {
     TorqueFrame f;
@@ -42,10 +48,10 @@ Skeleton shoulder_rig(bool frame) {
 }
 
 struct ShoulderReading {
-  Vec3 moment;      // muscle moment about the shoulder from first principles, N m
-  Vec3 tau;         // the three dof torques
-  Mat3 axes;        // the axes they are about (columns)
-  Vec3 arm;         // the upper arm's direction
+  Vec3 moment;  // muscle moment about the shoulder from first principles, N m
+  Vec3 tau;     // the three dof torques
+  Mat3 axes;    // the axes they are about (columns)
+  Vec3 arm;     // the upper arm's direction
 };
 
 ShoulderReading read_shoulder(const Skeleton& sk, const Eigen::Vector3d& q) {
@@ -97,7 +103,7 @@ TEST(SwingTwist, DerivativeMatchesFiniteDifferences) {
   for (int trial = 0; trial < 200; ++trial) {
     const Vec3 r = random_unit_vector(rng), g = random_unit_vector(rng);
     Vec3 u = random_unit_vector(rng);
-    if (r.dot(u) < -0.95) u = -u;  // away from the singular direction
+    if (r.dot(u) < -0.95) u = -u;            // away from the singular direction
     const Vec3 w = random_unit_vector(rng);  // u turns about w: du = w x u
     const double h = 1e-6;
     const Eigen::AngleAxisd plus(h, w), minus(-h, w);
