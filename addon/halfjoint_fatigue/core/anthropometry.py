@@ -115,7 +115,7 @@ def map_masses(bones: list, body: BodyMap, body_mass: float, sex: str = "male") 
         _place_trunk(bones, out, spine, mid_hip, body_mass_pct * 100.0, col, up)
     elif spine:
         _share_trunk(bones, out, spine, body_mass_pct * 100.0, col, up)
-    for (seg, side), idx in groups.items():
+    for (seg, _side), idx in groups.items():
         c_m, c_f, from_top = DE_LEVA[seg][2:5]
         seg_mass = body_mass_pct * DE_LEVA[seg][col]
         com = (c_m, c_f)[col] / 100.0
@@ -151,8 +151,8 @@ def _place_hand(bones, out, idx, side, col):
     not the hand's direction (its fingers start at its head, or its length is out of
     tolerance: Blender's BVH import gives a zero-length hand its forearm's length, or on
     5.x a few millimetres across it). A hand split over several bones (palm and
-    metacarpals branching along the hand bone, Rigify's ``palm.01.L``.., or several bones
-    given the hand) puts the whole mass on ``i`` at that point; the others are parts of the
+    metacarpals branching along the hand bone and none from its tail, Rigify's
+    ``palm.01.L``.., or several bones given the hand) puts the whole mass on ``i`` at that point; the others are parts of the
     same segment and weigh 0. The point is a rest point (``com_point``): it need not lie on
     the bone's line."""
     i = min(idx, key=lambda j: _depth(bones, j))
@@ -178,8 +178,11 @@ def _place_hand(bones, out, idx, side, col):
         return float(np.linalg.norm(np.asarray(bones[j].head, dtype=float) - end))
 
     from_head = bool(kids) and all(gap(j, wrist) < 0.05 * length for j in kids)
+    # Split: no child carries on from the tail (the knuckles), some branch off along the
+    # bone (Rigify's palms); a thumb near the wrist beside fingers at the tail is not.
     tail = wrist + along
-    inside = [j for j in kids if min(gap(j, wrist), gap(j, tail)) > 0.2 * length]
+    at_tail = any(gap(j, tail) < 0.1 * length for j in kids)
+    inside = [] if at_tail else [j for j in kids if min(gap(j, wrist), gap(j, tail)) > 0.1 * length]
     ratio = length / hand_len
     in_tolerance = 1.0 / HAND_LENGTH_TOLERANCE <= ratio <= HAND_LENGTH_TOLERANCE
     split = len(idx) > 1 or bool(inside)
