@@ -465,3 +465,51 @@ def test_partial_rigs_map_what_is_there_and_list_what_is_not(drop, extra, absent
     )
     if extra:
         assert by["ExtraArm"].mass == 0.0 and by["ExtraArm"].role != "primary"
+
+
+@pytest.mark.parametrize("sex", ["male", "female"])
+def test_a_hand_split_over_palm_bones_has_de_levas_centre_of_mass_on_the_wrist_bone(sex):
+    """Rigify's layout: the hand bone runs from the wrist to mid-palm (tilted 10 degrees down
+    from the forearm), two palm bones branch off along it to the knuckles, the fingers
+    hang from them. The whole hand's mass goes on the hand bone at de Leva's point: 79.00 /
+    74.74 % of his hand length (86.2 / 268.9, 78.0 / 264.3 of this forearm) from the wrist,
+    along the hand bone; the palms, fingers and thumb weigh 0."""
+    bones, _truth, gravity, _rot = _figure("cmu")
+    idx = {b.name: i for i, b in enumerate(bones)}
+    wrist, elbow = np.asarray(J["wrist.L"]), np.asarray(J["elbow.L"])
+    knuckle = np.asarray(J["knuckle.L"])
+    tilt = np.radians(10.0)
+    u = np.array([np.cos(tilt), 0.0, -np.sin(tilt)])  # the figure's left arm points along +X
+    h = idx["LeftHand"]
+    bones[h] = body_map.RestBone(
+        "LeftHand", bones[h].parent, tuple(wrist), tuple(wrist + 0.054 * u)
+    )
+    palm_from = wrist + 0.3 * (knuckle - wrist)
+    f = idx["LeftFingers"]
+    palms = []
+    for k, dy in enumerate((-0.01, 0.01)):
+        palms.append(len(bones))
+        bones.append(
+            body_map.RestBone(
+                f"LeftPalm{k}", h, tuple(palm_from + (0, dy, 0)), tuple(knuckle + (0, dy, 0))
+            )
+        )
+    bones[f] = body_map.RestBone("LeftFingers", palms[0], J["knuckle.L"], J["tip.L"])
+    bm = body_map.build_body_map(bones, gravity=gravity)
+    assert bm.bones[h].part == "hand"
+    m = anthropometry.map_masses(bones, bm, 80.0, sex)
+    by = {b.name: b for b in m.bones}
+    col = 0 if sex == "male" else 1
+    forearm = np.linalg.norm(wrist - elbow)
+    hand_len = forearm * (0.0862 / 0.2689, 0.0780 / 0.2643)[col]
+    frac = (0.79, 0.7474)[col]
+    total = anthropometry._column_total(col) / 100.0
+    hand = by["LeftHand"]
+    assert hand.mass == pytest.approx(80.0 * anthropometry.DE_LEVA["hand"][col] / 100.0 / total)
+    np.testing.assert_allclose(hand.com_point, wrist + frac * hand_len * u, atol=1e-12)
+    assert "split" in hand.note and "LeftPalm0" in hand.note
+    for name in ("LeftPalm0", "LeftPalm1", "LeftFingers", "LeftThumb"):
+        assert by[name].mass == 0.0 and by[name].segment == "hand", name
+    assert "mass counted in LeftHand" in by["LeftPalm0"].note
+    # The right hand (a bone from wrist to knuckle, fingers at its tail) is the whole hand.
+    assert by["RightHand"].com_point is None and by["RightHand"].com == pytest.approx(frac)
