@@ -38,7 +38,7 @@ LoadCase to_load_case(const Skeleton& model, const py::iterable& loads, const py
 
 int add_bone(SkeletonHandle& sk, const std::string& name, int parent, const py::handle& head,
              const py::handle& tail, const py::iterable& axes, const py::object& limits,
-             double mass, double com) {
+             double mass, double com, const py::object& com_point) {
   BoneSpec spec;
   spec.name = name;
   spec.parent = parent;
@@ -62,6 +62,7 @@ int add_bone(SkeletonHandle& sk, const std::string& name, int parent, const py::
   }
   spec.mass = mass;
   spec.com = com;
+  if (!com_point.is_none()) spec.com_point = to_vec3(com_point, who + ": com_point");
   const int index = sk.model.add_bone(spec);
   sk.angles.conservativeResize(sk.model.dof_count());
   sk.angles.tail(sk.model.dof_count() - sk.model.bone(index).first_dof).setZero();
@@ -211,6 +212,27 @@ void set_bone_inertia(SkeletonHandle& sk, const py::handle& bone, const py::obje
   sk.model.set_inertia(b, I);
 }
 
+void set_bone_torque_frame(SkeletonHandle& sk, const py::handle& bone, const py::object& neutral,
+                           const py::object& axes) {
+  const int b = to_bone_index(sk.model, bone, "set_torque_frame");
+  sk.evaluated = false;
+  if (neutral.is_none()) {
+    sk.model.set_torque_frame(b, std::nullopt);
+    return;
+  }
+  const std::string who = "set_torque_frame: bone '" + sk.model.bone(b).name + "'";
+  TorqueFrame frame;
+  frame.neutral = to_vec3(neutral, who + ": neutral");
+  size_t k = 0;
+  for (const py::handle& a : py::reinterpret_borrow<py::iterable>(axes)) {
+    if (k == 3) throw Error(who + ": expected 3 axes");
+    frame.axes[k] = to_vec3(a, who + ": axis " + std::to_string(k));
+    ++k;
+  }
+  if (k != 3) throw Error(who + ": expected 3 axes, got " + std::to_string(k));
+  sk.model.set_torque_frame(b, frame);
+}
+
 Mat3 bone_rest_inertia(const SkeletonHandle& sk, const py::handle& bone) {
   return Mat3(rest_inertia(sk.model.bone(to_bone_index(sk.model, bone, "rest_inertia"))));
 }
@@ -231,8 +253,10 @@ void expose_skeleton(py::module_& m) {
       .def(py::init<>())
       .def("add_bone", &add_bone, py::arg("name"), py::arg("parent"), py::arg("head"),
            py::arg("tail"), py::arg("axes"), py::arg("limits") = py::none(), py::arg("mass") = 0.0,
-           py::arg("com") = 0.5,
-           "Adds a bone; returns its index. Axes in armature space at rest, outermost first.")
+           py::arg("com") = 0.5, py::arg("com_point") = py::none(),
+           "Adds a bone; returns its index. Axes in armature space at rest, outermost first. "
+           "com: centre of mass as a fraction head -> tail; com_point (rest armature space, "
+           "metres, carried with the bone) replaces it when given.")
       .def(
           "set_angles",
           [](SkeletonHandle& sk, const py::handle& q) {
@@ -248,6 +272,20 @@ void expose_skeleton(py::module_& m) {
             sk.evaluated = false;
           },
           py::arg("bone"), py::arg("mass"), py::arg("com") = 0.5)
+      .def(
+          "set_com_point",
+          [](SkeletonHandle& sk, const py::handle& bone, const py::object& point) {
+            const int b = to_bone_index(sk.model, bone, "set_com_point");
+            std::optional<Vec3> p;
+            if (!point.is_none()) {
+              p = to_vec3(point, "bone '" + sk.model.bone(b).name + "': com_point");
+            }
+            sk.model.set_com_point(b, p);
+            sk.evaluated = false;
+          },
+          py::arg("bone"), py::arg("point") = py::none(),
+          "Rest centre-of-mass point of a bone (armature space, metres), replacing its com "
+          "fraction; None: the fraction applies again.")
       .def_property_readonly("n_bones",
                              [](const SkeletonHandle& sk) { return sk.model.bone_count(); })
       .def_property_readonly("n_dofs",
@@ -299,6 +337,15 @@ void expose_skeleton(py::module_& m) {
            "Rotational inertia of a bone about its centre of mass, kg m^2, rest armature axes "
            "(inverse dynamics only); None: the slender-rod default m L^2 / 12 across the bone.")
       .def("rest_inertia", &bone_rest_inertia, py::arg("bone"))
+      .def("set_torque_frame", &set_bone_torque_frame, py::arg("bone"), py::arg("neutral"),
+           py::arg("axes") = py::none(),
+           "Muscle-torque frame of a bone with 3 dofs (MODEL.md 1.1): its dofs' torques are "
+           "the joint moment's components on axes (3 unit vectors, rest armature space, at the "
+           "neutral direction `neutral`) swung onto the bone. neutral=None: the dofs' own axes.")
+      .def(
+          "torque_axes",
+          [](SkeletonHandle& sk) { return stack(sk.evaluated_workspace().torque_axis); },
+          "The axis each dof's muscle torque is about at the current pose (n_dofs, 3).")
       .def("support_split", &skeleton_support_split, py::arg("supports"),
            py::arg("loads") = py::list(), py::arg("gravity") = py::make_tuple(0.0, 0.0, -9.81),
            py::arg("split") = "resultant",
