@@ -231,3 +231,23 @@ def test_euler_sequence_is_frame_by_frame_compatible_euler(order):
     assert np.allclose(got, want, atol=1e-12)
     assert np.allclose(ar.euler_matrices(got, order), r, atol=1e-12)
     assert np.max(np.abs(np.diff(got, axis=0))) < 0.3
+
+
+@pytest.mark.parametrize("order", ORDERS)
+def test_euler_sequence_equals_frame_by_frame_on_rough_motion(order):
+    """Jerky motion (steps up to 1.5 rad a frame), frames exactly at gimbal lock and runs
+    of them, with and without a reference: the same angles as matrix_to_euler frame by
+    frame with the previous frame's angles as reference."""
+    rng = np.random.default_rng(11)
+    i, j, k = (ar.AXIS[c] for c in reversed(order))
+    e = np.cumsum(rng.uniform(-1.5, 1.5, size=(240, 3)), axis=0)
+    e[[17, 18, 19, 90, 200], j] = np.pi / 2  # middle angle at the lock
+    e[[120, 121], j] = -np.pi / 2
+    r = ar.euler_matrices(e, order)
+    for ref in (None, e[0] + 2.0 * np.pi):
+        got = ar.euler_sequence(r, order, ref)
+        prev, want = ref, []
+        for f in range(len(r)):
+            prev = ar.matrix_to_euler(r[f], order, prev)
+            want.append(prev)
+        assert np.allclose(got, want, rtol=0.0, atol=1e-12), order

@@ -254,31 +254,73 @@ def local_from_angles(frame, q) -> np.ndarray:
     return m @ euler_matrices(c, ANATOMICAL_ORDER) @ _rot(1, -theta) @ np.swapaxes(m, -1, -2)
 
 
+def _wrapped_cost(x, y):
+    """Squared distance between Euler triples (..., 3), each angle taken modulo 2 pi."""
+    d = x - y
+    d = d - 2.0 * np.pi * np.round(d / (2.0 * np.pi))
+    return np.sum(d * d, axis=-1)
+
+
 def euler_sequence(r, order: str, ref=None) -> np.ndarray:
     """(n, 3, 3) rotations of consecutive frames -> (n, 3) Euler angles in ``order``, each
     frame the triple nearest the one before (the first: nearest ``ref``), as frame-by-frame
-    ``matrix_to_euler`` calls would give, with one vectorised decomposition."""
+    ``matrix_to_euler`` calls would give, with one vectorised decomposition.
+
+    Of each frame's two triples (principal, and (a + pi, pi - b, c + pi)) the one nearer the
+    previous frame's choice is kept; nearness modulo 2 pi does not depend on the 2 pi shifts,
+    so the choices are a two-state chain (one integer step per frame) and the shifts then a
+    cumulative sum. Frames at gimbal lock (only a sum of the outer angles defined) take
+    ``matrix_to_euler`` with the previous frame's angles, one by one.
+    """
     r = np.asarray(r, dtype=float)
+    n = len(r)
     i, j, k = (AXIS[c] for c in reversed(order))
     base = matrix_to_euler(r, order)
     alt = base.copy()
     alt[:, i] += np.pi
     alt[:, j] = np.pi - base[:, j]
     alt[:, k] += np.pi
+    cands = np.stack([base, alt], axis=1)  # (n, 2, 3)
     locked = np.hypot(r[:, i, i], r[:, i, j]) < 1e-9
+    # alt_better[f, p]: frame f's alt is strictly nearer than its base to frame f-1's
+    # candidate p (the rule of matrix_to_euler with that candidate as ref).
+    alt_better = np.zeros((n, 2), dtype=bool)
+    if n > 1:
+        for p in (0, 1):
+            alt_better[1:, p] = _wrapped_cost(alt[1:], cands[:-1, p]) < _wrapped_cost(
+                base[1:], cands[:-1, p]
+            )
     out = np.empty_like(base)
     prev = None if ref is None else np.asarray(ref, dtype=float)
     two_pi = 2.0 * np.pi
-    for f in range(len(r)):
+    f = 0
+    while f < n:
         if prev is None:
             out[f] = base[f]
         elif locked[f]:
             out[f] = matrix_to_euler(r[f], order, prev)
         else:
-            c0 = base[f] + two_pi * np.round((prev - base[f]) / two_pi)
-            c1 = alt[f] + two_pi * np.round((prev - alt[f]) / two_pi)
-            out[f] = c1 if np.sum((c1 - prev) ** 2) < np.sum((c0 - prev) ** 2) else c0
+            # A run of unlocked frames f..e-1 continuing from prev.
+            e = f + 1
+            while e < n and not locked[e]:
+                e += 1
+            choice = np.empty(e - f, dtype=np.intp)
+            c = int(_wrapped_cost(alt[f], prev) < _wrapped_cost(base[f], prev))
+            choice[0] = c
+            better = alt_better[f + 1 : e].tolist()
+            for m, row in enumerate(better, start=1):
+                c = int(row[c])
+                choice[m] = c
+            chosen = cands[np.arange(f, e), choice]
+            steps = np.zeros_like(chosen)
+            steps[0] = np.round((prev - chosen[0]) / two_pi)
+            steps[1:] = np.round((chosen[:-1] - chosen[1:]) / two_pi)
+            out[f:e] = chosen + two_pi * np.cumsum(steps, axis=0)
+            prev = out[e - 1]
+            f = e
+            continue
         prev = out[f]
+        f += 1
     return out
 
 
