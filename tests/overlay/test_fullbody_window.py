@@ -99,6 +99,19 @@ def step_select():
     overlay.request_rebuild(scene)
 
 
+def step_labels(show):
+    """Labels on or off: their text is drawn in the arcs' colours, so the line width is
+    measured on a shot without them."""
+
+    def run():
+        from halfjoint_fatigue import overlay
+
+        bpy.context.scene.halfjoint_overlay.show_labels = show
+        overlay.request_rebuild(bpy.context.scene)
+
+    return run
+
+
 def step_overlay_off():
     bpy.context.scene.halfjoint_overlay.show_overlay = False
 
@@ -112,6 +125,16 @@ def _project(points):
     r3d = area.spaces.active.region_3d
     off = np.array([region.x - area.x, region.y - area.y])
     return np.array([np.array(location_3d_to_region_2d(region, r3d, p)) + off for p in points])
+
+
+def _distance_to_segments(q, segments):
+    """Smallest distance (px) from point q to segments (n, 2, 2) on screen."""
+    import numpy as np
+
+    a, b = segments[:, 0], segments[:, 1]
+    ab = b - a
+    t = np.clip(np.sum((q - a) * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-12), 0, 1)
+    return float(np.min(np.linalg.norm(a + t[:, None] * ab - q, axis=1)))
 
 
 def arc_mask(px):
@@ -174,7 +197,11 @@ def step_check():
     # At least the clamped radius' arc, pi f r_min (the pair's other side may add to it).
     floor = max(MIN_ARC_PX, 0.9 * math.pi * f[h] * settings.min_radius_px * gpu_compat.ui_scale())
     check(length >= floor, f"its arc is {length:.0f} px long on screen (>= {floor:.0f})")
-    mask = arc_mask(shots["on"])
+    mask = arc_mask(shots["bare"])
+    # The other drawn segments on screen: a sample nearer one of them than this arc's own
+    # segment is that arc's pixel, not this one's width (arcs of a wrist and an elbow, or
+    # of two dofs of a bone, can pass within a few pixels of each other).
+    others = _project(seg[~on_arc & (seg_alpha > 0.0)].reshape(-1, 3)).reshape(-1, 2, 2)
     hits = 0
     widths = []
     for a, b in zip(px[0::2], px[1::2], strict=True):
@@ -185,14 +212,16 @@ def step_check():
         n = np.array([-t[1], t[0]]) / np.linalg.norm(t)
         run = 0
         for s in np.arange(-8, 8.5, 0.5):
-            x, y = (mid + s * n).round().astype(int)
+            q = mid + s * n
+            if len(others) and _distance_to_segments(q, others) < abs(s):
+                continue
+            x, y = q.round().astype(int)
             if 0 <= y < mask.shape[0] and 0 <= x < mask.shape[1] and mask[y, x]:
                 run += 1
         if run:
             hits += 1
             widths.append(0.5 * run)
     frac = hits / max(len(px) // 2, 1)
-    # (A label's text and shadow, drawn over the arcs, may hide a few segments.)
     check(frac >= 0.7, f"arc-coloured pixels along {frac:.0%} of its segments")
     want = settings.line_width * gpu_compat.ui_scale()
     width = float(np.median(widths)) if widths else 0.0
@@ -203,7 +232,7 @@ def step_check():
     check(-2.0 <= width - want <= 2.0 + wider, f"its line is {width:.1f} px wide (Line Width x "
           f"UI scale = {want:.1f})")  # fmt: skip
     # Off: the arc pixels go (the armature's own orange selection outline stays).
-    gone = int((mask & ~arc_mask(shots["off"])).sum())
+    gone = int((arc_mask(shots["on"]) & ~arc_mask(shots["off"])).sum())
     check(gone > 50, f"overlay off: {gone} arc-coloured pixels go")
     if os.environ.get("HALFJOINT_UPDATE_DOCS_IMAGE") == "1" and not wh.failures:
         src = os.path.join(wh.ARTIFACTS, "selected.png")
@@ -220,6 +249,9 @@ def main():
             frame_view,
             step_frame,
             step_shot("on"),
+            step_labels(False),
+            step_shot("bare"),
+            step_labels(True),
             step_select,
             step_shot("selected"),
             step_overlay_off,
