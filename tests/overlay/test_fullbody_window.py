@@ -225,11 +225,9 @@ def step_check():
     check(frac >= 0.7, f"arc-coloured pixels along {frac:.0%} of its segments")
     want = settings.line_width * gpu_compat.ui_scale()
     width = float(np.median(widths)) if widths else 0.0
-    # Blender 4.3's polyline shader (Mesa llvmpipe under Xvfb) draws the same lineWidth
-    # wider: 7.5 px for 4.2 measured, where 3.4 and 5.2 draw 4.0-4.2. Known, not fixed:
-    # there the line may be up to twice as wide, never narrower.
-    wider = 2.0 * want - 2.0 if (4, 0, 0) <= bpy.app.version < (5, 0, 0) else 0.0
-    check(-2.0 <= width - want <= 2.0 + wider, f"its line is {width:.1f} px wide (Line Width x "
+    # (Measured 4.2 px on Blender 3.4 and 4.5 px on 4.3 for 4.2. The 7.5 px once read on
+    # 4.3 was a label's green text lying over the arc, now kept out of the shot.)
+    check(-2.0 <= width - want <= 2.0, f"its line is {width:.1f} px wide (Line Width x "
           f"UI scale = {want:.1f})")  # fmt: skip
     # Off: the arc pixels go (the armature's own orange selection outline stays).
     gone = int((arc_mask(shots["on"]) & ~arc_mask(shots["off"])).sum())
