@@ -283,7 +283,9 @@ void expose_simulation(py::module_& m) {
            "(3 x 3; None: as it is now). Returns the task id.")
       .def("add_com_task", &add_com_task, py::arg("priority"), py::arg("target") = py::none(),
            py::arg("weight") = 1.0, py::arg("tolerance") = 1e-3,
-           "Centre of mass over (x, y) in the floor plane; None: the centre of the supports.")
+           "Centre of mass over a point of the floor plane, the plane normal to set_loads' gravity: "
+          "target = floor coordinates (u, v), (x, y) when gravity is along -z; None: the centre "
+          "of the supports.")
       .def("set_target", &set_target, py::arg("tid"), py::arg("target"))
       .def("set_task_enabled", &Simulation::set_task_enabled, py::arg("tid"), py::arg("flag"))
       .def_property_readonly("n_tasks", &Simulation::task_count)

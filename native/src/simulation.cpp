@@ -376,6 +376,7 @@ void Simulation::evaluate_pose(const Eigen::VectorXd& q) {
 // is within its tolerance.
 bool Simulation::add_task_levels() {
   bool met = true;
+  const FloorFrame floor = floor_frame(current_loads_.gravity);  // the CoM tasks' plane
   for (size_t l = 0; l < level_tasks_.size(); ++l) {
     int rows = 0;
     for (int id : level_tasks_[l]) rows += tasks_[id].rows();
@@ -391,7 +392,7 @@ bool Simulation::add_task_levels() {
                     ": centre-of-mass task without a target needs supports (set_loads)");
       }
       const int m = t.rows();
-      evaluate_task(model_, ws_, t, current_loads_.supports, task_error_.head(m),
+      evaluate_task(model_, ws_, t, current_loads_.supports, floor, task_error_.head(m),
                     task_jacobian_.topRows(m), scratch3_);
       if (task_error_.head(m).norm() > t.tolerance) met = false;
       clamp_norm(task_error_.head(m), t.kind == TaskKind::Orientation
@@ -509,8 +510,10 @@ void Simulation::evaluate_outputs() {
     const Task& t = tasks_[id];
     const bool unset = t.kind == TaskKind::CenterOfMass && t.target_support_centre &&
                        current_loads_.supports.empty();
-    frame_.task_errors[id] =
-        t.enabled && !unset ? task_error_norm(model_, ws_, t, current_loads_.supports) : 0.0;
+    frame_.task_errors[id] = t.enabled && !unset
+                                 ? task_error_norm(model_, ws_, t, current_loads_.supports,
+                                                   floor_frame(current_loads_.gravity))
+                                 : 0.0;
   }
 }
 

@@ -31,12 +31,49 @@ void restrict_to_chain(const Skeleton& model, const Task& task,
 
 }  // namespace
 
-Eigen::Vector2d support_centre(const std::vector<Support>& supports) {
+namespace {
+
+// An armature whose floor frame is (x, y) (gravity along -z, or none): the floor rows are
+// rows x and y themselves, so a Z-up rig keeps the bits of its results.
+bool floor_is_xy(const FloorFrame& floor) {
+  return floor.u == Vec3::UnitX() && floor.v == Vec3::UnitY();
+}
+
+// The floor rows (u^T J, v^T J) of a 3-row point Jacobian.
+void floor_rows(const FloorFrame& floor, const Eigen::Ref<const Eigen::MatrixXd>& point_jacobian,
+                Eigen::Ref<Eigen::MatrixXd> rows) {
+  if (floor_is_xy(floor)) {
+    rows = point_jacobian.topRows<2>();
+    return;
+  }
+  rows.row(0).noalias() = floor.u.transpose() * point_jacobian;
+  rows.row(1).noalias() = floor.v.transpose() * point_jacobian;
+}
+
+// rows -= share * (the floor rows of point_jacobian), without a temporary.
+void subtract_floor_rows(const FloorFrame& floor, double share,
+                         const Eigen::Ref<const Eigen::MatrixXd>& point_jacobian,
+                         Eigen::Ref<Eigen::MatrixXd> rows) {
+  if (floor_is_xy(floor)) {
+    rows -= share * point_jacobian.topRows<2>();
+    return;
+  }
+  rows.row(0).noalias() -= (share * floor.u.transpose()) * point_jacobian;
+  rows.row(1).noalias() -= (share * floor.v.transpose()) * point_jacobian;
+}
+
+Eigen::Vector2d floor_coordinates(const FloorFrame& floor, const Vec3& p) {
+  return floor_is_xy(floor) ? Eigen::Vector2d(p.head<2>()) : floor.coordinates(p);
+}
+
+}  // namespace
+
+Eigen::Vector2d support_centre(const std::vector<Support>& supports, const FloorFrame& floor) {
   if (supports.empty()) {
     throw Error("centre-of-mass task without a target needs supports (set_loads)");
   }
   Eigen::Vector2d c = Eigen::Vector2d::Zero();
-  for (const Support& s : supports) c += s.point.head<2>();
+  for (const Support& s : supports) c += floor_coordinates(floor, s.point);
   return c / static_cast<double>(supports.size());
 }
 
@@ -90,8 +127,9 @@ void validate_task(const Skeleton& model, const Task& task, const std::string& w
 }
 
 void evaluate_task(const Skeleton& model, const Workspace& ws, const Task& task,
-                   const std::vector<Support>& supports, Eigen::Ref<Eigen::VectorXd> error,
-                   Eigen::Ref<Eigen::MatrixXd> jacobian, Eigen::Ref<Eigen::MatrixXd> scratch) {
+                   const std::vector<Support>& supports, const FloorFrame& floor,
+                   Eigen::Ref<Eigen::VectorXd> error, Eigen::Ref<Eigen::MatrixXd> jacobian,
+                   Eigen::Ref<Eigen::MatrixXd> scratch) {
   switch (task.kind) {
     case TaskKind::Position: {
       const Vec3 p = transform_point(ws, task.bone, task.point);
@@ -111,17 +149,18 @@ void evaluate_task(const Skeleton& model, const Workspace& ws, const Task& task,
       restrict_to_chain(model, task, jacobian);
       break;
     case TaskKind::CenterOfMass: {
+      // In the floor plane normal to gravity (FloorFrame, as the statics' support split).
       const Eigen::Vector2d target =
-          task.target_support_centre ? support_centre(supports) : task.target_com;
-      error = target - ws.center_of_mass.head<2>();
+          task.target_support_centre ? support_centre(supports, floor) : task.target_com;
+      error = target - floor_coordinates(floor, ws.center_of_mass);
       center_of_mass_jacobian(model, ws, scratch);
-      jacobian = scratch.topRows<2>();
+      floor_rows(floor, scratch, jacobian);
       if (task.target_support_centre) {
         // The target moves with the support bones: the task is d(c - centre)/dq.
         const double share = 1.0 / static_cast<double>(supports.size());
         for (const Support& s : supports) {
           point_jacobian(model, ws, s.bone, s.point, scratch);
-          jacobian -= share * scratch.topRows<2>();
+          subtract_floor_rows(floor, share, scratch, jacobian);
         }
       }
       break;
@@ -130,7 +169,7 @@ void evaluate_task(const Skeleton& model, const Workspace& ws, const Task& task,
 }
 
 double task_error_norm(const Skeleton&, const Workspace& ws, const Task& task,
-                       const std::vector<Support>& supports) {
+                       const std::vector<Support>& supports, const FloorFrame& floor) {
   switch (task.kind) {
     case TaskKind::Position: {
       const Vec3 p = transform_point(ws, task.bone, task.point);
@@ -144,8 +183,8 @@ double task_error_norm(const Skeleton&, const Workspace& ws, const Task& task,
       return orientation_error(task.target_rotation, ws.rotation[task.bone]).norm();
     case TaskKind::CenterOfMass: {
       const Eigen::Vector2d target =
-          task.target_support_centre ? support_centre(supports) : task.target_com;
-      return (target - ws.center_of_mass.head<2>()).norm();
+          task.target_support_centre ? support_centre(supports, floor) : task.target_com;
+      return (target - floor_coordinates(floor, ws.center_of_mass)).norm();
     }
   }
   return 0.0;

@@ -31,8 +31,9 @@ TEST(TaskChain, JacobianColumnsAboveTheChainAreZero) {
   forward_kinematics(sk, Eigen::VectorXd::Zero(sk.dof_count()), ws);
   Eigen::VectorXd e(3);
   Eigen::MatrixXd J(3, sk.dof_count()), scratch(3, sk.dof_count()), full(3, sk.dof_count());
-  evaluate_task(sk, ws, hand_reach(h, 0), {}, e, full, scratch);
-  evaluate_task(sk, ws, hand_reach(h, 3), {}, e, J, scratch);  // hand, forearm, upper arm
+  evaluate_task(sk, ws, hand_reach(h, 0), {}, FloorFrame{}, e, full, scratch);
+  evaluate_task(sk, ws, hand_reach(h, 3), {}, FloorFrame{}, e, J,
+                scratch);  // hand, forearm, upper arm
   int in_chain = 0;
   for (int d = 0; d < sk.dof_count(); ++d) {
     const int b = sk.dof(d).bone;
