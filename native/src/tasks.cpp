@@ -90,6 +90,14 @@ int Task::rows() const {
 }
 
 void validate_task(const Skeleton& model, const Task& task, const std::string& who) {
+  switch (task.kind) {  // a corrupt value (an enum class holds any int) is no task at all
+    case TaskKind::Position:
+    case TaskKind::Orientation:
+    case TaskKind::CenterOfMass:
+      break;
+    default:
+      throw Error(who + ": unknown task kind " + std::to_string(static_cast<int>(task.kind)));
+  }
   if (task.kind != TaskKind::CenterOfMass) model.check_bone_index(task.bone, who);
   if (!(std::isfinite(task.weight) && task.weight > 0.0)) {
     throw Error(who + ": weight must be finite and > 0, got " + std::to_string(task.weight));

@@ -46,7 +46,7 @@ struct Task {
   int rows() const;  // number of error rows: enabled axes, 3 or 2
 };
 
-// Throws Error naming the task (`who`) for: bone out of range, non-finite
+// Throws Error naming the task (`who`) for: a kind outside TaskKind, bone out of range, non-finite
 // point or target, a target rotation that is not a rotation, no axes (a level with no rows), weight
 // or tolerance not positive and finite.
 void validate_task(const Skeleton& model, const Task& task, const std::string& who);
