@@ -11,6 +11,7 @@
 #include "halfjoint/limits.hpp"
 #include "halfjoint/savitzky_golay.hpp"
 #include "halfjoint/simulation.hpp"
+#include "halfjoint/sizes.hpp"
 #include "skeleton_handle.hpp"
 
 namespace halfjoint::python {
@@ -119,7 +120,7 @@ py::dict inverse_dynamics_py(SkeletonHandle& sk, const py::handle& q_in, const p
       per_frame.push_back(parse_supports(model, item.cast<py::iterable>(),
                                          "supports_per_frame[" + std::to_string(f++) + "]"));
     }
-    if (static_cast<Eigen::Index>(per_frame.size()) != frames) {
+    if (signed_size(per_frame.size()) != frames) {
       throw Error("supports_per_frame: expected " + std::to_string(frames) + " lists, got " +
                   std::to_string(per_frame.size()));
     }
@@ -234,7 +235,7 @@ py::dict static_muscle_torques_py(SkeletonHandle& sk, const py::handle& q_in,
     check.supports = rest.back();
     validate(model, check);
   }
-  if (static_cast<Eigen::Index>(rest.size()) != frames) {
+  if (signed_size(rest.size()) != frames) {
     throw Error("supports_per_frame: expected " + std::to_string(frames) + " lists, got " +
                 std::to_string(rest.size()));
   }

@@ -14,6 +14,7 @@
 #include "halfjoint/errors.hpp"
 #include "halfjoint/fatigue.hpp"
 #include "halfjoint/limits.hpp"
+#include "halfjoint/sizes.hpp"
 #include "halfjoint/three_compartment.hpp"
 
 namespace halfjoint::python {
@@ -68,7 +69,8 @@ DoubleArray one_d(const py::handle& value, const std::string& what) {
 
 // The output arrays of one call and the FatigueOutputs pointing into them.
 struct OutputArrays {
-  explicit OutputArrays(std::size_t n)
+  explicit OutputArrays(std::size_t count) : OutputArrays(signed_size(count)) {}
+  explicit OutputArrays(py::ssize_t n)
       : fatigue(n),
         normalized_torque(n),
         strength(n),
@@ -303,7 +305,7 @@ void expose_fatigue(py::module_& m) {
           "__deepcopy__", [](const FatigueBank::State& s, const py::dict&) { return s; },
           py::arg("memo"))
       .def_property_readonly("fatigue", [](const FatigueBank::State& s) {
-        return py::array_t<double>(static_cast<py::ssize_t>(s.fatigue.size()), s.fatigue.data());
+        return py::array_t<double>(signed_size(s.fatigue.size()), s.fatigue.data());
       });
 
   py::class_<FatigueBank>(m, "FatigueBank",
@@ -320,7 +322,7 @@ void expose_fatigue(py::module_& m) {
            "same dict of (n,) arrays as simulate_half_joint.")
       .def_property_readonly("fatigue",
                              [](const FatigueBank& b) {
-                               return py::array_t<double>(static_cast<py::ssize_t>(b.size()),
+                               return py::array_t<double>(signed_size(b.size()),
                                                           b.fatigue().data());
                              })
       .def("set_fatigue", &bank_set_fatigue, py::arg("fatigue"),

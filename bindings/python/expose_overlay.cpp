@@ -7,6 +7,7 @@
 #include "convert.hpp"
 #include "expose.hpp"
 #include "halfjoint/fatigue_arcs.hpp"
+#include "halfjoint/sizes.hpp"
 
 namespace halfjoint::python {
 namespace {
@@ -44,7 +45,7 @@ py::array_t<float> to_numpy(std::vector<Vec>&& values) {
   constexpr py::ssize_t k = sizeof(Vec) / sizeof(float);
   auto* owner = new std::vector<Vec>(std::move(values));
   py::capsule free_owner(owner, [](void* p) { delete static_cast<std::vector<Vec>*>(p); });
-  const auto m = static_cast<py::ssize_t>(owner->size());
+  const py::ssize_t m = signed_size(owner->size());
   return py::array_t<float>({m, k}, {k * py::ssize_t(sizeof(float)), py::ssize_t(sizeof(float))},
                             reinterpret_cast<const float*>(owner->data()), free_owner);
 }

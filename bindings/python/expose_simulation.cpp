@@ -10,6 +10,7 @@
 #include "expose.hpp"
 #include "halfjoint/kinematics.hpp"
 #include "halfjoint/simulation.hpp"
+#include "halfjoint/sizes.hpp"
 #include "halfjoint/strength.hpp"
 #include "simulation_options.hpp"
 #include "skeleton_handle.hpp"
@@ -91,7 +92,8 @@ py::dict frame_dict(const SimulationFrame& f) {
   d["iterations"] = f.iterations;
   d["converged"] = f.converged;
   d["time"] = f.time;
-  d["active_guards"] = py::array_t<int>(f.active_guards.size(), f.active_guards.data());
+  d["active_guards"] =
+      py::array_t<int>(signed_size(f.active_guards.size()), f.active_guards.data());
   d["support_t"] = f.support_t;
   d["support_t_unclamped"] = f.support_t_unclamped;
   d["tipping"] = f.tipping;
@@ -210,7 +212,7 @@ void set_angles(Simulation& s, const py::handle& q) {
   s.set_angles(to_vector(q, s.dof_count(), "angles"));
 }
 Eigen::VectorXd fatigue(const Simulation& s) {
-  return Eigen::Map<const Eigen::VectorXd>(s.fatigue().data(), s.fatigue().size());
+  return Eigen::Map<const Eigen::VectorXd>(s.fatigue().data(), signed_size(s.fatigue().size()));
 }
 void set_fatigue(Simulation& s, const py::handle& f) {
   s.set_fatigue(to_vector(f, s.half_joint_count(), "fatigue"));
@@ -281,9 +283,10 @@ void expose_simulation(py::module_& m) {
            py::arg("chain_length") = 0,
            "The bone's rotation from rest (armature space, identity = rest) reaches `target` "
            "(3 x 3; None: as it is now). Returns the task id.")
-      .def("add_com_task", &add_com_task, py::arg("priority"), py::arg("target") = py::none(),
-           py::arg("weight") = 1.0, py::arg("tolerance") = 1e-3,
-           "Centre of mass over a point of the floor plane, the plane normal to set_loads' gravity: "
+      .def(
+          "add_com_task", &add_com_task, py::arg("priority"), py::arg("target") = py::none(),
+          py::arg("weight") = 1.0, py::arg("tolerance") = 1e-3,
+          "Centre of mass over a point of the floor plane, the plane normal to set_loads' gravity: "
           "target = floor coordinates (u, v), (x, y) when gravity is along -z; None: the centre "
           "of the supports.")
       .def("set_target", &set_target, py::arg("tid"), py::arg("target"))

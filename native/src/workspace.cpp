@@ -5,7 +5,7 @@ namespace halfjoint {
 void Workspace::resize(const Skeleton& model) {
   const size_t nb = model.bone_count();
   const size_t nd = model.dof_count();
-  q = Eigen::VectorXd::Zero(nd);
+  q = Eigen::VectorXd::Zero(model.dof_count());  // int into Eigen::Index: widening
   rotation.assign(nb, Mat3::Identity());
   translation.assign(nb, Vec3::Zero());
   head.assign(nb, Vec3::Zero());
