@@ -215,6 +215,14 @@ TEST(ErrorMessages, DynamicsAndGradientShapes) {
   Eigen::VectorXd tau(3);
   EXPECT_EQ(error_of([&] { inverse_dynamics(arm, z, z, z, RootMotion{}, LoadCase{}, dws, tau); }),
             "inverse_dynamics: torque vector must have 2 entries");
+  // A workspace of another size is resized, and the torques are those of a sized one.
+  DynamicsWorkspace unsized;
+  Eigen::VectorXd tau_sized(2), tau_unsized(2);
+  const Eigen::Vector2d q(0.7, 0.4);
+  inverse_dynamics(arm, q, z, z, RootMotion{}, LoadCase{}, dws, tau_sized);
+  inverse_dynamics(arm, q, z, z, RootMotion{}, LoadCase{}, unsized, tau_unsized);
+  EXPECT_EQ(tau_unsized, tau_sized);
+  EXPECT_GT(tau_sized.cwiseAbs().minCoeff(), 0.1);  // the arm's weight loads both joints
   Eigen::MatrixXd out(4, 2);
   EXPECT_EQ(error_of([&] { half_joint_torque_gradient(z, Eigen::MatrixXd::Zero(3, 2), out); }),
             "half_joint_torque_gradient: shape mismatch");

@@ -95,6 +95,12 @@ TEST(SimulationTaskAccess, ReadsAndRetargetsEachKind) {
   EXPECT_TRUE(sim.task_rotation(turn).isApprox(
       Eigen::AngleAxisd(-(a + b), Vec3::UnitX()).toRotationMatrix(), 1e-12));
   EXPECT_EQ(sim.task_rotation(reach), Mat3::Identity());  // not an orientation task
+  // The hand's point 0.59 m below the shoulder at rest: 0.2817 m of upper arm, then 0.3083 m
+  // along the forearm's direction.
+  EXPECT_TRUE(
+      sim.task_position(reach).isApprox(Vec3(0, -0.2817 * std::sin(a), -0.2817 * std::cos(a)) +
+                                            0.3083 * Vec3(0, -std::sin(a + b), -std::cos(a + b)),
+                                        1e-12));
   // The centre of mass from the three segments (make_arm: de Leva fractions of 73 kg).
   const double m1 = 0.0271 * 73, m2 = 0.0162 * 73, m3 = 0.0061 * 73;
   const Vec3 elbow_at(0, -0.2817 * std::sin(a), -0.2817 * std::cos(a));
