@@ -37,7 +37,7 @@ void check_sizes(const Skeleton& model, const Eigen::VectorXd& v, const char* wh
     throw Error(std::string(what) + ": expected " + std::to_string(model.dof_count()) +
                 " values, got " + std::to_string(v.size()));
   }
-  for (Eigen::Index d = 0; d < v.size(); ++d) {
+  for (int d = 0; d < model.dof_count(); ++d) {  // v.size() == dof_count(); dof(int)
     if (!std::isfinite(v[d])) {
       throw Error(std::string(what) + ": dof " + std::to_string(d) + " of bone '" +
                   model.bone(model.dof(d).bone).name + "' is not finite");

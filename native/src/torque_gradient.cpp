@@ -19,8 +19,9 @@ void TorqueGradientScratch::resize(const Skeleton& model) {
     w.assign(nd, Vec3::Zero());
     sigma.assign(nd, 0.0);
   }
-  if (dt.size() != static_cast<Eigen::Index>(nd)) dt.setZero(nd);
-  if (com_jacobian.cols() != static_cast<Eigen::Index>(nd)) com_jacobian.setZero(3, nd);
+  const Eigen::Index n = model.dof_count();
+  if (dt.size() != n) dt.setZero(n);
+  if (com_jacobian.cols() != n) com_jacobian.setZero(3, n);
 }
 
 namespace {
