@@ -78,6 +78,15 @@ std::uint64_t hash_skeleton(const Skeleton& model) {
     vec3(img, b.tail);
     img.f64(b.mass);
     img.f64(b.com);
+    if (b.com_point) {  // only when set: the hashes of skeletons without one stay the same
+      img.tag("com_point");
+      vec3(img, *b.com_point);
+    }
+    if (b.torque_frame) {  // likewise: it changes which half-joint holds what (MODEL.md 1.1)
+      img.tag("torque_frame");
+      vec3(img, b.torque_frame->neutral);
+      for (const Vec3& e : b.torque_frame->axes) vec3(img, e);
+    }
     img.i64(b.dof_count);
   }
   img.u64(static_cast<std::uint64_t>(model.dof_count()));

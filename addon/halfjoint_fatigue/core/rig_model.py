@@ -20,6 +20,7 @@ class ModelBone:
     limits: list  # [(min, max)] radians per dof
     mass: float = 0.0
     com: float = 0.5
+    com_point: tuple | None = None  # rest point (model units) replacing com when set
     segment: str | None = None
     role: str = "unmapped"
     joint: str | None = None
@@ -31,6 +32,9 @@ class ModelBone:
     # Anatomical ball joint: its joint coordinate system in the bone's rest frame
     # (core/anatomical_rotation.py); None: the dofs are the bone's own rotation channels.
     dof_frame: object | None = None  # core.anatomical_rotation.DofFrame
+    # A shoulder's muscle-torque frame (docs/MODEL.md 1.1): (neutral direction, three axes),
+    # armature rest space; None: the dofs' torques are about their own axes.
+    torque_frame: tuple | None = None
 
 
 @dataclass

@@ -5,6 +5,7 @@
 // (workspace.hpp), Pinocchio-style: algorithms are free functions of (model, workspace).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
 #include <optional>
 #include <string>
 #include <unordered_map>
@@ -28,8 +29,20 @@ struct BoneSpec {
   std::vector<std::pair<double, double>> limits;
   double mass = 0.0;  // kg
   double com = 0.5;   // centre of mass as a fraction of head -> tail
+  // Centre of mass as a rest point, armature space, metres, carried with the bone; when
+  // set it replaces `com` (a segment's centre of mass off the bone's line: MODEL.md 1).
+  std::optional<Vec3> com_point = std::nullopt;
   // (A bone's rotational inertia, used only by the inverse dynamics, is set after
   // add_bone with Skeleton::set_inertia; by default a slender rod.)
+};
+
+// A ball joint's muscle-torque frame (swing_twist.hpp, docs/MODEL.md 1.1), fixed in the
+// parent: `neutral` the bone's direction in the anatomical neutral posture and `axes[k]` the
+// axis dof k's torque is about in that posture (unit, orthonormal; one of them along
+// +-neutral, the twist), all in rest armature space. Only for a bone with three dofs.
+struct TorqueFrame {
+  Vec3 neutral = -Vec3::UnitZ();
+  std::array<Vec3, 3> axes = {Vec3::UnitX(), Vec3::UnitY(), -Vec3::UnitZ()};
 };
 
 struct Bone {
@@ -37,6 +50,7 @@ struct Bone {
   int parent;
   Vec3 head, tail;
   double mass, com;
+  std::optional<Vec3> com_point = std::nullopt;  // BoneSpec::com_point
   int first_dof;  // index of this bone's first dof in the skeleton's dof vector
   int dof_count;  // 0..3
   // Rotational inertia about the centre of mass, kg m^2, rest armature axes; used only by
@@ -46,6 +60,9 @@ struct Bone {
   // Euler-tour interval: bone j is in the subtree of bone i iff
   // tin[i] <= tin[j] && tin[j] < tout[i]. Filled by Skeleton::finalize().
   int tin = 0, tout = 0;
+  // nullopt: dof d's torque is about its own posed axis, a_d . M (MODEL.md 2). Set: the
+  // joint moment's components on the swing-carried frame (Skeleton::set_torque_frame).
+  std::optional<TorqueFrame> torque_frame = std::nullopt;
 };
 
 struct Dof {
@@ -61,7 +78,7 @@ class Skeleton {
   // Adds a bone and returns its index. Throws Error naming the bone for: empty or
   // duplicate name, parent not earlier, non-finite head/tail, zero-length bone, more
   // than 3 axes, zero or non-finite axis, limits size mismatch or min > max, negative
-  // or non-finite mass, non-finite com.
+  // or non-finite mass, non-finite com or com_point.
   int add_bone(const BoneSpec& spec);
 
   int bone_count() const { return static_cast<int>(bones_.size()); }
@@ -89,11 +106,19 @@ class Skeleton {
 
   // Changes a bone's mass or centre of mass after construction (the add-on edits them).
   void set_mass(int bone, double mass, double com);
+  // Sets (or, with nullopt, clears: `com` applies again) a bone's rest centre-of-mass
+  // point (BoneSpec::com_point). Throws Error naming the bone unless it is finite.
+  void set_com_point(int bone, const std::optional<Vec3>& point);
   // Sets (or, with nullopt, resets to the slender-rod default) a bone's rotational
   // inertia about its centre of mass (Bone::inertia). Throws Error naming the bone
   // unless it is finite, symmetric and physical (principal moments >= 0 obeying the
   // triangle inequality).
   void set_inertia(int bone, const std::optional<Mat3>& inertia);
+  // Sets (or, with nullopt, removes) a bone's muscle-torque frame (TorqueFrame). Throws
+  // Error naming the bone unless it has three dofs, `neutral` is finite and non-zero
+  // (it is normalized) and `axes` are finite, orthonormal to 1e-6 with one of them along
+  // +-neutral to 1e-6 (they are re-orthonormalized).
+  void set_torque_frame(int bone, const std::optional<TorqueFrame>& frame);
 
  private:
   void finalize();  // recompute Euler-tour intervals after each add
