@@ -32,6 +32,7 @@ Skeleton turned(const Skeleton& sk, const Mat3& R) {
     }
     spec.mass = bone.mass;
     spec.com = bone.com;
+    if (bone.com_point) spec.com_point = R * *bone.com_point;
     out.add_bone(spec);
   }
   return out;
