@@ -348,6 +348,10 @@ HALFJOINT_HOT_INLINE void append_to_history(HistoryCursor& c, double* ring, cons
   const double t0 = c.t_now;
   const double I0 = c.I_now;
   const double t1 = t0 + dt;
+  // A step below the history's time resolution (t0 + dt rounds to t0) adds nothing it
+  // could hold: the previous step stays the latest, so that the mean over a window
+  // shorter than that step is its T, not 0 / 0.
+  if (!(t1 > t0)) return;
   const auto k_end = grid_index(t1, g);
   std::int64_t k = c.k_last + 1;
   if (k_end - c.k_last > static_cast<std::int64_t>(capacity)) {

@@ -745,3 +745,37 @@ TEST(FatigueErrors, SimulateNamesTheArgumentAndIndex) {
 
 }  // namespace
 }  // namespace halfjoint
+
+namespace halfjoint {
+
+TEST(FatigueHistory, StepBelowTheTimeResolutionKeepsTheMeanDefined) {
+  // A window far shorter than one step (w_load 1e-300 s) and a step too short to move the
+  // history's clock (1 s + 1e-17 s rounds to 1 s), found by the fuzzer: the mean over the
+  // window is the latest real step's T, never 0 / 0, in the bank (pairs and the odd one)
+  // and in step_one.
+  FatigueParams p;
+  p.w_load = 1e-300;
+  FatigueBank bank(3, p);
+  const double tau[3] = {75.0, 75.0, 75.0}, st0[3] = {50.0, 50.0, 50.0};
+  bank.step(tau, st0, 1.0);  // T = 1.5 for 1 s: fatigue > 0, Tbar = 1.5
+  double strength[3], mdr[3], mean[3], fatigue[3];
+  FatigueOutputs out;
+  out.strength = strength;
+  out.mdr = mdr;
+  out.mean_normalized_torque = mean;
+  out.fatigue = fatigue;
+  bank.step(tau, st0, 1e-17, out);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_DOUBLE_EQ(mean[i], 1.5) << i;
+    EXPECT_TRUE(std::isfinite(mdr[i]) && mdr[i] > 0.0) << i << " mdr " << mdr[i];
+    EXPECT_TRUE(std::isfinite(strength[i])) << i;
+    EXPECT_GT(fatigue[i], 0.0);
+  }
+  HalfJointFatigue one(p);
+  one.step(75.0, 50.0, 1.0);
+  const FatigueStepResult r = one.step(75.0, 50.0, 1e-17);
+  EXPECT_DOUBLE_EQ(r.mean_normalized_torque, 1.5);
+  EXPECT_TRUE(std::isfinite(r.mdr));
+}
+
+}  // namespace halfjoint
