@@ -13,7 +13,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "addon"))
 
 from halfjoint_fatigue import simulation_builder  # noqa: E402
 
-hj = pytest.importorskip("halfjoint")
+import halfjoint as hj  # noqa: E402
 
 
 def _rig():
