@@ -12,19 +12,12 @@
 #include "halfjoint/fatigue.hpp"
 #include "halfjoint/simulation.hpp"
 #include "halfjoint/static_torques.hpp"
+#include "test_support.hpp"
 
 using namespace halfjoint;
+using namespace halfjoint::test;
 
 namespace {
-
-std::string error_of(const std::function<void()>& call) {
-  try {
-    call();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
 
 // parse(to_string(v)) == v and to_string(v) is the first row's name of v (aliases after).
 template <class E, std::size_t N, class Parse, class Name>

@@ -25,15 +25,6 @@ using namespace halfjoint::test;
 
 namespace {
 
-std::string error_of(const std::function<void()>& call) {
-  try {
-    call();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
-
 BoneSpec root_spec() {
   return {"root", -1, Vec3(0, 0, 0), Vec3(0, 0, 1), {Vec3(1, 0, 0)}, {}, 1.0, 0.5};
 }

@@ -12,8 +12,10 @@
 #include "halfjoint/fatigue.hpp"
 #include "halfjoint/inverse_dynamics.hpp"
 #include "halfjoint/strength.hpp"
+#include "test_support.hpp"
 
 using namespace halfjoint;
+using namespace halfjoint::test;
 
 namespace {
 
@@ -30,15 +32,6 @@ StrengthModel constant_strengths(const Skeleton& sk) {
   sm.set_constant(0, 100.0);  // N m at the 50th percentile: st0 = 100 exactly
   sm.set_constant(1, 80.0);
   return sm;
-}
-
-std::string error_of(const std::function<void()>& call) {
-  try {
-    call();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
 }
 
 }  // namespace

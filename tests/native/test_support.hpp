@@ -13,12 +13,23 @@
 #include <string>
 #include <vector>
 
+#include "halfjoint/errors.hpp"
 #include "halfjoint/kinematics.hpp"
 #include "halfjoint/simulation.hpp"
 #include "halfjoint/skeleton.hpp"
 #include "halfjoint/workspace.hpp"
 
 namespace halfjoint::test {
+
+// The message of the Error that `call` throws, or "no error" (for exact-message checks).
+inline std::string error_of(const std::function<void()>& call) {
+  try {
+    call();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
 
 using Rng = std::mt19937_64;
 

@@ -17,15 +17,6 @@ using namespace halfjoint::test;
 
 namespace {
 
-std::string error_of(const std::function<void()>& call) {
-  try {
-    call();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
-
 // A root with x, y, z dofs and a child with an x dof; 4 dofs.
 Skeleton two_bones() {
   Skeleton sk;
