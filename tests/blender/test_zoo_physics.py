@@ -978,6 +978,49 @@ def _de_leva_com_forward_of_ankles(obj, truth):
 
 
 @pytest.mark.skipif(not os.path.exists(CMU), reason="assimp-testmodels not installed")
+def test_cmu_01_01_shoulder_torques_are_the_arms_whole_moment_on_every_frame():
+    """A real clip, not posed by us (CMU 01_01, its arms swinging through a jump): the
+    shoulder's three torques on the swing frame add up to the statics of the arm itself,
+    M = -sum (c_b - o) x m_b g over the bones below the shoulder (root held, no support
+    below it), at every 20th frame."""
+    _fresh()
+    from halfjoint_fatigue import native, rig_mapping, simulation_builder
+
+    obj = zoo.import_bvh(CMU, global_scale=0.056444)
+    scene = bpy.context.scene
+    rig = rig_mapping.read_rig(obj, scene, body_mass=zoo.BODY_MASS, sex="male")
+    g = np.asarray(rig_mapping.gravity(obj))
+    sk = simulation_builder.build_skeleton(native.require(), rig, scene.halfjoint)
+    names = [b.name for b in rig.bones]
+    masses = np.array([b.mass for b in rig.bones])
+    arms = {}
+    for arm in ("LeftArm", "RightArm"):
+        i = names.index(arm)
+        below = {i}
+        for j, b in enumerate(rig.bones):
+            if b.parent in below:
+                below.add(j)
+        dofs = [d for d, b in enumerate(rig.dof_bone) if b == i]
+        assert len(dofs) == 3 and rig.bones[i].torque_frame is not None, arm
+        arms[arm] = (i, sorted(below), dofs)
+    start, end = scene.frame_start, scene.frame_end
+    checked = 0
+    for frame in range(start, end + 1, 20):
+        scene.frame_set(frame)
+        sk.set_angles(rig_mapping.read_pose(obj, rig))
+        tau = np.asarray(sk.muscle_torques(gravity=tuple(g)))
+        axes, com, heads = sk.torque_axes(), sk.centers_of_mass(), sk.heads()
+        for arm, (i, below, dofs) in arms.items():
+            want = -sum(np.cross(com[b] - heads[i], masses[b] * g) for b in below)
+            got = sum(tau[d] * axes[d] for d in dofs)
+            assert np.linalg.norm(got - want) <= 1e-9 * (1.0 + np.linalg.norm(want)), (
+                f"frame {frame} {arm}: torques rebuild {got}, the arm's statics say {want}"
+            )
+            checked += 1
+    assert checked >= 20
+
+
+@pytest.mark.skipif(not os.path.exists(CMU), reason="assimp-testmodels not installed")
 def test_cmu_01_01_standing_loads_plantarflexors_and_every_segment_has_mass():
     _fresh()
     obj = zoo.import_bvh(CMU, global_scale=0.056444)
