@@ -67,21 +67,33 @@ DoubleArray one_d(const py::handle& value, const std::string& what) {
   return a;
 }
 
-// The output arrays of one call and the FatigueOutputs pointing into them.
+// The output arrays of one call and the FatigueOutputs pointing into them. The nine float
+// outputs are rows of one (9, n) block, each returned as a view of it: one large allocation
+// is backed by transparent huge pages where the kernel offers them, nine separate ones of
+// n doubles mostly are not, and their first-touch page faults cost more than the loop
+// (1M steps: 55 ms against 12 ms on the benchmark machine, docs/BENCHMARKS.md). A view
+// keeps the whole block alive.
 struct OutputArrays {
   explicit OutputArrays(std::size_t count) : OutputArrays(signed_size(count)) {}
   explicit OutputArrays(py::ssize_t n)
-      : fatigue(n),
-        normalized_torque(n),
-        strength(n),
-        mht(n),
-        fatigue_factor(n),
-        recovery_factor(n),
-        mean_normalized_torque(n),
-        mdr(n),
-        window(n),
+      : block({kFloatOutputs, n}),
+        fatigue(row(0, n)),
+        normalized_torque(row(1, n)),
+        strength(row(2, n)),
+        mht(row(3, n)),
+        fatigue_factor(row(4, n)),
+        recovery_factor(row(5, n)),
+        mean_normalized_torque(row(6, n)),
+        mdr(row(7, n)),
+        window(row(8, n)),
         overloaded(n),
         exhausted(n) {}
+
+  static constexpr py::ssize_t kFloatOutputs = 9;
+  py::array_t<double> row(py::ssize_t k, py::ssize_t n) {
+    return py::array_t<double>({n}, {static_cast<py::ssize_t>(sizeof(double))},
+                               block.mutable_data() + k * n, block);
+  }
 
   FatigueOutputs pointers() {
     FatigueOutputs out;
@@ -115,6 +127,7 @@ struct OutputArrays {
     return d;
   }
 
+  py::array_t<double> block;  // (9, n): the rows below
   py::array_t<double> fatigue, normalized_torque, strength, mht, fatigue_factor, recovery_factor,
       mean_normalized_torque, mdr, window;
   BoolArray overloaded, exhausted;

@@ -933,6 +933,40 @@ FatigueStepResult FatigueBank::step_one(std::size_t i, double torque, double st0
   return advance(i, torque, st0, st0 * decrement, T, dt);
 }
 
+void FatigueBank::step_series(std::size_t i, std::size_t n, const double* torque, const double* st0,
+                              std::size_t st0_stride, const double* dt, std::size_t dt_stride,
+                              const FatigueOutputs& out) {
+  check_index(i, "step_series");
+  // All inputs first, with the names the caller used.
+  for (std::size_t k = 0; k < n; ++k) require_torque(torque[k], {"torque", k});
+  const std::size_t n_st0 = st0_stride == 0 ? std::min<std::size_t>(n, 1) : n;
+  for (std::size_t k = 0; k < n_st0; ++k) {
+    require_positive_finite(st0[k * st0_stride],
+                            st0_stride == 0 ? ArgName("strength") : ArgName("strength", k));
+  }
+  const std::size_t n_dt = dt_stride == 0 ? std::min<std::size_t>(n, 1) : n;
+  for (std::size_t k = 0; k < n_dt; ++k) {
+    require_step(dt[k * dt_stride], dt_stride == 0 ? ArgName("dt") : ArgName("dt", k));
+  }
+  // The whole series must fit the history (checked up front, not after n / 2 steps). The
+  // history's clock adds the same steps in the same order, so no partial sum exceeds this.
+  const double start = state_.history[i].t_now;
+  double end = start;
+  for (std::size_t k = 0; k < n; ++k) end += dt[k * dt_stride];
+  if (end > kMaxSimulatedSeconds) {
+    throw Error("half-joint " + std::to_string(i) + ": the history would exceed the limit of " +
+                format_number(kMaxSimulatedSeconds) + " simulated seconds (now " +
+                format_number(start) + " s, the " + std::to_string(n) + " steps end at " +
+                format_number(end) + " s)");
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    const double s0 = st0[k * st0_stride];
+    const double decrement = decrement_for(params_[i], state_.fatigue[i]);
+    const double T = checked_normalized_torque(torque[k], s0, decrement, "the half-joint");
+    write_result(out, k, advance(i, torque[k], s0, s0 * decrement, T, dt[k * dt_stride]));
+  }
+}
+
 // ---------------------------------------------------------------------------------------
 // One half-joint
 // ---------------------------------------------------------------------------------------
@@ -952,27 +986,8 @@ void simulate_half_joint(std::size_t n, const double* torque, const double* stre
                          const FatigueOutputs& out) {
   params.validate();
   require_fatigue_level(initial_fatigue, "initial_fatigue");
-  // All inputs first, with the names the caller used.
-  for (std::size_t i = 0; i < n; ++i) require_torque(torque[i], {"torque", i});
-  const std::size_t n_strength = strength_stride == 0 ? std::min<std::size_t>(n, 1) : n;
-  for (std::size_t i = 0; i < n_strength; ++i) {
-    require_positive_finite(strength[i * strength_stride],
-                            strength_stride == 0 ? ArgName("strength") : ArgName("strength", i));
-  }
-  const std::size_t n_dt = dt_stride == 0 ? std::min<std::size_t>(n, 1) : n;
-  for (std::size_t i = 0; i < n_dt; ++i) {
-    require_step(dt[i * dt_stride], dt_stride == 0 ? ArgName("dt") : ArgName("dt", i));
-  }
-  // The whole series must fit one history (checked up front, not after n / 2 steps).
-  double total = 0.0;
-  for (std::size_t i = 0; i < n; ++i) total += dt[i * dt_stride];
-  if (total > kMaxSimulatedSeconds) require_history_room(0.0, total, 0);
   HalfJointFatigue joint(params, initial_fatigue);
-  for (std::size_t i = 0; i < n; ++i) {
-    const FatigueStepResult r =
-        joint.step(torque[i], strength[i * strength_stride], dt[i * dt_stride]);
-    write_result(out, i, r);
-  }
+  joint.step_series(n, torque, strength, strength_stride, dt, dt_stride, out);
 }
 
 }  // namespace halfjoint

@@ -236,7 +236,7 @@ TEST(ErrorMessages, FatigueHistoriesAndBanks) {
                                   out);
             }),
             "half-joint 0: the history would exceed the limit of 1e+09 simulated seconds (now 0 "
-            "s, dt 1e+09 s)");
+            "s, the 277778 steps end at 1e+09 s)");
   EXPECT_EQ(fatigue[0], -1.0);  // no output written
   FloatingAverage average(10.0);
   EXPECT_EQ(error_of([&] { average.mean(20.0); }),

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <random>
 #include <string>
 #include <utility>
@@ -659,6 +660,87 @@ TEST(FatigueSimulate, MatchesStepByStepAndAcceptsPerStepStrengthAndDt) {
     ASSERT_EQ(r.fatigue, f[i]);
     ASSERT_EQ(r.normalized_torque, T[i]);
   }
+}
+
+// step_series checks its inputs once and then steps unchecked: every output equals that of
+// step_one step by step, bit for bit, for a half-joint of a bank that already has a history
+// (the other half-joints keep their state), with a load that crosses the window threshold
+// and a stretch beyond the strength (mdr > 0, overloaded).
+TEST(FatigueSimulate, StepSeriesEqualsStepOneOnEveryOutput) {
+  FatigueBank series(3, FatigueParams{}), single(3, FatigueParams{});
+  const double tau0[3] = {10.0, 25.0, 40.0}, st00[3] = {50.0, 50.0, 50.0};
+  for (int k = 0; k < 40; ++k) {
+    series.step(tau0, st00, 0.25);
+    single.step(tau0, st00, 0.25);
+  }
+  const std::size_t n = 3000;
+  std::vector<double> tau(n), st0(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) / 24.0;
+    tau[k] = (static_cast<int>(t / 20.0) % 2 == 0 ? 30.0 : 2.0) + (k % 500 < 40 ? 40.0 : 0.0);
+    st0[k] = 60.0 - 0.001 * static_cast<double>(k % 97);
+  }
+  const double dt = 1.0 / 24.0;
+  std::vector<std::vector<double>> v(9, std::vector<double>(n, -1.0));
+  std::unique_ptr<bool[]> over(new bool[n]), exhausted(new bool[n]);
+  FatigueOutputs out;
+  out.fatigue = v[0].data();
+  out.normalized_torque = v[1].data();
+  out.strength = v[2].data();
+  out.mht = v[3].data();
+  out.fatigue_factor = v[4].data();
+  out.recovery_factor = v[5].data();
+  out.mean_normalized_torque = v[6].data();
+  out.mdr = v[7].data();
+  out.window = v[8].data();
+  out.overloaded = over.get();
+  out.exhausted = exhausted.get();
+  series.step_series(1, n, tau.data(), st0.data(), 1, &dt, 0, out);
+  bool any_mdr = false, any_overloaded = false;
+  for (std::size_t k = 0; k < n; ++k) {
+    const FatigueStepResult r = single.step_one(1, tau[k], st0[k], dt);
+    ASSERT_EQ(r.fatigue, v[0][k]) << k;
+    ASSERT_EQ(r.normalized_torque, v[1][k]) << k;
+    ASSERT_EQ(r.strength, v[2][k]) << k;
+    ASSERT_EQ(r.mht, v[3][k]) << k;
+    ASSERT_EQ(r.fatigue_factor, v[4][k]) << k;
+    ASSERT_EQ(r.recovery_factor, v[5][k]) << k;
+    ASSERT_EQ(r.mean_normalized_torque, v[6][k]) << k;
+    ASSERT_EQ(r.mdr, v[7][k]) << k;
+    ASSERT_EQ(r.window, v[8][k]) << k;
+    ASSERT_EQ(r.overloaded, over[k]) << k;
+    ASSERT_EQ(r.exhausted, exhausted[k]) << k;
+    any_mdr = any_mdr || r.mdr > 0.0;
+    any_overloaded = any_overloaded || r.overloaded;
+  }
+  EXPECT_TRUE(any_mdr);
+  EXPECT_TRUE(any_overloaded);
+  EXPECT_EQ(series.save().fatigue, single.save().fatigue);  // half-joints 0 and 2 untouched
+  EXPECT_EQ(series.save().ring, single.save().ring);
+}
+
+// The history's room is checked for the whole series from the half-joint's current clock,
+// before any step; the error names the half-joint and nothing changes.
+TEST(FatigueSimulate, StepSeriesRefusesASeriesBeyondTheHistoryLimitUpFront) {
+  FatigueBank bank(2, FatigueParams{});
+  const double tau0[2] = {10.0, 20.0}, st00[2] = {50.0, 50.0};
+  const double hour = 3600.0;  // kMaxStepSeconds; sums of whole hours are exact
+  for (int k = 0; k < 27777; ++k) bank.step(tau0, st00, hour);  // clock at 99,997,200 s
+  const FatigueBank::State before = bank.save();
+  // 250,000 more hours end at 999,997,200 s (fits the 1e9 s limit), one more passes it.
+  const std::size_t fits = 250000;
+  std::vector<double> tau(fits + 1, 10.0), f(fits + 1, -1.0);
+  const double st0 = 50.0;
+  FatigueOutputs out;
+  out.fatigue = f.data();
+  expect_error_naming([&] { bank.step_series(1, fits + 1, tau.data(), &st0, 0, &hour, 0, out); },
+                      {"half-joint 1", "history", "250001 steps"});
+  EXPECT_EQ(f[0], -1.0);  // nothing written, nothing changed
+  EXPECT_EQ(bank.save().ring, before.ring);
+  EXPECT_EQ(bank.save().history[1].t_now, before.history[1].t_now);
+  bank.step_series(1, fits, tau.data(), &st0, 0, &hour, 0, out);
+  EXPECT_EQ(bank.save().history[1].t_now, 999997200.0);
+  EXPECT_GE(f[fits - 1], 0.0);
 }
 
 // ---------------------------------------------------------------------------------------

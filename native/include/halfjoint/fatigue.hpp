@@ -285,6 +285,15 @@ class FatigueBank {
   void evaluate(const double* torque, const double* st0, const FatigueOutputs& out) const;
   // One step of half-joint i alone (the others keep their state), with its full result.
   FatigueStepResult step_one(std::size_t i, double torque, double st0, double dt);
+  // n steps of half-joint i alone, result k at index k of every wanted output. st0 and dt
+  // are read with a stride (0: one value for every step). Every input is checked first
+  // (names "torque[k]", "strength[k]" / "strength", "dt[k]" / "dt", and the history's room for the
+  // whole series), so a bad one throws with nothing changed and the steps run unchecked;
+  // only the normalized torque, which depends on the fatigue reached, is checked per step.
+  // The same results as n calls of step_one().
+  void step_series(std::size_t i, std::size_t n, const double* torque, const double* st0,
+                   std::size_t st0_stride, const double* dt, std::size_t dt_stride,
+                   const FatigueOutputs& out);
 
   // Fatigue 0 and empty histories.
   void reset();
@@ -343,6 +352,11 @@ class HalfJointFatigue {
  public:
   explicit HalfJointFatigue(const FatigueParams& params = {}, double initial_fatigue = 0.0);
   FatigueStepResult step(double torque, double st0, double dt);
+  // FatigueBank::step_series for this half-joint.
+  void step_series(std::size_t n, const double* torque, const double* st0, std::size_t st0_stride,
+                   const double* dt, std::size_t dt_stride, const FatigueOutputs& out) {
+    bank_.step_series(0, n, torque, st0, st0_stride, dt, dt_stride, out);
+  }
   double fatigue() const { return bank_.fatigue(0); }
   void set_fatigue(double f) { bank_.set_fatigue(0, f); }
   const FatigueParams& params() const { return bank_.params(0); }
