@@ -113,6 +113,27 @@ void PrioritizedIk::add_guard_candidate(const Eigen::Ref<const Eigen::RowVectorX
   ++guard_count_;
 }
 
+Eigen::Ref<const Eigen::VectorXd> PrioritizedIk::guard_row(int c) const {
+  if (c < 0 || c >= guard_count_)
+    throw Error("PrioritizedIk: no guard candidate " + std::to_string(c));
+  return guard_rows_.col(c);
+}
+
+double PrioritizedIk::guard_rhs(int c) const {
+  guard_row(c);  // the index check
+  return guard_rhs_[c];
+}
+
+double PrioritizedIk::guard_activation(int c) const {
+  guard_row(c);
+  return guard_activation_[c];
+}
+
+Eigen::MatrixXd PrioritizedIk::comfort_residual_jacobian() const {
+  if (!comfort_matrix_) return comfort_jacobian_;
+  return comfort_weights_.asDiagonal() * (*comfort_matrix_);
+}
+
 void PrioritizedIk::set_comfort(const Eigen::Ref<const Eigen::VectorXd>& gradient,
                                 const Eigen::Ref<const Eigen::MatrixXd>& residual_jacobian) {
   if (gradient.size() != n_ || residual_jacobian.cols() != n_) {

@@ -116,6 +116,18 @@ class PrioritizedIk {
                    const Eigen::Ref<const Eigen::VectorXd>& row_weights,
                    const Eigen::MatrixXd& matrix);
 
+  // ---- the problem as defined, read-only (inspection, tests) ----
+  Eigen::Ref<const Eigen::MatrixXd> jacobian(int level) const { return levels_.at(level).J; }
+  Eigen::Ref<const Eigen::VectorXd> error(int level) const { return levels_.at(level).e; }
+  // Guard candidate c: its row g (n), right-hand side b and activation level.
+  Eigen::Ref<const Eigen::VectorXd> guard_row(int c) const;
+  double guard_rhs(int c) const;
+  double guard_activation(int c) const;
+  bool has_comfort() const { return comfort_; }
+  const Eigen::VectorXd& comfort_gradient() const { return comfort_gradient_; }
+  // R of the comfort term's Gauss-Newton model (formed from the row weights if need be).
+  Eigen::MatrixXd comfort_residual_jacobian() const;
+
   // One step: dq (n) with lower <= dq <= upper per dof (bounds on the step, e.g. joint
   // range minus the current angle; may be -inf/+inf). A bound pair that excludes 0 pulls
   // the dof back inside.

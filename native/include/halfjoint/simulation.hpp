@@ -223,6 +223,13 @@ class Simulation {
   const SimulationFrame& evaluate();
   const SimulationFrame& last_frame() const { return frame_; }
 
+  // The last IK iteration's problem as the solver holds it (levels, guard candidates,
+  // comfort) and the bounds of its step, for inspection and tests (tests/native's dense
+  // reference of MODEL.md 5). Valid until the next step().
+  const PrioritizedIk& last_ik_problem() const { return ik_; }
+  const Eigen::VectorXd& last_ik_lower() const { return lower_; }
+  const Eigen::VectorXd& last_ik_upper() const { return upper_; }
+
  private:
   // frame_.torque without the passive half-joints' share: what the muscles hold.
   const double* muscle_held_torque();
