@@ -56,6 +56,29 @@ void BM_IkHumanoidFrame(benchmark::State& state) {
 // 10 iterations: the full frame of the budget.
 BENCHMARK(BM_IkHumanoidFrame)->Arg(1)->Arg(10)->Unit(benchmark::kMicrosecond);
 
+// The solver alone on fixed problems (test_support.hpp humanoid_ik_problems: 48 poses of the
+// humanoid, first-iteration and box-edge bounds): the same inputs for every version of the
+// solver, where a trajectory (BM_IkHumanoidFrame) changes with the rounding. Per solve.
+void BM_IkHumanoidSolve(benchmark::State& state) {
+  std::vector<IkProblem> problems = humanoid_ik_problems(48);
+  const int n = problems[0].solver.dof_count();
+  Eigen::VectorXd dq(n);
+  PrioritizedIkReport report;
+  const PrioritizedIkOptions options;
+  double passes = 0.0, solves = 0.0;
+  for (auto _ : state) {
+    for (IkProblem& p : problems) {
+      p.solver.solve(p.lower, p.upper, options, dq, &report);
+      benchmark::DoNotOptimize(dq.data());
+      passes += report.passes;
+      solves += 1.0;
+    }
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(solves));
+  state.counters["passes_per_solve"] = passes / solves;
+}
+BENCHMARK(BM_IkHumanoidSolve)->Unit(benchmark::kMillisecond);
+
 // The paper's arm (comfort off), settled for 2 s with a tired shoulder flexor.
 Simulation arm_simulation() {
   SimulationOptions o;

@@ -4,6 +4,10 @@
 //   halfjoint_count ik ITERATIONS FRAMES [DUMP]  the humanoid of bench_ik.cpp, FRAMES frames
 //                                              of at most ITERATIONS IK steps, restored to its
 //                                              start every 200 frames as the benchmark does
+//   halfjoint_count solve ROUNDS [DUMP]         the solver alone on bench_ik.cpp's fixed
+//                                              humanoid problems (humanoid_ik_problems(48)),
+//                                              ROUNDS times over; the same inputs whatever
+//                                              the solver's rounding
 //   halfjoint_count fatigue FRAMES [DUMP]       a 200-half-joint bank, the torques of
 //                                              bench_fatigue.cpp, after its 4000-frame warm-up
 //   halfjoint_count simulate STEPS LOAD [DUMP]  simulate_half_joint, LOAD = constant (30 N m)
@@ -44,6 +48,7 @@ struct Digest {
 int usage() {
   std::fprintf(stderr,
                "usage: halfjoint_count ik ITERATIONS FRAMES [DUMP]\n"
+               "       halfjoint_count solve ROUNDS [DUMP]\n"
                "       halfjoint_count fatigue FRAMES [DUMP]\n"
                "       halfjoint_count simulate STEPS constant|alternating [DUMP]\n");
   return 2;
@@ -62,6 +67,17 @@ void run_ik(int iterations, int frames, Digest& digest) {
     const SimulationFrame& f = sim.step(1.0 / 24, 1.0 / 24);
     digest.add(f.angles.data(), static_cast<std::size_t>(f.angles.size()));
     digest.add(f.fatigue.data(), f.fatigue.size());
+  }
+}
+
+void run_solve(int rounds, Digest& digest) {
+  std::vector<test::IkProblem> problems = test::humanoid_ik_problems(48);
+  Eigen::VectorXd dq(problems[0].solver.dof_count());
+  for (int r = 0; r < rounds; ++r) {
+    for (test::IkProblem& p : problems) {
+      p.solver.solve(p.lower, p.upper, PrioritizedIkOptions{}, dq);
+      if (r == 0) digest.add(dq.data(), static_cast<std::size_t>(dq.size()));
+    }
   }
 }
 
@@ -125,6 +141,10 @@ int main(int argc, char** argv) {
     dump = argc > 4 ? argv[4] : nullptr;
     digest.keep = dump != nullptr;
     run_ik(std::atoi(argv[2]), std::atoi(argv[3]), digest);
+  } else if (what == "solve") {
+    dump = argc > 3 ? argv[3] : nullptr;
+    digest.keep = dump != nullptr;
+    run_solve(std::atoi(argv[2]), digest);
   } else if (what == "fatigue") {
     dump = argc > 3 ? argv[3] : nullptr;
     digest.keep = dump != nullptr;

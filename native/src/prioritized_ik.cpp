@@ -196,37 +196,63 @@ void PrioritizedIk::add_free_step(const Eigen::Ref<const Eigen::VectorXd>& step,
   for (int i = 0; i < nf; ++i) dq[free_[i]] += step[i];
 }
 
-// Pass 1 of a level: (J P)^T on the free dofs into level.At, the level's scale |J D|_F,
-// its residual after the levels above and the Gram matrix (J P)(J P)^T. Everything is in
-// the coordinates of the free dofs: clamped columns are removed from every level
-// (P = D - B B^T, B is zero at clamped dofs), and
+// Pass 0 of a level: its rows on the free dofs, transposed, into level.At (nf x m, one
+// contiguous column per row) and its residual e - J dq after the levels above (and the
+// clamped motion). The guard level reads its active candidates straight from guard_rows_
+// (a column each), user levels their Jacobian.
+void PrioritizedIk::gather_level(Level& level, Eigen::Ref<const Eigen::VectorXd> dq) {
+  const int m = level.rows;
+  const int nf = static_cast<int>(free_.size());
+  if (level.At.rows() != n_ || level.At.cols() != m) level.At.resize(n_, m);
+  if (level.r.size() != m) level.r.resize(m);
+  for (int j = 0; j < m; ++j) {
+    auto a = level.At.col(j);
+    if (level.guard) {
+      const int c = active_guard_rows_[j];
+      const auto g = guard_rows_.col(c);
+      for (int i = 0; i < nf; ++i) a[i] = g[free_[i]];
+      level.r[j] = guard_rhs_[c] - g.dot(dq);
+    } else {
+      for (int i = 0; i < nf; ++i) a[i] = level.J(j, free_[i]);
+    }
+  }
+  if (!level.guard) {
+    level.r = level.e;
+    level.r.noalias() -= level.J * dq;
+  }
+}
+
+// Pass 1: the level's scale |J D|_F, its projection (J P)^T and the Gram matrix
+// (J P)(J P)^T. Everything is in the coordinates of the free dofs: clamped columns are
+// removed from every level (P = D - B B^T, B is zero at clamped dofs), and
 // (J P)^T = (J D - (J B) B^T)^T = (J D)^T - B (J D B)^T.
-void PrioritizedIk::project_level(Level& level, Eigen::Ref<const Eigen::VectorXd> dq) {
+void PrioritizedIk::project_level(Level& level) {
   const int m = level.rows;
   const int k = basis_count_;
   const int nf = static_cast<int>(free_.size());
-  if (level.At.rows() != n_ || level.At.cols() != m) level.At.resize(n_, m);
   auto At = level.At.topRows(nf);
-  for (int i = 0; i < nf; ++i) At.row(i) = level.J.col(free_[i]).transpose();
   // Rank threshold: rank_tolerance x |J D|_F, the level's own scale before the projection.
   // J P carries the rounding errors of J D and of the basis of the levels above, which are
   // relative to |J D|, not to the largest singular value of J P: a level whose rows lie
   // (almost) in the span of the levels above has only such values, and they are no rank.
   level.scale = At.norm();
+  // Column by column, t = B^T a and a -= B t: two matrix-vector products on contiguous
+  // columns. (Eigen's blocked product J B and B (J B)^T packs both operands first, which
+  // costs more than the arithmetic at m <= 15 rows and k <= 30 basis columns.)
   if (k > 0) {
     const auto B = basis_.topLeftCorner(nf, k);
-    if (level.JB.rows() != m || level.JB.cols() != k) level.JB.resize(m, k);
-    level.JB.noalias() = At.transpose() * B;
-    At.noalias() -= B * level.JB.transpose();
+    auto t = t_.head(k);
+    for (int j = 0; j < m; ++j) {
+      auto a = At.col(j);
+      t.noalias() = B.transpose() * a;
+      a.noalias() -= B * t;
+    }
   }
-  // Residual of this level after the levels above (and the clamped motion).
-  if (level.r.size() != m) level.r.resize(m);
-  level.r = level.e;
-  level.r.noalias() -= level.J * dq;
-  // (J P)(J P)^T = V S^2 V^T. (A coefficient-based product: a dot product of two columns
-  // per entry beats Eigen's blocked product at m <= 15.)
+  // (J P)(J P)^T = V S^2 V^T, one dot product of two columns per entry of its lower half.
   if (level.G.rows() != m) level.G.resize(m, m);
-  level.G.noalias() = At.transpose().lazyProduct(At);
+  for (int j = 0; j < m; ++j) {
+    for (int i = j; i < m; ++i) level.G(i, j) = level.G(j, i) = At.col(i).dot(At.col(j));
+  }
 }
 
 // Pass 2 (the Gram path): the damped step along the eigen-directions of G at or above the
@@ -244,7 +270,7 @@ int PrioritizedIk::gram_step(Level& level, int p, double threshold, double lambd
   level.tmp.noalias() = V.transpose() * level.r;
   if (level.U.rows() != n_ || level.U.cols() != m) level.U.resize(n_, m);
   auto U = level.U.topRows(nf);
-  U.noalias() = At * V;  // column i: s_i u_i
+  for (int i = 0; i < m; ++i) U.col(i).noalias() = At * V.col(i);  // s_i u_i
   // Step along u_i with the damped coefficient s / (s^2 + lambda^2):
   // (J P)^T v_i (v_i . r) / (s_i^2 + lambda^2).
   for (int i = p; i < m; ++i) level.tmp[i] *= 1.0 / (ev[i] + lambda2);
@@ -268,16 +294,53 @@ int PrioritizedIk::gram_step(Level& level, int p, double threshold, double lambd
 int PrioritizedIk::small_singular_step(Level& level, int p, double threshold, double lambda2,
                                        Eigen::Ref<Eigen::VectorXd> dq) {
   const int nf = static_cast<int>(free_.size());
-  auto U = level.U.topRows(nf);
+  const int m = level.rows;
+  auto X = level.U.topRows(nf).leftCols(p);  // (J P)^T V_small: columns s_i u_i
   auto step = level.step.head(nf);
-  level.svd.compute(U.leftCols(p));
+  // X = Q R by classical Gram-Schmidt with a second pass (the second restores the
+  // orthogonality the first loses however small the columns are), then the SVD of the
+  // p x p R: X = (Q Ur) S W^T. The singular values are those of X up to rounding of |X|,
+  // as a JacobiSVD of X would give them, for a fraction of its cost (its Householder QR of
+  // the nf x p X and the thin U formed from the reflectors).
+  if (level.Q.rows() != n_ || level.Q.cols() != m) level.Q.resize(n_, m);
+  auto Q = level.Q.topRows(nf);
+  if (level.R.rows() != p) level.R.resize(p, p);
+  level.R.setZero();
+  for (int j = 0; j < p; ++j) {
+    auto q = Q.col(j);
+    q = X.col(j);
+    bool dependent = false;
+    if (j > 0) {
+      const auto Qj = Q.leftCols(j);
+      auto t = t_.head(j);
+      double before_second = 0.0;
+      for (int pass = 0; pass < 2; ++pass) {
+        if (pass == 1) before_second = q.norm();
+        t.noalias() = Qj.transpose() * q;
+        q.noalias() -= Qj * t;
+        level.R.col(j).head(j) += t;
+      }
+      // Kahan's test: a second pass that removes half of what the first left means the
+      // column lies in the span of the ones before (to rounding; always so once p > nf).
+      dependent = q.norm() < 0.5 * before_second;
+    }
+    const double norm = q.norm();
+    if (norm > 0.0 && !dependent) {
+      level.R(j, j) = norm;
+      q /= norm;
+    } else {
+      q.setZero();
+    }
+  }
+  level.svd.compute(level.R);
   const auto& sigma = level.svd.singularValues();
-  const auto& Us = level.svd.matrixU();
   const auto& W = level.svd.matrixV();
-  const int pp = static_cast<int>(sigma.size());
-  if (level.y.size() != pp) level.y.resize(pp);
+  if (level.Us.rows() != n_ || level.Us.cols() != m) level.Us.resize(n_, m);
+  auto Us = level.Us.topRows(nf).leftCols(p);
+  Us.noalias() = Q.leftCols(p) * level.svd.matrixU();
+  if (level.y.size() != p) level.y.resize(p);
   level.y.noalias() = W.transpose() * level.tmp.head(p);
-  for (int i = 0; i < pp; ++i) {
+  for (int i = 0; i < p; ++i) {
     const double s = sigma[i];
     const bool keep = s > threshold && s > 1e-300;
     level.y[i] *= (keep || lambda2 > 0.0) && s > 0.0 ? s / (s * s + lambda2) : 0.0;
@@ -285,7 +348,7 @@ int PrioritizedIk::small_singular_step(Level& level, int p, double threshold, do
   step.noalias() = Us * level.y;
   add_free_step(step, dq);
   int c = 0;
-  for (int i = 0; i < pp; ++i) {
+  for (int i = 0; i < p; ++i) {
     const double s = sigma[i];
     if (s > threshold && s > 1e-300) level.W.col(c++).head(nf) = Us.col(i);
   }
@@ -303,7 +366,8 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
     if (rank) *rank = 0;
     return;
   }
-  project_level(level, dq);
+  gather_level(level, dq);
+  project_level(level);
   const double zero = kZeroLevel * level.scale;
   if (!options.reference_svd && !(level.G.trace() > zero * zero)) {
     // J P = 0 up to rounding (every dof it moves is clamped, or its rows lie in the span of
@@ -381,13 +445,10 @@ void PrioritizedIk::solve_levels(const PrioritizedIkOptions& options,
   for (int c = 0; c < guard_count_; ++c) active += guard_active_[c];
   if (active > 0) {
     guard_level_.rows = active;
-    size_level_storage(guard_level_.J, guard_level_.e, active, n_);
-    int row = 0;
+    guard_level_.guard = true;
+    active_guard_rows_.clear();
     for (int c = 0; c < guard_count_; ++c) {
-      if (!guard_active_[c]) continue;
-      guard_level_.J.row(row) = guard_rows_.col(c).transpose();
-      guard_level_.e[row] = guard_rhs_[c];
-      ++row;
+      if (guard_active_[c]) active_guard_rows_.push_back(c);
     }
     solve_level(guard_level_, options, dq, nullptr);
   }

@@ -370,4 +370,59 @@ inline Simulation humanoid_reach_simulation(const Humanoid& h,
   return sim;
 }
 
+// A fixed set of the humanoid's IK problems that depends on the model only, not on the
+// solver (benchmarks compare solvers on the same inputs; a trajectory would differ as soon
+// as the rounding does): at `count` poses scattered within the joint limits, the problem
+// of the first IK iteration (the reaching tasks, the fatigued half-joints' guard
+// candidates, comfort) with the bounds of a frame that started up to v_max dt away, so
+// that both first-iteration and box-edge (clamp-heavy) problems occur.
+struct IkProblem {
+  PrioritizedIk solver;  // the problem as the simulation built it (comfort matrix copied)
+  Eigen::VectorXd lower, upper;
+};
+
+inline std::vector<IkProblem> humanoid_ik_problems(int count, unsigned seed = 3) {
+  SimulationOptions o;
+  o.max_iterations = 1;
+  const Humanoid h = make_humanoid();
+  Simulation sim = humanoid_reach_simulation(h, o);
+  const Skeleton& sk = h.skeleton;
+  const int n = sk.dof_count();
+  Rng rng(seed);
+  const double reach = o.v_max / 24.0;
+  Eigen::VectorXd fatigue = Eigen::VectorXd::Zero(sk.half_joint_count());
+  for (int hj = 0; hj < fatigue.size(); hj += 7) fatigue[hj] = 0.8;  // as humanoid_reach_simulation
+  std::vector<IkProblem> out;
+  for (int k = 0; k < count; ++k) {
+    Eigen::VectorXd q(n), q0(n);
+    for (int d = 0; d < n; ++d) {
+      const Dof& dof = sk.dof(d);
+      const double lo = std::max(dof.q_min, -1.0), hi = std::min(dof.q_max, 1.0);
+      q[d] = lo + (hi - lo) * uniform(rng, 0.2, 0.8);
+      q0[d] = q[d] + (k % 2 == 0 ? 0.0 : uniform(rng, -reach, reach));
+    }
+    sim.set_angles(q);
+    sim.set_fatigue(fatigue);      // the same fatigue for every problem
+    sim.step(1.0 / 24, 1.0 / 24);  // builds the problem at q (the step's result is unused)
+    IkProblem p;
+    p.solver = sim.last_ik_problem();
+    p.lower.resize(n);
+    p.upper.resize(n);
+    for (int d = 0; d < n; ++d) {
+      const Dof& dof = sk.dof(d);
+      p.lower[d] = std::max(dof.q_min, q0[d] - reach) - q[d];
+      p.upper[d] = std::max(std::min(dof.q_max, q0[d] + reach) - q[d], p.lower[d]);
+    }
+    if (p.solver.has_comfort()) {
+      // The simulation's comfort matrix is its own n x n torque gradient, which the next
+      // step overwrites: keep a copy.
+      const Eigen::MatrixXd R = p.solver.comfort_residual_jacobian();
+      const Eigen::VectorXd g = p.solver.comfort_gradient();
+      p.solver.set_comfort(g, R);
+    }
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
 }  // namespace halfjoint::test

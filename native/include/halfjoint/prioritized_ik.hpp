@@ -137,15 +137,17 @@ class PrioritizedIk {
 
  private:
   struct Level {
+    bool guard = false;  // the guard level: rows from guard_rows_ (active_guard_rows_), no J
     Eigen::MatrixXd J;   // rows x n
     Eigen::VectorXd e;   // rows
     Eigen::MatrixXd At;  // n x rows capacity; first nf rows: (J P)^T on the free dofs
-    Eigen::MatrixXd JB;  // rows x basis
     Eigen::MatrixXd G;   // rows x rows, (J P)(J P)^T
     Eigen::MatrixXd U;   // n x rows capacity; first nf rows: (J P)^T V
     Eigen::VectorXd r, tmp, y;
-    Eigen::VectorXd step;  // n capacity: a step in free-dof coordinates
-    Eigen::MatrixXd W;     // n x rows capacity: the level's directions joining the basis
+    Eigen::VectorXd step;   // n capacity: a step in free-dof coordinates
+    Eigen::MatrixXd W;      // n x rows capacity: the level's directions joining the basis
+    Eigen::MatrixXd Q, Us;  // n x rows capacity: small_singular_step's Q and Q Ur
+    Eigen::MatrixXd R;      // p x p: its R
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
     ThinSvd svd;
     int rows = 0;
@@ -156,10 +158,12 @@ class PrioritizedIk {
                     PrioritizedIkReport* report);
   void solve_level(Level& level, const PrioritizedIkOptions& options,
                    Eigen::Ref<Eigen::VectorXd> dq, int* rank);
-  // The passes of solve_level: the projected level and its Gram matrix; the step and
+  // The passes of solve_level: the level's rows on the free dofs and its residual; its
+  // projection and Gram matrix; the step and
   // basis directions from the eigen-decomposition; those of the p smallest eigenvalues
   // from a small SVD (the .cpp says why).
-  void project_level(Level& level, Eigen::Ref<const Eigen::VectorXd> dq);
+  void gather_level(Level& level, Eigen::Ref<const Eigen::VectorXd> dq);
+  void project_level(Level& level);
   int gram_step(Level& level, int p, double threshold, double lambda2,
                 Eigen::Ref<Eigen::VectorXd> dq);
   int small_singular_step(Level& level, int p, double threshold, double lambda2,
@@ -183,6 +187,7 @@ class PrioritizedIk {
   Eigen::VectorXd guard_rhs_, guard_activation_, guard_norm_;
   int guard_count_ = 0;
   std::vector<char> guard_active_;
+  std::vector<int> active_guard_rows_;  // the guard level's rows: active candidates, ascending
   bool comfort_ = false;
   Eigen::VectorXd comfort_gradient_;
   Eigen::MatrixXd comfort_jacobian_;
