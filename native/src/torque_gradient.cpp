@@ -18,6 +18,7 @@ void TorqueGradientScratch::resize(const Skeleton& model) {
   }
   if (w.size() != nd) {
     w.assign(nd, Vec3::Zero());
+    delta_moment.assign(nd, Vec3::Zero());
     sigma.assign(nd, 0.0);
   }
   const Eigen::Index n = model.dof_count();
@@ -48,11 +49,16 @@ double support_couple_sign(const Skeleton& model, int b, const std::vector<Suppo
          (model.in_subtree(b, supports[0].bone) ? 1.0 : 0.0);
 }
 
-// Whether q_e moves the axis of dof d: e is an outer axis of d's bone (e < d), or e sits on
-// a strict ancestor of d's bone.
-bool moves_axis(const Skeleton& model, int e, int d) {
-  const int be = model.dof(e).bone, bd = model.dof(d).bone;
-  return (be == bd && e < d) || (be != bd && model.in_subtree(be, bd));
+// Calls f(e) for every dof e whose q_e moves the axis of dof d: the outer axes of d's bone
+// (e < d), then every dof of its strict ancestors.
+template <typename F>
+void for_each_axis_mover(const Skeleton& model, int d, F&& f) {
+  const Bone& bone = model.bone(model.dof(d).bone);
+  for (int e = bone.first_dof; e < d; ++e) f(e);
+  for (int p = bone.parent; p >= 0; p = model.bone(p).parent) {
+    const Bone& pb = model.bone(p);
+    for (int e = pb.first_dof; e < pb.first_dof + pb.dof_count; ++e) f(e);
+  }
 }
 
 // Backward pass over the bones: per bone the net force F_b and S_b = sum p_k f_k^T of the
@@ -195,7 +201,7 @@ void free_body_terms(const Skeleton& model, const Workspace& ws, const TorqueGra
 //   X_d = c_d t (1 - t) a_d . (Delta x R),  Delta = p_S1 - p_S0,  R = -F_tot,
 // c_d = [S1 in subtree(d)] - [S0 in subtree(d)] (the extras cancel when both are in).
 void two_support_couple_terms(const Skeleton& model, const Workspace& ws, const LoadCase& load_case,
-                              const TorqueGradientScratch& s, const BodyTotals& totals,
+                              TorqueGradientScratch& s, const BodyTotals& totals,
                               Eigen::Ref<Eigen::MatrixXd> dtau_dq, Eigen::VectorXd* tau_load) {
   const int nd = model.dof_count();
   const auto& supports = load_case.supports;
@@ -204,27 +210,29 @@ void two_support_couple_terms(const Skeleton& model, const Workspace& ws, const 
   const Vec3 delta = supports[1].point - supports[0].point;
   const Vec3 reaction = -totals.force;
   const Vec3 lever = delta.cross(reaction);
+  // What does not depend on the row: d Delta / d q_e x R per column (0 unless e moves a foot).
+  for (int e = 0; e < nd; ++e) {
+    const Dof& de = model.dof(e);
+    const Vec3& a_e = ws.axis[e];
+    const Vec3& o_e = ws.origin[e];
+    Vec3 d_delta = Vec3::Zero();
+    if (model.in_subtree(de.bone, supports[1].bone)) d_delta += a_e.cross(supports[1].point - o_e);
+    if (model.in_subtree(de.bone, supports[0].bone)) d_delta -= a_e.cross(supports[0].point - o_e);
+    s.delta_moment[e] = d_delta.cross(reaction);
+  }
   for (int d = 0; d < nd; ++d) {
     const double c = support_couple_sign(model, model.dof(d).bone, supports);
     if (c == 0.0) continue;
     const Vec3& a_d = ws.axis[d];
-    if (tau_load) (*tau_load)[d] += c * tt * a_d.dot(lever);
+    const double lever_d = a_d.dot(lever);
+    if (tau_load) (*tau_load)[d] += c * tt * lever_d;
+    const double share = totals.share_varies ? (1.0 - 2.0 * t) * lever_d : 0.0;
     for (int e = 0; e < nd; ++e) {
-      const Dof& de = model.dof(e);
-      const Vec3& a_e = ws.axis[e];
-      const Vec3& o_e = ws.origin[e];
-      Vec3 d_delta = Vec3::Zero();
-      if (model.in_subtree(de.bone, supports[1].bone)) {
-        d_delta += a_e.cross(supports[1].point - o_e);
-      }
-      if (model.in_subtree(de.bone, supports[0].bone)) {
-        d_delta -= a_e.cross(supports[0].point - o_e);
-      }
-      double dX = tt * a_d.dot(d_delta.cross(reaction));
-      if (moves_axis(model, e, d)) dX += tt * a_e.cross(a_d).dot(lever);
-      if (totals.share_varies) dX += (1.0 - 2.0 * t) * s.dt[e] * a_d.dot(lever);
-      dtau_dq(d, e) += c * dX;
+      dtau_dq(d, e) += c * (tt * a_d.dot(s.delta_moment[e]) + share * s.dt[e]);
     }
+    // The axis a_d itself turns with q_e.
+    for_each_axis_mover(model, d,
+                        [&](int e) { dtau_dq(d, e) += c * tt * ws.axis[e].cross(a_d).dot(lever); });
   }
 }
 
@@ -245,14 +253,14 @@ void ground_reaction_terms(const Skeleton& model, const Workspace& ws, const Loa
     const Vec3 m_d = totals.moment - o_d.cross(totals.force);
     const double R_d = a_d.dot(m_d);
     if (tau_load) (*tau_load)[d] -= sigma * R_d;
-    for (int e = 0; e < nd; ++e) {
-      double dR = a_d.dot(s.w[e]);
-      if (moves_axis(model, e, d)) {
-        const Vec3& a_e = ws.axis[e];
-        dR += a_e.cross(a_d).dot(m_d) - a_d.dot(a_e.cross(o_d - ws.origin[e]).cross(totals.force));
-      }
-      dtau_dq(d, e) -= sigma * dR + (totals.share_varies ? R_d * dchi * s.dt[e] : 0.0);
-    }
+    const double share = totals.share_varies ? R_d * dchi : 0.0;
+    for (int e = 0; e < nd; ++e) dtau_dq(d, e) -= sigma * a_d.dot(s.w[e]) + share * s.dt[e];
+    // The axis a_d and the origin o_d turn with q_e.
+    for_each_axis_mover(model, d, [&](int e) {
+      const Vec3& a_e = ws.axis[e];
+      dtau_dq(d, e) -= sigma * (a_e.cross(a_d).dot(m_d) -
+                                a_d.dot(a_e.cross(o_d - ws.origin[e]).cross(totals.force)));
+    });
   }
 }
 

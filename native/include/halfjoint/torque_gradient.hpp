@@ -37,11 +37,12 @@ namespace halfjoint {
 
 // Scratch of torque_gradient, reused across calls so the steady state does not allocate.
 struct TorqueGradientScratch {
-  std::vector<Vec3> force;    // F_b, subtree sums
-  std::vector<Mat3> outer;    // S_b = sum p_k f_k^T, subtree sums
-  std::vector<Vec3> w;        // w_e per dof
-  std::vector<double> sigma;  // sum of support shares in subtree(d), per dof
-  Eigen::VectorXd dt;         // d t / d q (two supports)
+  std::vector<Vec3> force;         // F_b, subtree sums
+  std::vector<Mat3> outer;         // S_b = sum p_k f_k^T, subtree sums
+  std::vector<Vec3> w;             // w_e per dof
+  std::vector<Vec3> delta_moment;  // two supports: d (p_S1 - p_S0) / d q_e x R per dof
+  std::vector<double> sigma;       // sum of support shares in subtree(d), per dof
+  Eigen::VectorXd dt;              // d t / d q (two supports)
   Eigen::MatrixXd com_jacobian;
   void resize(const Skeleton& model);
 };
