@@ -255,6 +255,58 @@ void PrioritizedIk::project_level(Level& level) {
   }
 }
 
+// Pass 2, the common case: a level of full rank by a clear margin needs no
+// eigen-decomposition (the costliest part of a level at these sizes). With G = L L^T,
+// lambda_min(G) = 1 / |G^-1|_2 >= 1 / |L^-1|_F^2 and lambda_max <= tr G. When that bound
+// puts every eigenvalue where gram_decides_rank would accept it with p = 0 (above
+// kGramSmall and kGramAccurate of tr G, beyond 0.2 % of the rank threshold) and every
+// singular value at or above kWellConditioned |J D|, the eigen path would keep all m
+// directions, so the same results follow without it:
+//   step = sum_i u_i s_i / (s_i^2 + lambda^2) (v_i . r) = (J P)^T (G + lambda^2 I)^-1 r,
+//   basis += an orthonormal basis of the range of (J P)^T: Q = (J P)^T L^-T (Cholesky QR;
+//   append_block's Gram-Schmidt pass within the level restores the orthogonality it loses,
+//   ~eps kappa^2 <= eps / kGramAccurate), in another order but the same subspace, which
+//   is all P depends on. Returns false, with nothing changed, when the bound does not hold.
+bool PrioritizedIk::full_rank_step(Level& level, double thr2, double lambda2,
+                                   Eigen::Ref<Eigen::VectorXd> dq) {
+  const int m = level.rows;
+  const int nf = static_cast<int>(free_.size());
+  if (m > nf - basis_count_) return false;  // the range of (J P)^T has at most nf - k dims
+  level.llt.compute(level.G);
+  if (level.llt.info() != Eigen::Success) return false;
+  level.Linv.setIdentity(m, m);
+  level.llt.matrixL().solveInPlace(level.Linv);
+  const double lmin = 1.0 / level.Linv.squaredNorm();
+  const double trace = level.G.trace();
+  const bool clear = std::isfinite(lmin) && lmin >= kGramSmall * trace &&
+                     lmin + lambda2 >= kGramAccurate * trace && lmin > 1.004 * thr2 &&
+                     lmin >= kWellConditioned * kWellConditioned * level.scale * level.scale;
+  if (!clear) return false;
+  auto At = level.At.topRows(nf);
+  // The damped step.
+  if (level.tmp.size() != m) level.tmp.resize(m);
+  if (lambda2 > 0.0) {
+    level.Gd = level.G;
+    level.Gd.diagonal().array() += lambda2;
+    level.llt_damped.compute(level.Gd);
+    if (level.llt_damped.info() != Eigen::Success) return false;
+    level.tmp = level.llt_damped.solve(level.r);
+  } else {
+    level.tmp = level.llt.solve(level.r);
+  }
+  auto step = level.step.head(nf);
+  step.noalias() = At * level.tmp;
+  add_free_step(step, dq);
+  // The basis directions: Q = (J P)^T L^-T, column j from columns 0..j of (J P)^T.
+  if (level.W.rows() != n_ || level.W.cols() != m) level.W.resize(n_, m);
+  auto Q = level.W.topLeftCorner(nf, m);
+  for (int j = 0; j < m; ++j) {
+    Q.col(j).noalias() = At.leftCols(j + 1) * level.Linv.row(j).head(j + 1).transpose();
+  }
+  append_block(Q, m);
+  return true;
+}
+
 // Pass 2 (the Gram path): the damped step along the eigen-directions of G at or above the
 // p smallest, then those above the rank threshold join the basis, largest singular value
 // first (the SVD's order). Returns the directions added.
@@ -376,13 +428,17 @@ void PrioritizedIk::solve_level(Level& level, const PrioritizedIkOptions& option
     return;
   }
   if (level.step.size() != n_) level.step.resize(n_);
+  const double threshold = options.rank_tolerance * level.scale;
+  const double thr2 = threshold * threshold;
+  const double lambda2 = options.damping * options.damping;
+  if (!options.reference_svd && full_rank_step(level, thr2, lambda2, dq)) {
+    if (rank) *rank = m;
+    return;
+  }
   // Eigenvalues ascending.
   level.eig.compute(level.G, Eigen::ComputeEigenvectors);
   const auto& ev = level.eig.eigenvalues();
   const double lmax = level.eig.info() == Eigen::Success ? ev[m - 1] : 0.0;
-  const double threshold = options.rank_tolerance * level.scale;
-  const double thr2 = threshold * threshold;
-  const double lambda2 = options.damping * options.damping;
   int p = 0;
   const bool gram = !options.reference_svd && std::isfinite(lmax) && lmax > 1e-280 &&
                     gram_decides_rank(ev, lmax, thr2, lambda2, &p);

@@ -31,6 +31,7 @@
 // starts from dq = clamped motion); then every guard candidate whose row the step would
 // raise (g . dq > 0) becomes an active row of the guard level, which sits above all user
 // levels; re-solve until nothing new is violated. Sets only grow, so it terminates.
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
@@ -149,6 +150,8 @@ class PrioritizedIk {
     Eigen::MatrixXd Q, Us;  // n x rows capacity: small_singular_step's Q and Q Ur
     Eigen::MatrixXd R;      // p x p: its R
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
+    Eigen::LLT<Eigen::MatrixXd> llt, llt_damped;  // full_rank_step: G and G + lambda^2 I
+    Eigen::MatrixXd Linv, Gd;
     ThinSvd svd;
     int rows = 0;
     double scale = 0.0;  // |J D|_F of the current pass (rank threshold: rank_tolerance x it)
@@ -164,6 +167,9 @@ class PrioritizedIk {
   // from a small SVD (the .cpp says why).
   void gather_level(Level& level, Eigen::Ref<const Eigen::VectorXd> dq);
   void project_level(Level& level);
+  // The step and basis directions of a level of full rank by a clear margin, without the
+  // eigen-decomposition; false (nothing changed) when the margin is not certain.
+  bool full_rank_step(Level& level, double thr2, double lambda2, Eigen::Ref<Eigen::VectorXd> dq);
   int gram_step(Level& level, int p, double threshold, double lambda2,
                 Eigen::Ref<Eigen::VectorXd> dq);
   int small_singular_step(Level& level, int p, double threshold, double lambda2,
