@@ -527,10 +527,13 @@ void PrioritizedIk::solve_levels(const PrioritizedIkOptions& options,
     }
     s = -s;
     const double s2 = s.squaredNorm();
-    // R s over the free columns only (s is 0 at clamped dofs).
+    // R s with s scattered to all dofs (0 at clamped ones): one matrix-vector product, which
+    // keeps its partial sums in registers across columns (a sum of nf column updates
+    // reloads and stores R s for each).
     const Eigen::MatrixXd& R = comfort_matrix_ ? *comfort_matrix_ : comfort_jacobian_;
-    Rs_.setZero();
-    for (int i = 0; i < nf; ++i) Rs_.noalias() += R.col(free_[i]) * s[i];
+    comfort_step_.setZero(n_);
+    for (int i = 0; i < nf; ++i) comfort_step_[free_[i]] = s[i];
+    Rs_.noalias() = R * comfort_step_;
     if (comfort_matrix_) Rs_.array() *= comfort_weights_.array();
     const double curvature = 2.0 * Rs_.squaredNorm();
     // A projected gradient at the rounding level of grad C (every direction it had is

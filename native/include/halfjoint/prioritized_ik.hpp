@@ -205,7 +205,8 @@ class PrioritizedIk {
   Eigen::MatrixXd basis_;  // n x n capacity; B (nf x basis_count_) on the free dofs
   int basis_count_ = 0;
   Eigen::VectorXd s_, t_, Rs_;
-  std::vector<int> free_;  // free (unclamped) dofs of the current pass, ascending
+  Eigen::VectorXd comfort_step_;  // n: the comfort direction on all dofs (0 at clamped ones)
+  std::vector<int> free_;         // free (unclamped) dofs of the current pass, ascending
 };
 
 }  // namespace halfjoint
