@@ -10,7 +10,36 @@
 
 namespace halfjoint {
 
+namespace {
+
+bool components_within(const Vec3& v, double limit) {
+  return v[0] >= -limit && v[0] <= limit && v[1] >= -limit && v[1] <= limit && v[2] >= -limit &&
+         v[2] <= limit;  // false for NaN
+}
+
+// The conditions validate() checks, as plain comparisons: it runs for every torque and
+// gradient evaluation (several per IK iteration), and its named checks build their messages
+// before they test.
+bool load_case_is_valid(const Skeleton& model, const LoadCase& load_case) {
+  if (!components_within(load_case.gravity, kMaxGravity)) return false;
+  for (const PointLoad& load : load_case.loads) {
+    if (load.bone < 0 || load.bone >= model.bone_count()) return false;
+    if (!components_within(load.point, kMaxCoordinate)) return false;
+    if (!components_within(load.force, kMaxForce)) return false;
+  }
+  if (load_case.supports.size() > 2) return false;
+  for (const Support& support : load_case.supports) {
+    if (support.bone < 0 || support.bone >= model.bone_count()) return false;
+    if (!components_within(support.point, kMaxCoordinate)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 void validate(const Skeleton& model, const LoadCase& load_case) {
+  if (load_case_is_valid(model, load_case)) return;
+  // Something is wrong: the named checks say what.
   if (!load_case.gravity.allFinite()) throw Error("gravity must be finite");
   // Bounded so that masses times gravity and forces times lever arms stay finite
   // (limits.hpp): a 1e308 force must be an Error, not NaN torques.

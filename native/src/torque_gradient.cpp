@@ -176,21 +176,21 @@ void free_body_terms(const Skeleton& model, const Workspace& ws, const TorqueGra
     const Vec3& F = s.force[b];
     // u_d = (K_b - [o_d]x [F_b]x)^T a_d with K_b = S_b^T - tr(S_b) I, [o]x [F]x = F o^T - (o.F) I.
     const Vec3 u_d = S * a_d - o_d * F.dot(a_d) + (o_d.dot(F) - S.trace()) * a_d;
-    for (int e = bone.first_dof; e < d; ++e) dtau_dq(d, e) = u_d.dot(ws.axis[e]);
-    for (int e = d; e < bone.first_dof + bone.dof_count; ++e) dtau_dq(d, e) = a_d.dot(s.w[e]);
+    for (int e = bone.first_dof; e < d; ++e) dtau_dq(d, e) = -u_d.dot(ws.axis[e]);
+    for (int e = d; e < bone.first_dof + bone.dof_count; ++e) dtau_dq(d, e) = -a_d.dot(s.w[e]);
     for (int p = bone.parent; p >= 0; p = model.bone(p).parent) {
       const Bone& pb = model.bone(p);
       for (int e = pb.first_dof; e < pb.first_dof + pb.dof_count; ++e) {
-        dtau_dq(d, e) = u_d.dot(ws.axis[e]);
+        dtau_dq(d, e) = -u_d.dot(ws.axis[e]);
       }
     }
-    if (tau_load) (*tau_load)[d] = a_d.dot(moment_of(S) - o_d.cross(F));
+    if (tau_load) (*tau_load)[d] = -a_d.dot(moment_of(S) - o_d.cross(F));
   }
   for (int e = 0; e < nd; ++e) {
     for (int p = model.bone(model.dof(e).bone).parent; p >= 0; p = model.bone(p).parent) {
       const Bone& pb = model.bone(p);
       for (int d = pb.first_dof; d < pb.first_dof + pb.dof_count; ++d) {
-        dtau_dq(d, e) = ws.axis[d].dot(s.w[e]);
+        dtau_dq(d, e) = -ws.axis[d].dot(s.w[e]);
       }
     }
   }
@@ -225,14 +225,14 @@ void two_support_couple_terms(const Skeleton& model, const Workspace& ws, const 
     if (c == 0.0) continue;
     const Vec3& a_d = ws.axis[d];
     const double lever_d = a_d.dot(lever);
-    if (tau_load) (*tau_load)[d] += c * tt * lever_d;
+    if (tau_load) (*tau_load)[d] -= c * tt * lever_d;
     const double share = totals.share_varies ? (1.0 - 2.0 * t) * lever_d : 0.0;
     for (int e = 0; e < nd; ++e) {
-      dtau_dq(d, e) += c * (tt * a_d.dot(s.delta_moment[e]) + share * s.dt[e]);
+      dtau_dq(d, e) -= c * (tt * a_d.dot(s.delta_moment[e]) + share * s.dt[e]);
     }
     // The axis a_d itself turns with q_e.
     for_each_axis_mover(model, d,
-                        [&](int e) { dtau_dq(d, e) += c * tt * ws.axis[e].cross(a_d).dot(lever); });
+                        [&](int e) { dtau_dq(d, e) -= c * tt * ws.axis[e].cross(a_d).dot(lever); });
   }
 }
 
@@ -252,13 +252,13 @@ void ground_reaction_terms(const Skeleton& model, const Workspace& ws, const Loa
     const Vec3& o_d = ws.origin[d];
     const Vec3 m_d = totals.moment - o_d.cross(totals.force);
     const double R_d = a_d.dot(m_d);
-    if (tau_load) (*tau_load)[d] -= sigma * R_d;
+    if (tau_load) (*tau_load)[d] += sigma * R_d;
     const double share = totals.share_varies ? R_d * dchi : 0.0;
-    for (int e = 0; e < nd; ++e) dtau_dq(d, e) -= sigma * a_d.dot(s.w[e]) + share * s.dt[e];
+    for (int e = 0; e < nd; ++e) dtau_dq(d, e) += sigma * a_d.dot(s.w[e]) + share * s.dt[e];
     // The axis a_d and the origin o_d turn with q_e.
     for_each_axis_mover(model, d, [&](int e) {
       const Vec3& a_e = ws.axis[e];
-      dtau_dq(d, e) -= sigma * (a_e.cross(a_d).dot(m_d) -
+      dtau_dq(d, e) += sigma * (a_e.cross(a_d).dot(m_d) -
                                 a_d.dot(a_e.cross(o_d - ws.origin[e]).cross(totals.force)));
     });
   }
@@ -309,7 +309,7 @@ void torque_frame_rows(const Skeleton& model, const Workspace& ws, const LoadCas
     for (int k = 0; k < 3; ++k) {
       g[k] = parent * bone.torque_frame->axes[k];
       e[k] = ws.torque_axis[d0 + k];
-      if (tau_load) (*tau_load)[d0 + k] = e[k].dot(V);
+      if (tau_load) (*tau_load)[d0 + k] = -e[k].dot(V);
     }
     for (int col = 0; col < nd; ++col) {
       const int be = model.dof(col).bone;
@@ -343,7 +343,7 @@ void torque_frame_rows(const Skeleton& model, const Workspace& ws, const LoadCas
         } else if (be == b) {
           de = carry_by_swing_derivative(r, u, g[k], a_e.cross(u));
         }
-        dtau_dq(d0 + k, col) = e[k].dot(dV) + de.dot(V);
+        dtau_dq(d0 + k, col) = -(e[k].dot(dV) + de.dot(V));
       }
     }
   }
@@ -353,8 +353,9 @@ void torque_frame_rows(const Skeleton& model, const Workspace& ws, const LoadCas
 
 // The passes in order: force sums up the tree, moment derivatives per dof, the support
 // shares and their derivative, then the free body, the couple between two feet and the
-// ground reaction, the rows of bones with a torque frame; the sums are load torques, and the muscle
-// torques are their negatives.
+// ground reaction, the rows of bones with a torque frame. The formulas below are those of
+// the load torques; each pass writes them negated, since the muscle torque is minus the
+// load torque (negation is exact, so this equals negating the sums afterwards bit for bit).
 void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const LoadCase& load_case,
                             Eigen::Ref<Eigen::MatrixXd> dtau_dq, TorqueGradientScratch& s,
                             Eigen::VectorXd* tau_muscle) {
@@ -379,9 +380,6 @@ void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const Lo
     ground_reaction_terms(model, ws, load_case, s, totals, dtau_dq, tau_muscle);
   }
   torque_frame_rows(model, ws, load_case, s, totals, dtau_dq, tau_muscle);
-  // Muscle torque = - load torque.
-  dtau_dq = -dtau_dq;
-  if (tau_muscle) *tau_muscle = -*tau_muscle;
 }
 
 void muscle_torque_gradient(const Skeleton& model, const Workspace& ws, const LoadCase& load_case,
