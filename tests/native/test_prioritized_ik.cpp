@@ -382,3 +382,68 @@ TEST(PrioritizedIkSimulation, HigherPriorityTaskHoldsWhenALowerOneConflicts) {
   EXPECT_LT(sim.last_frame().task_errors[0], 1e-3);
   EXPECT_GT(sim.last_frame().task_errors[1], 0.1);  // it could not be met
 }
+
+// The shortcut for levels of full rank (no eigen-decomposition, full_rank_step) and the
+// eigen and SVD paths must decide and step alike, also at the edges of the shortcut's
+// acceptance: a singular value just above, at or just below the rank threshold, one where
+// the Gram path stops resolving (s^2 + lambda^2 ~ 1e-6 s_max^2), one near kWellConditioned,
+// exact rank loss, and rows of very different size. Levels J = U diag(s) V^T with chosen s
+// under a random level above that acts on other dofs (so J P = J keeps the chosen s); the
+// reference is the JacobiSVD path (reference_svd).
+TEST(PrioritizedIk, FullRankShortcutAgreesWithTheSvdPathAtItsEdges) {
+  Rng rng(21);
+  const int n = 12;
+  const double tol = PrioritizedIkOptions{}.rank_tolerance;
+  // The third singular value of {1, 0.2, x} at f times the threshold tol |J|_F.
+  auto at_threshold = [&](double f) {
+    return std::vector<double>{1.0, 0.2, f * tol * std::sqrt(1.04)};
+  };
+  const std::vector<std::vector<double>> spectra = {
+      {3.0, 1.0, 0.5},       // well conditioned
+      at_threshold(1.01),    // just above the threshold
+      at_threshold(1.0005),  // within 0.1 %: the SVD decides
+      at_threshold(0.99),    // just below it
+      {100.0, 0.1, 0.05},    // s^2 + lambda^2 near 1e-6 s_max^2
+      {1.0, 1.0, 1.2e-3},    // near kWellConditioned
+      {1.0, 0.5, 0.0},       // exact rank loss
+      {300.0, 1.0, 0.003},   // guard-like rows of very different size
+  };
+  for (size_t k = 0; k < spectra.size(); ++k) {
+    for (int trial = 0; trial < 10; ++trial) {
+      const std::vector<double>& s = spectra[k];
+      const int m = static_cast<int>(s.size());
+      const Eigen::MatrixXd U = random_matrix(rng, m, m).householderQr().householderQ();
+      const Eigen::MatrixXd Q = random_matrix(rng, n, n).householderQr().householderQ();
+      const Eigen::MatrixXd V = Q.leftCols(m);  // the level's row space
+      Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, n);
+      for (int i = 0; i < m; ++i) J += s[i] * U.col(i) * V.col(i).transpose();
+      PrioritizedIk ik;
+      ik.resize(n);
+      const int above = ik.add_level(2);
+      ik.jacobian(above) = random_matrix(rng, 2, n - m) * Q.rightCols(n - m).transpose();
+      ik.error(above) = random_vector(rng, 2);
+      const int level = ik.add_level(m);
+      ik.jacobian(level) = J;
+      ik.error(level) = random_vector(rng, m);
+      for (const double damping : {0.05, 0.0}) {
+        PrioritizedIkOptions fast, ref;
+        fast.damping = ref.damping = damping;
+        ref.reference_svd = true;
+        Eigen::VectorXd a(n), b(n);
+        PrioritizedIkReport ra, rb;
+        ik.solve(kInf(n, -1), kInf(n, 1), fast, a, &ra);
+        ik.solve(kInf(n, -1), kInf(n, 1), ref, b, &rb);
+        EXPECT_EQ(ra.level_rank, rb.level_rank) << "spectrum " << k << " trial " << trial;
+        // Undamped, a step along a singular value near the threshold is ~1e8 long and both
+        // paths are equally arbitrary in it (GramPathMatchesTheSvdReference): there only
+        // the rank decision is compared.
+        const bool amplifies = damping == 0.0 && (k >= 1 && k <= 3);
+        if (!amplifies) {
+          // Relative to the step: undamped along s = 1e-3 it is ~1e3 long.
+          EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-9 * std::max(1.0, b.norm()))
+              << "spectrum " << k << " trial " << trial << " damping " << damping;
+        }
+      }
+    }
+  }
+}

@@ -1,6 +1,7 @@
 """The fatigue part of the conformance interface (MODEL.md section 8), checked against the
 closed forms of MODEL.md section 4 and shared/data/endurance.md."""
 
+import gc
 import math
 
 import numpy as np
@@ -97,6 +98,28 @@ def test_simulate_returns_section8_keys():
     for key in ("overloaded", "exhausted"):
         assert out[key].shape == (n,) and out[key].dtype == np.bool_
     assert out["window"].shape == (n,)
+
+
+def test_simulate_outputs_are_separate_arrays_that_outlive_the_result():
+    # The float outputs are rows of one block (one allocation, see expose_fatigue.cpp): each
+    # is still its own 1-D array, writing one leaves the others alone, and one kept alone
+    # keeps its values after the dict and the other arrays are gone.
+    tau = np.linspace(0.0, 70.0, 500)
+    r = halfjoint.simulate_half_joint(tau, 50.0, 0.1)
+    floats = [k for k, v in r.items() if v.dtype == np.float64]
+    assert len(floats) == 9
+    for k in floats:
+        assert r[k].shape == (500,) and r[k].flags.c_contiguous and r[k].flags.writeable
+    expected = {k: r[k].copy() for k in floats}
+    r["fatigue"][:] = -1.0
+    for k in floats:
+        if k != "fatigue":
+            np.testing.assert_array_equal(r[k], expected[k])
+    mdr = r["mdr"]
+    del r
+    gc.collect()
+    _ = [np.full(500 * 9, 7.0) for _ in range(20)]  # reuse any freed memory
+    np.testing.assert_array_equal(mdr, expected["mdr"])
 
 
 def test_simulate_positional_and_keyword_defaults_agree():
