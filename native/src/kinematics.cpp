@@ -81,7 +81,7 @@ void point_jacobian(const Skeleton& model, const Workspace& ws, int bone, const 
                     Eigen::Ref<Eigen::MatrixXd> J) {
   check_jacobian_shape(model, J, "point_jacobian");
   model.check_bone_index(bone, "point_jacobian");
-  J.setZero();
+  set_zero(J);
   for (int b = bone; b >= 0; b = model.bone(b).parent) {
     const Bone& chain_bone = model.bone(b);
     for (int d = chain_bone.first_dof; d < chain_bone.first_dof + chain_bone.dof_count; ++d) {
@@ -94,7 +94,7 @@ void orientation_jacobian(const Skeleton& model, const Workspace& ws, int bone,
                           Eigen::Ref<Eigen::MatrixXd> J) {
   check_jacobian_shape(model, J, "orientation_jacobian");
   model.check_bone_index(bone, "orientation_jacobian");
-  J.setZero();
+  set_zero(J);
   for (int b = bone; b >= 0; b = model.bone(b).parent) {
     const Bone& chain_bone = model.bone(b);
     for (int d = chain_bone.first_dof; d < chain_bone.first_dof + chain_bone.dof_count; ++d) {
@@ -129,7 +129,7 @@ Vec3 center_of_mass(const Skeleton& model, Workspace& ws) {
 void center_of_mass_jacobian(const Skeleton& model, const Workspace& ws,
                              Eigen::Ref<Eigen::MatrixXd> J) {
   check_jacobian_shape(model, J, "center_of_mass_jacobian");
-  J.setZero();
+  set_zero(J);
   const double total = model.total_mass();
   if (total <= 0.0) return;
   for (int d = 0; d < model.dof_count(); ++d) {

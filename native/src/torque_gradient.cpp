@@ -165,7 +165,7 @@ void support_share_derivatives(const Skeleton& model, const Workspace& ws,
 void free_body_terms(const Skeleton& model, const Workspace& ws, const TorqueGradientScratch& s,
                      Eigen::Ref<Eigen::MatrixXd> dtau_dq, Eigen::VectorXd* tau_load) {
   const int nd = model.dof_count();
-  dtau_dq.setZero();
+  set_zero(dtau_dq);
   for (int d = 0; d < nd; ++d) {
     const Dof& dof = model.dof(d);
     const int b = dof.bone;

@@ -2,6 +2,7 @@
 // Forward kinematics and analytic Jacobians (MODEL.md 1, 8). All positions and axes are
 // in armature space at the current pose; Jacobians have one column per dof.
 #include <Eigen/Core>
+#include <algorithm>
 
 #include "halfjoint/skeleton.hpp"
 #include "halfjoint/workspace.hpp"
@@ -11,6 +12,16 @@ namespace halfjoint {
 // Fills ws.q, rotation, translation, head, tail, com, axis and origin for pose q
 // (size dof_count, finite; throws Error otherwise).
 void forward_kinematics(const Skeleton& model, const Eigen::VectorXd& q, Workspace& ws);
+
+// Zeroes a matrix view, in one fill when its columns are contiguous (a view with a run-time
+// outer stride is otherwise zeroed column by column: 90 fills of 3 values for a Jacobian).
+inline void set_zero(Eigen::Ref<Eigen::MatrixXd> m) {
+  if (m.outerStride() == m.rows()) {
+    std::fill_n(m.data(), m.size(), 0.0);
+  } else {
+    m.setZero();
+  }
+}
 
 // Current position of a point given in the bone's rest frame (armature space at rest).
 inline Vec3 transform_point(const Workspace& ws, int bone, const Vec3& rest_point) {
