@@ -282,7 +282,9 @@ bin_width   history resolution of the floating average, s, <= 0.05
 Returns a dict of (n,) arrays, one value per step: "fatigue" (after the step),
 "normalized_torque", "strength" (st after the decrement), "mht", "fatigue_factor",
 "recovery_factor", "mean_normalized_torque", "mdr", "window" (the values the step used),
-"overloaded" and "exhausted" (bool). Bad input raises ValueError naming the argument.
+"overloaded" and "exhausted" (bool). The nine float arrays are rows of one (9, n) block
+(views: one allocation, whose first touch is cheaper); keeping one keeps the block alive.
+Bad input raises ValueError naming the argument.
 )doc";
 
 }  // namespace

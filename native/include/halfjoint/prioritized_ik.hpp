@@ -11,13 +11,21 @@
 // orthonormal basis of the row spaces of the levels solved so far, grown by the right
 // singular vectors of J_i P_{i-1} above the rank threshold. Everything is computed in the
 // coordinates of the free dofs (clamped columns are gathered out once per pass), so a pass
-// with many clamped dofs is cheap. Both inverses come from one eigen-decomposition of the
-// small m x m Gram matrix (J P)(J P)^T = V S^2 V^T (m rows, usually <= 15): the right
-// singular vectors are (J P)^T V S^-1. When the level is so ill-conditioned that the
-// squared singular values lose the accuracy the rank decision needs (smallest / largest
-// eigenvalue < 1e-12, or a singular value within 0.1 % of the rank threshold), the level
-// falls back to a JacobiSVD of the m x nf matrix, so rank decisions are those of the SVD.
-// Nothing n x n is factorized or copied.
+// with many clamped dofs is cheap. Both inverses come from the small m x m Gram matrix
+// (J P)(J P)^T (m rows, usually <= 15), in one of three ways:
+//   - full rank by a clear margin (a Cholesky bound on its smallest eigenvalue puts every
+//     singular value where the eigen path would keep it): the damped step
+//     (J P)^T (G + lambda^2 I)^-1 r and a Cholesky-QR basis of the same subspace, without
+//     an eigen-decomposition (most levels of a humanoid);
+//   - otherwise its eigen-decomposition V S^2 V^T: the right singular vectors are
+//     (J P)^T V S^-1; directions whose squared singular values are too inaccurate for
+//     the rank decision come from an SVD of (J P)^T V_small (a Gram-Schmidt QR and the SVD
+//     of its small R);
+//   - when the eigen-decomposition cannot decide (a singular value within 0.1 % of the
+//     rank threshold, no clear gap), a JacobiSVD of the m x nf matrix, so rank decisions
+//     are those of the SVD.
+// All three give the same results up to rounding (tests: the JacobiSVD reference path and
+// MODEL.md 5 written out with dense projectors). Nothing n x n is factorized or copied.
 //
 // Rounding noise decides nothing (a round-off change used to move the humanoid by tenths
 // of a radian in one frame): the rank threshold is relative to the level's own scale
