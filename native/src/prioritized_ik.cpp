@@ -259,7 +259,8 @@ void PrioritizedIk::project_level(Level& level) {
 // eigen-decomposition (the costliest part of a level at these sizes). With G = L L^T,
 // lambda_min(G) = 1 / |G^-1|_2 >= 1 / |L^-1|_F^2 and lambda_max <= tr G. When that bound
 // puts every eigenvalue where gram_decides_rank would accept it with p = 0 (above
-// kGramSmall and kGramAccurate of tr G, beyond 0.2 % of the rank threshold) and every
+// kGramSmall and kGramAccurate of tr G, singular values 0.2 % above the rank threshold,
+// clear of the band in which gram_decides_rank defers to the SVD) and every
 // singular value at or above kWellConditioned |J D|, the eigen path would keep all m
 // directions, so the same results follow without it:
 //   step = sum_i u_i s_i / (s_i^2 + lambda^2) (v_i . r) = (J P)^T (G + lambda^2 I)^-1 r,
