@@ -861,3 +861,22 @@ TEST(FatigueHistory, StepBelowTheTimeResolutionKeepsTheMeanDefined) {
 }
 
 }  // namespace halfjoint
+
+namespace halfjoint {
+
+// One step past the history's limit of simulated time is refused before it changes
+// anything, by step_one and by the bank's step, naming the half-joint.
+TEST(FatigueHistory, AStepPastTheSimulatedTimeLimitIsRefusedNamingTheHalfJoint) {
+  FatigueBank bank(2, FatigueParams{});
+  const double tau[2] = {10.0, 20.0}, st0[2] = {50.0, 50.0};
+  for (int k = 0; k < 277777; ++k) bank.step(tau, st0, 3600.0);  // 999,997,200 s
+  const FatigueBank::State before = bank.save();
+  expect_error_naming([&] { bank.step_one(1, 10.0, 50.0, 3600.0); },
+                      {"half-joint 1", "history would exceed", "1e+09"});
+  expect_error_naming([&] { bank.step(tau, st0, 3600.0); }, {"half-joint 0", "history"});
+  EXPECT_EQ(bank.save().ring, before.ring);
+  EXPECT_EQ(bank.save().history[1].t_now, before.history[1].t_now);
+  bank.step(tau, st0, 2800.0);  // exactly to 1e9 s: fits
+}
+
+}  // namespace halfjoint

@@ -447,3 +447,25 @@ TEST(PrioritizedIk, FullRankShortcutAgreesWithTheSvdPathAtItsEdges) {
     }
   }
 }
+
+// The problem's read-only accessors return what was defined and refuse a candidate that
+// does not exist, naming it.
+TEST(PrioritizedIk, ProblemAccessorsReturnTheDefinitionAndNameABadCandidate) {
+  Rng rng(22);
+  const int n = 4;
+  PrioritizedIk ik;
+  ik.resize(n);
+  const Eigen::RowVectorXd g = random_matrix(rng, 1, n);
+  ik.add_guard_candidate(g, 0.25, -0.5);
+  EXPECT_EQ(ik.guard_row(0), g.transpose());
+  EXPECT_EQ(ik.guard_rhs(0), 0.25);
+  EXPECT_EQ(ik.guard_activation(0), -0.5);
+  EXPECT_FALSE(ik.has_comfort());
+  const Eigen::VectorXd w = random_vector(rng, 3);
+  const Eigen::MatrixXd M = random_matrix(rng, 3, n);
+  ik.set_comfort(random_vector(rng, n), w, M);
+  EXPECT_TRUE(ik.has_comfort());
+  EXPECT_LT((ik.comfort_residual_jacobian() - w.asDiagonal() * M).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_EQ(error_of([&] { ik.guard_row(1); }), "PrioritizedIk: no guard candidate 1");
+  EXPECT_EQ(error_of([&] { ik.guard_rhs(-1); }), "PrioritizedIk: no guard candidate -1");
+}
