@@ -65,20 +65,33 @@ def start_modal():
     from halfjoint_fatigue import analysis
 
     analysis.last_results.clear()
+    # Count the job's steps: one per modal timer tick. (The harness's own polls say nothing
+    # about that: a fast machine finishes all ticks before the first poll.)
+    steps = state["steps"] = []
+    original = state["original_step"] = analysis.AnalysisJob.step
+
+    def counted_step(job, n_frames=1):
+        steps.append(n_frames)
+        return original(job, n_frames)
+
+    analysis.AnalysisJob.step = counted_step
     r = _invoke(frames_per_tick=50)
     wh.check(r == {"RUNNING_MODAL"}, f"Analyse Animation runs modally ({r})")
-    state["ticks"] = 0
 
 
 def wait_modal():
     from halfjoint_fatigue import analysis
 
-    state["ticks"] += 1
     if state["obj"] not in analysis.last_results:
         return False
+    analysis.AnalysisJob.step = state["original_step"]
     res = analysis.last_results[state["obj"]]
     wh.check(len(res.frames) == 480, f"all 480 frames analysed ({len(res.frames)})")
-    wh.check(state["ticks"] >= 2, f"over several ticks ({state['ticks']} polls)")
+    steps = state["steps"]
+    wh.check(
+        len(steps) >= 10 and set(steps) == {50},
+        f"over several modal ticks, 50 frames each ({len(steps)} steps: {sorted(set(steps))})",
+    )
     obj = bpy.data.objects[state["obj"]]
     wh.check(_pose(obj) == state["pose"], "pose channels unchanged")
     wh.check(bpy.context.scene.frame_current == 50, "current frame unchanged")
